@@ -1,0 +1,1 @@
+"""The browser app, background jobs, session files and the CLI. Holds no physics."""
