@@ -157,10 +157,20 @@ def _preset(name, kpp, ktt, kss, ktp, ksp, ka, phi_sc_deg, mass_g=0.0, length_mm
 #: Reference CJs of SPEC §5 (N·m/rad, ka relative). Masses and lengths are
 #: filled where the dissertation gives them; see docs/decisions.md.
 CJ_PRESETS: dict[str, CompliantJoint] = {
-    "ga10-41": _preset("GA10-41", 4.3, 5.4, 2.7, 1.2, 2.5, 3.93, 0.05),
+    # Table 4.5 (GA10-41) with Table 4.3's Configuration-1 CJ length 114 mm and mass 12.8 g.
+    "ga10-41": _preset("GA10-41", 4.3, 5.4, 2.7, 1.2, 2.5, 3.93, 0.05, mass_g=12.8, length_mm=114.0),
     "fscm474a": _preset("FSCM474A", 7.4, 5.9, 3.8, 1.1, 2.9, 1.33, 1.9, mass_g=7.4),
-    "csa": _preset("CSA", 1.7, 1.7, 1.7, 0.0, 0.0, 3.88, -14.0),
-    "csb": _preset("CSB", 1.7, 1.7, 1.7, 0.0, 0.0, 5.88, -12.0),
+    # Benchtop compliant spines, §3.6.2 / Table 3.3: kφφ 1.7 N·m/rad; a planar spine is far
+    # stiffer out of its plane, taken as 10·kφφ in twist and sweep (docs/decisions.md).
+    "csa": _preset("CSA", 1.7, 17.0, 17.0, 0.0, 0.0, 3.88, -14.0, mass_g=14.2, length_mm=114.3),
+    "csb": _preset("CSB", 1.7, 17.0, 17.0, 0.0, 0.0, 5.88, -12.0, mass_g=9.5, length_mm=76.2),
+    # Tables 4.6–4.7 (stiffness columns); Configurations 2 & 3 fix φsc 2.4°, ka,φφ 400 %,
+    # CJ length 50.8 mm and mass 7 g (Table 4.3).
+    "ga20-15-l1": _preset("GA20-15 CJ1", 4.7, 5.3, 6.1, -1.7, 2.6, 4.0, 2.4, mass_g=7.0, length_mm=50.8),
+    "ga20-15-l2": _preset("GA20-15 CJ2", 3.7, 6.1, 4.1, -1.5, 0.76, 4.0, 2.4, mass_g=7.0, length_mm=50.8),
+    "ga21-42-l1": _preset("GA21-42 CJL1", 4.6, 5.3, 4.2, -3.1, 1.5, 4.0, 2.4, mass_g=7.0, length_mm=50.8),
+    "ga21-42-l2": _preset("GA21-42 CJL2", 3.4, 5.9, 4.3, 0.5, 1.9, 4.0, 2.4, mass_g=7.0, length_mm=50.8),
+    "ga21-42-d1": _preset("GA21-42 CJD1", 6.3, 4.1, 4.0, -3.8, 1.3, 4.0, 2.4, mass_g=7.0, length_mm=50.8),
 }
 
 
