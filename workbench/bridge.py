@@ -1,0 +1,246 @@
+"""The app's only door to ``geometry`` and ``solvers`` (no viser here; importable headless).
+
+Holds the conversions between GUI units (deg, mm, g, %) and the SI value
+classes, the live solid build used by the designer, and the background job
+functions (top-level so a job process can import them by name). Everything
+physical is computed by the owning packages; nothing here models physics.
+"""
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+
+from solvers.progress import Progress, report
+
+DEFAULT_DESIGN_PRESET = "fscm474a"
+DEFAULT_WING_PRESET = "ga10-41"
+
+
+def _module(name: str):
+    """Import ``name`` or return None when that part of the project is not in this build."""
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as e:
+        if e.name is not None and name.startswith(e.name):
+            return None
+        raise
+
+
+def ccm_module():
+    return _module("geometry.ccm")
+
+
+def wing_module():
+    return _module("geometry.wing")
+
+
+def dsnm_module():
+    return _module("solvers.dsnm")
+
+
+# ----------------------------------------------------------------------------- CCM designs
+
+#: GUI parameters of a design, in GUI units, with the CCMDesign field each maps to.
+#: (label, key, unit, lo, hi, step) — bounds from SPEC §3 (Table 5.1).
+DESIGN_SLIDERS = (
+    ("φc contact angle", "phi_c_deg", "°", 35.0, 145.0, 0.1),
+    ("φj joint angle", "phi_j_deg", "°", 35.0, 145.0, 0.1),
+    ("ϑa axial rotation", "theta_a_deg", "°", 90.0, 180.0, 0.5),
+    ("Rc hinge radius", "rc_mm", "mm", 2.5, 4.0, 0.05),
+    ("Rt hinge thickness", "rt_mm", "mm", 2.5, 4.0, 0.05),
+    ("g contact gap", "gap_mm", "mm", 0.25, 1.0, 0.05),
+)
+
+
+def design_presets() -> tuple[str, ...]:
+    m = ccm_module()
+    return tuple(sorted(m.DESIGN_PRESETS)) if m is not None else ()
+
+
+def design_from_ui(kind: str, values: dict[str, float]):
+    """Build a validated ``CCMDesign`` from GUI values (deg, mm). Raises ValueError with the reason."""
+    m = ccm_module()
+    if m is None:
+        raise ValueError("the CCM geometry module (geometry.ccm) is not available in this build")
+    v = dict(values)
+    if kind == "btscm":
+        v["theta_a_deg"] = 0.0
+    return m.CCMDesign.from_deg_mm(kind=kind, phi_c_deg=v["phi_c_deg"], phi_j_deg=v["phi_j_deg"],
+                                   theta_a_deg=v["theta_a_deg"], rc_mm=v["rc_mm"], rt_mm=v["rt_mm"],
+                                   gap_mm=v["gap_mm"])
+
+
+def design_to_ui(design_dict: dict) -> tuple[str, dict[str, float]]:
+    """(kind, GUI values in deg/mm) of a CCMDesign dict."""
+    m = ccm_module()
+    d = m.CCMDesign.from_dict(design_dict)
+    return d.kind, {"phi_c_deg": math.degrees(d.phi_c_rad), "phi_j_deg": math.degrees(d.phi_j_rad),
+                    "theta_a_deg": math.degrees(d.theta_a_rad), "rc_mm": d.rc_m * 1e3,
+                    "rt_mm": d.rt_m * 1e3, "gap_mm": d.gap_m * 1e3}
+
+
+def design_dict(design) -> dict:
+    return design.to_dict()
+
+
+def default_design_dict() -> Optional[dict]:
+    m = ccm_module()
+    if m is None:
+        return None
+    return m.design_preset(DEFAULT_DESIGN_PRESET).to_dict()
+
+
+def design_preset_dict(name: str) -> dict:
+    m = ccm_module()
+    return m.design_preset(name).to_dict()
+
+
+@dataclass(frozen=True)
+class SolidView:
+    """What the designer shows of a built solid: mesh (m, CCM frame) and its numbers (SI)."""
+
+    vertices_m: np.ndarray
+    faces: np.ndarray
+    length_m: float
+    mass_kg: float
+    volume_m3: float
+    watertight: bool
+    components: int
+
+
+def build_view(design) -> SolidView:
+    """Build the design's solid (manifold3d via geometry.ccm) and return its mesh and numbers."""
+    m = ccm_module()
+    solid = m.build_solid(design)
+    tm = solid.trimesh
+    comps = getattr(solid, "components", None)
+    if comps is None:
+        comps = int(len(tm.split(only_watertight=False)))
+    return SolidView(np.asarray(tm.vertices, dtype=np.float32), np.asarray(tm.faces, dtype=np.uint32),
+                     float(design.length_m), float(solid.mass_kg), float(solid.volume_m3),
+                     bool(solid.watertight), int(comps))
+
+
+def export_design(design, path: str | Path) -> Path:
+    m = ccm_module()
+    solid = m.build_solid(design)
+    return Path(solid.export(path) or path)
+
+
+# ----------------------------------------------------------------------------- wing layouts
+
+def layout_presets() -> tuple[str, ...]:
+    m = wing_module()
+    return tuple(sorted(m.LAYOUT_PRESETS)) if m is not None else ()
+
+
+def default_wing_dict() -> Optional[dict]:
+    m = wing_module()
+    if m is None:
+        return None
+    return m.layout_preset(DEFAULT_WING_PRESET).to_dict()
+
+
+def layout_from_dict(d: dict):
+    return wing_module().WingLayout.from_dict(d)
+
+
+# ----------------------------------------------------------------------------- jobs
+
+def run_dsnm_job(wing: dict, cycles: int, out_path: str, *, progress: Progress | None = None) -> dict:
+    """Job: simulate the wing with the DSNM, save the Trajectory to ``out_path`` (npz), return a summary.
+
+    Raises when the run diverges (non-finite states) so the job ends FAILED with that text.
+    """
+    dsnm = dsnm_module()
+    if dsnm is None:
+        raise RuntimeError("the DSNM solver (solvers.dsnm) is not available in this build")
+    layout = layout_from_dict(wing)
+    traj = dsnm.simulate(layout, cycles=int(cycles), progress=progress)
+    report(progress, 0.99, "saving trajectory")
+    traj.save_npz(out_path)
+    obj = traj.objectives()
+    summary = {"objectives": {k: float(v) for k, v in _as_dict(obj).items()},
+               "cycles_run": int(getattr(traj, "cycles_run", cycles)),
+               "steady": bool(getattr(traj, "steady", False))}
+    return summary
+
+
+def _as_dict(obj: Any) -> dict:
+    if isinstance(obj, dict):
+        return obj
+    if hasattr(obj, "to_dict"):
+        return obj.to_dict()
+    from dataclasses import asdict
+    return asdict(obj)
+
+
+def cj_job_available() -> bool:
+    """True when the FE can turn a CCM design into a CompliantJoint (solvers.fe.cj)."""
+    m = _module("solvers.fe.cj")
+    return m is not None and hasattr(m, "cj_from_design")
+
+
+def cj_from_design_job(design: dict, *, progress: Progress | None = None) -> dict:
+    """Job: FE of the design's CCM → CompliantJoint dict (solvers.fe.cj)."""
+    m = importlib.import_module("solvers.fe.cj")
+    d = ccm_module().CCMDesign.from_dict(design)
+    return m.cj_from_design(d, progress=progress).to_dict()
+
+
+# ----------------------------------------------------------------------------- animation
+
+@dataclass(frozen=True)
+class Animation:
+    """A DSNM run prepared for playback (body frame, m; times s).
+
+    t_s (F,): output times at a fixed step dt_s. pos_m (F, L, 3), wxyz (F, L, 4):
+    pose of each drawn link (rod from link_segments_m[k][0] to [1] in that link's
+    frame). phase (F,): "A".."D" (the last phase mark passed; SPEC §1).
+    cycle_index (F,): cycle number from 0. loop_start/loop_end: frame range of
+    the last (steady) cycle. cycle_frac (P,) with angle_series / tip_series
+    {label: (P,)} over that cycle for the plots (deg, % of R).
+    """
+
+    t_s: np.ndarray
+    dt_s: float
+    pos_m: np.ndarray
+    wxyz: np.ndarray
+    link_segments_m: np.ndarray
+    link_colors: tuple
+    phase: np.ndarray
+    cycle_index: np.ndarray
+    loop_start: int
+    loop_end: int
+    cycle_frac: np.ndarray
+    angle_series: dict
+    tip_series: dict
+    label_pos_m: tuple
+
+
+OBJECTIVE_LABELS = {
+    "phi_tip_deg": ("f1", "mean |φtip − φroot|", "°"),
+    "theta_tip_deg": ("f2", "mean |θtip − θroot|", "°"),
+    "x_tip_us_pct": ("f3", "mean |xtip − xroot|, MDS→UDT", "% R"),
+    "x_tip_ds_pct": ("f4", "max (xtip − xroot), UDT→MDS", "% R"),
+}
+
+
+def objectives_markdown(summary: dict, anim: Optional[Animation] = None) -> str:
+    """The objectives table (eq. 4.5) of a run summary, as markdown."""
+    obj = summary.get("objectives", {})
+    rows = ["| | objective | value |", "|---|---|---|"]
+    for key, (f, what, unit) in OBJECTIVE_LABELS.items():
+        if key in obj and obj[key] is not None:
+            rows.append(f"| {f} | {what} | {obj[key]:.3f} {unit} |")
+    extra = []
+    if "cycles_run" in summary:
+        extra.append(f"{summary['cycles_run']} cycles run")
+    if "steady" in summary:
+        extra.append("steady" if summary["steady"] else "**not steady yet**")
+    return "\n".join(rows) + ("\n\n" + ", ".join(extra) if extra else "")

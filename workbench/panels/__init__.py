@@ -1,0 +1,1 @@
+"""GUI panels of the browser workbench; each owns its controls and scene nodes (imports viser)."""

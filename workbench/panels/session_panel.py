@@ -1,0 +1,103 @@
+"""Session tab: open, save, save-as (names confined to the sessions folder), autosave recovery."""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ..session import Session
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..app import WorkbenchApp
+
+
+class SessionPanel:
+    def __init__(self, app: "WorkbenchApp") -> None:
+        self.app = app
+        gui = app.server.gui
+        self.folder_md = gui.add_markdown(f"Sessions folder: `{app.store.folder}`")
+        self.name = gui.add_text("Session name", initial_value="untitled")
+        self.save_btn = gui.add_button("Save", icon=None)
+        self.save_as_name = gui.add_text("Save as file", initial_value="my-session.json")
+        self.save_as_btn = gui.add_button("Save as")
+        files = tuple(app.store.list()) or ("(none)",)
+        self.files = gui.add_dropdown("Open file", files, initial_value=files[0])
+        self.refresh_btn = gui.add_button("Refresh list")
+        self.open_btn = gui.add_button("Open")
+        self.recover_btn = gui.add_button("Recover autosave", visible=False)
+        self.msg = gui.add_markdown("")
+        self.name.on_update(self._on_name)
+        self.save_btn.on_click(lambda _: self.save())
+        self.save_as_btn.on_click(lambda _: self.save_as(self.save_as_name.value))
+        self.open_btn.on_click(lambda _: self.open(self.files.value))
+        self.refresh_btn.on_click(lambda _: self.refresh())
+        self.recover_btn.on_click(lambda _: self.recover())
+
+    def load(self, session: Session) -> None:
+        self.name.value = session.name
+        if self.app.store.current is not None:
+            self.save_as_name.value = self.app.store.current.name
+        self.refresh()
+        warn = "".join(f"\n- {w}" for w in self.app.store.warnings)
+        self.msg.content = f"Warnings when opening:{warn}" if warn else ""
+        self.recover_btn.visible = (self.app.store.current is not None
+                                    and self.app.store.autosave_for(self.app.store.current.name) is not None)
+
+    def refresh(self) -> None:
+        files = tuple(self.app.store.list()) or ("(none)",)
+        cur = self.app.store.current.name if self.app.store.current is not None else files[0]
+        self.files.options = files
+        self.files.value = cur if cur in files else files[0]
+
+    def _on_name(self, _) -> None:
+        if not self.app.applying:
+            self.app.update_session(name=self.name.value)
+
+    def _done(self, what: str, path) -> None:
+        self.app.dirty = False
+        self.app._update_status()
+        self.msg.content = f"{what} `{path.name}`"
+        self.refresh()
+        self.app.notify(what, str(path.name), color="green", seconds=3.0)
+
+    def _error(self, what: str, e: Exception) -> None:
+        self.msg.content = f"**{what} refused:** {e}"
+        self.app.notify(f"{what} refused", str(e), color="red", seconds=None)
+
+    def save(self) -> None:
+        try:
+            if self.app.store.current is None:
+                return self.save_as(self.save_as_name.value)
+            p = self.app.store.save(self.app.session)
+        except (ValueError, OSError) as e:
+            return self._error("Save", e)
+        self._done("Saved", p)
+
+    def save_as(self, name: str) -> None:
+        try:
+            p = self.app.store.save_as(self.app.session, name)
+        except (ValueError, OSError) as e:
+            return self._error("Save as", e)
+        self._done("Saved as", p)
+
+    def open(self, name: str) -> None:
+        try:
+            s = self.app.store.open(name)
+        except (ValueError, OSError) as e:
+            return self._error("Open", e)
+        self.app.apply_session(s)
+        self.app.dirty = False
+        self.app._update_status()
+        self.msg.content = f"Opened `{name}`" + "".join(f"\n- {w}" for w in self.app.store.warnings)
+
+    def recover(self) -> None:
+        from ..session import load_session
+        a = self.app.store.autosave_for(self.app.store.current.name)
+        if a is None:
+            return
+        try:
+            s = load_session(a)
+        except ValueError as e:
+            return self._error("Recover", e)
+        self.app.apply_session(s)
+        self.app.dirty = True
+        self.app._update_status()
+        self.msg.content = "Recovered the autosaved state; save to keep it."
