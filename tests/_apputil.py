@@ -1,0 +1,37 @@
+"""Helpers shared by the app and browser tests (not a test module)."""
+from __future__ import annotations
+
+import shutil
+import socket
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+ARTIFACTS = ROOT / "tests" / "artifacts"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def copy_examples(dst: Path) -> Path:
+    dst.mkdir(parents=True, exist_ok=True)
+    for p in (ROOT / "sessions").glob("*.json"):
+        shutil.copy(p, dst / p.name)
+    return dst
+
+
+def wait_until(cond, what: str, timeout: float = 120.0, every: float = 0.05):
+    """Poll ``cond()`` until truthy (a hang guard, not a speed assertion)."""
+    t0 = time.monotonic()
+    while True:
+        v = cond()
+        if v:
+            return v
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError(f"timed out waiting for: {what}")
+        time.sleep(every)
