@@ -68,11 +68,9 @@ def design_from_ui(kind: str, values: dict[str, float]):
     if m is None:
         raise ValueError("the CCM geometry module (geometry.ccm) is not available in this build")
     v = dict(values)
-    if kind == "btscm":
-        v["theta_a_deg"] = 0.0
     return m.CCMDesign.from_deg_mm(kind=kind, phi_c_deg=v["phi_c_deg"], phi_j_deg=v["phi_j_deg"],
-                                   theta_a_deg=v["theta_a_deg"], rc_mm=v["rc_mm"], rt_mm=v["rt_mm"],
-                                   gap_mm=v["gap_mm"])
+                                   theta_a_deg=v["theta_a_deg"] if kind == "fscm" else None,
+                                   rc_mm=v["rc_mm"], rt_mm=v["rt_mm"], gap_mm=v["gap_mm"])
 
 
 def design_to_ui(design_dict: dict) -> tuple[str, dict[str, float]]:
@@ -117,19 +115,14 @@ def build_view(design) -> SolidView:
     """Build the design's solid (manifold3d via geometry.ccm) and return its mesh and numbers."""
     m = ccm_module()
     solid = m.build_solid(design)
-    tm = solid.trimesh
-    comps = getattr(solid, "components", None)
-    if comps is None:
-        comps = int(len(tm.split(only_watertight=False)))
-    return SolidView(np.asarray(tm.vertices, dtype=np.float32), np.asarray(tm.faces, dtype=np.uint32),
-                     float(design.length_m), float(solid.mass_kg), float(solid.volume_m3),
-                     bool(solid.watertight), int(comps))
+    return SolidView(np.asarray(solid.vertices_m, dtype=np.float32), np.asarray(solid.faces, dtype=np.uint32),
+                     float(solid.length_m), float(solid.mass_kg), float(solid.volume_m3),
+                     bool(solid.watertight), int(solid.bodies))
 
 
 def export_design(design, path: str | Path) -> Path:
     m = ccm_module()
-    solid = m.build_solid(design)
-    return Path(solid.export(path) or path)
+    return m.build_solid(design).export(path)
 
 
 # ----------------------------------------------------------------------------- wing layouts
