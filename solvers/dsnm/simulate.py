@@ -1,0 +1,278 @@
+"""Time integration of the DSNM (§3.4): stiff adaptive integrator, fixed-step output, steady state.
+
+:func:`simulate` integrates eq. 3.30 with Baumgarte stabilisation (eq. 3.21)
+by an adaptive stiff integrator (scipy ``LSODA`` by default: variable-order
+BDF/Adams with automatic stiffness switching, the analogue of MATLAB's
+ode15s), resamples its dense output at a fixed step, and applies the
+steady-state rule of eq. 3.31 (run 5 cycles, then 2 at a time, until the
+largest per-link RMS distance between consecutive cycles is below 0.5 mm).
+Diverging or NaN states stop the run with :class:`DivergenceError` naming the
+time and the worst constraint; ``wall_time_s`` caps the run
+(:class:`WallTimeExceeded`).
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from geometry.wing import WingLayout
+from solvers.progress import Progress, report
+
+from . import kernel
+from .model import DEFAULT_BETA_S, DriverFn, Model, build_model
+from .trajectory import Trajectory, rotation_matrices
+
+__all__ = ["simulate", "DivergenceError", "WallTimeExceeded", "make_rhs", "steady_state_error",
+           "constraint_errors", "phase_times"]
+
+
+class DivergenceError(RuntimeError):
+    """The state became NaN/inf or left the physical range; message names time and worst constraint."""
+
+
+class WallTimeExceeded(RuntimeError):
+    """The run exceeded its wall-time cap."""
+
+
+def _extra_loads(model: Model, t: float, y: np.ndarray):
+    nb = model.nb
+    F = np.zeros((nb, 3))
+    T = np.zeros((nb, 3))
+    if not model.terms:
+        return F, T
+    r = y[:3 * nb].reshape(nb, 3)
+    A = rotation_matrices(y[3 * nb:7 * nb].reshape(nb, 4))
+    v = y[7 * nb:10 * nb].reshape(nb, 3)
+    wl = y[10 * nb:].reshape(nb, 3)
+    w = np.einsum("nij,nj->ni", A, wl)
+    q, qd = kernel.spring_state(y, nb, model.sint, model.sR0)
+    for term in model.terms:
+        out = term(t, r, A, v, w, q, qd)
+        if out is None:
+            continue
+        f, tq = out
+        if f is not None:
+            F += np.asarray(f, dtype=float).reshape(nb, 3)
+        if tq is not None:
+            T += np.asarray(tq, dtype=float).reshape(nb, 3)
+    return F, T
+
+
+def make_rhs(model: Model, alpha: float = 20.0, beta: float = 20.0):
+    """Return ``f(t, y) -> ẏ`` for the model (Baumgarte α, β in 1/s; 0, 0 = unstabilised)."""
+    nb = model.nb
+    args = (nb, model.mass, model.inertia, model.grav, model.cint, model.cdat, model.nrows, model.sint,
+            model.sK, model.sKa, model.sphisc, model.sqsc, model.sbeta, model.sR0)
+    zeros = np.zeros((nb, 3))
+    drv = model.driver
+
+    def f(t, y):
+        phi, dphi, ddphi = drv(t)
+        if model.terms:
+            F, T = _extra_loads(model, t, y)
+        else:
+            F, T = zeros, zeros
+        return kernel.rhs(t, y, *args, F, T, float(phi), float(dphi), float(ddphi), alpha, beta)
+
+    return f
+
+
+def constraint_errors(model: Model, t: np.ndarray, Y: np.ndarray):
+    """Per-sample max |Φ| and max |Φ̇| (eq. 3.19–3.20) and the index of the worst row."""
+    pe = np.empty(len(t))
+    ve = np.empty(len(t))
+    worst = np.empty(len(t), dtype=int)
+    for k in range(len(t)):
+        phi, dphi, ddphi = model.driver(t[k])
+        P, V = kernel.constraint_residuals(Y[k], model.nb, model.cint, model.cdat, model.nrows,
+                                           float(phi), float(dphi), float(ddphi))
+        # the driver row's time derivative: Φ_t (eq. 3.14) enters ε_v
+        pe[k] = np.max(np.abs(P))
+        ve[k] = np.max(np.abs(V))
+        worst[k] = int(np.argmax(np.abs(P)))
+    return pe, ve, worst
+
+
+def steady_state_error(r_prev: np.ndarray, r_cur: np.ndarray, t: np.ndarray) -> float:
+    """Eq. 3.31: max over links of the RMS (over the cycle) distance between the link
+    centres in two consecutive cycles; r_* (n, nb, 3) sampled at the same phases, t (n,)."""
+    d2 = np.sum((r_cur - r_prev) ** 2, axis=-1)          # (n, nb)
+    T = t[-1] - t[0]
+    return float(np.max(np.sqrt(np.trapezoid(d2, t, axis=0) / T)))
+
+
+def phase_times(driver: DriverFn, t0: float, period: float, n: int = 2000) -> np.ndarray:
+    """Times of phases A (φDr crosses 0 decreasing = moving up), B (UDT, min φDr), C (MDS, 0
+    increasing), D (DUT, max φDr) in the cycle [t0, t0 + period]."""
+    ts = t0 + np.linspace(0.0, period, n + 1)
+    ph = np.array([float(driver(x)[0]) for x in ts])
+
+    def cross(sign):
+        for k in range(n):
+            a, b = ph[k], ph[k + 1]
+            if (sign < 0 and a >= 0 > b) or (sign > 0 and a <= 0 < b):
+                return ts[k] + (ts[k + 1] - ts[k]) * a / (a - b)
+        return math.nan
+
+    tA = cross(-1)
+    if math.isnan(tA) or tA - t0 > 0.5 * period:
+        tA = t0 if abs(ph[0]) < 1e-9 else tA
+    return np.array([tA, ts[int(np.argmin(ph))], cross(+1), ts[int(np.argmax(ph))]])
+
+
+def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
+             params: Mapping | None = None, driver: DriverFn | None = None,
+             frequency_hz: float | None = None, spar_flex: bool = True, beta_s: float = DEFAULT_BETA_S,
+             terms: Sequence = (), stabilize: bool = True, alpha: float = 20.0, beta: float = 20.0,
+             method: str = "LSODA", rtol: float = 1e-6, atol: float = 1e-8,
+             samples_per_cycle: int = 200, steady_tol_m: float = 5e-4, min_cycles: int = 5,
+             max_cycles: int = 41, wall_time_s: float | None = None,
+             progress: Progress | None = None) -> Trajectory:
+    """Simulate a wing layout (or a prebuilt :class:`Model`) and return a :class:`Trajectory`.
+
+    cycles: a fixed number of flapping cycles; None = steady-state rule (eq. 3.31:
+    ``min_cycles`` then 2 at a time up to ``max_cycles`` until ε_ss < steady_tol_m).
+    params / driver / frequency_hz / spar_flex / beta_s: passed to
+    :func:`build_model` when a layout is given (params by name, see
+    ``PARAMETER_NAMES``: Es, Es_rel, beta_s, ks, ka, phi_sc, beta_c, optionally "cj<i>.").
+    terms: extra load laws registered on the model (:class:`LoadTerm`).
+    stabilize: Baumgarte stabilisation with α, β (1/s) per eq. 3.21.
+    method, rtol, atol: scipy solve_ivp settings. samples_per_cycle: fixed output step.
+    wall_time_s: cap on the run's wall time (raises WallTimeExceeded).
+    """
+    t_start = time.perf_counter()
+    if isinstance(layout_or_model, Model):
+        model = layout_or_model
+        if params or driver is not None:
+            raise ValueError("params/driver are applied when building a model; pass a WingLayout instead")
+    elif isinstance(layout_or_model, WingLayout):
+        model = build_model(layout_or_model, params=params, spar_flex=spar_flex, beta_s=beta_s,
+                            driver=driver, frequency_hz=frequency_hz)
+    else:
+        raise ValueError(f"simulate needs a WingLayout or a Model, got {type(layout_or_model).__name__}")
+    for term in terms:
+        model.add_term(term)
+    if cycles is not None:
+        if int(cycles) != cycles or not 1 <= cycles <= 10000:
+            raise ValueError(f"cycles = {cycles!r} must be an integer in [1, 10000]")
+        cycles = int(cycles)
+    if not 20 <= samples_per_cycle <= 100000:
+        raise ValueError(f"samples_per_cycle = {samples_per_cycle} must be in [20, 100000]")
+    if wall_time_s is not None and not wall_time_s > 0:
+        raise ValueError(f"wall_time_s = {wall_time_s!r} must be > 0")
+    a, b = (alpha, beta) if stabilize else (0.0, 0.0)
+    f = make_rhs(model, a, b)
+    T = 1.0 / model.frequency_hz
+    nb = model.nb
+    n = samples_per_cycle
+    ncalls = [0]
+    target_cycles = cycles if cycles is not None else min_cycles
+    total_guess = float(target_cycles)
+
+    def guarded(t, y):
+        ncalls[0] += 1
+        if ncalls[0] % 200 == 0:
+            if wall_time_s is not None and time.perf_counter() - t_start > wall_time_s:
+                raise WallTimeExceeded(f"DSNM run exceeded its wall-time cap of {wall_time_s:g} s at t = {t:.5g} s")
+            report(progress, t / (total_guess * T), f"t = {t:.3f} s")
+        yd = f(t, y)
+        if not np.all(np.isfinite(yd)) or not np.all(np.isfinite(y)):
+            raise DivergenceError(_divergence_message(model, t, y))
+        return yd
+
+    ts_all = [np.array([0.0])]
+    ys_all = [model.y0[None, :]]
+    y = model.y0.copy()
+    done = 0
+    eps: list[float] = []
+    steady = False
+    while True:
+        chunk = target_cycles - done
+        t0, t1 = done * T, (done + chunk) * T
+        t_eval = t0 + T * np.arange(1, chunk * n + 1) / n
+        t_eval[-1] = t1
+        try:
+            sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+        except (np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError) as e:
+            raise DivergenceError(f"{_divergence_message(model, t0, y)} ({e})") from None
+        if not sol.success:
+            raise DivergenceError(f"integrator failed: {sol.message}; "
+                                  f"{_divergence_message(model, float(sol.t[-1]) if len(sol.t) else t0, y)}")
+        Yc = sol.y.T
+        if not np.all(np.isfinite(Yc)):
+            bad = int(np.argmax(~np.all(np.isfinite(Yc), axis=1)))
+            raise DivergenceError(_divergence_message(model, float(sol.t[bad]), Yc[max(bad - 1, 0)]))
+        _check_bounded(model, sol.t, Yc)
+        ts_all.append(sol.t)
+        ys_all.append(Yc)
+        y = Yc[-1].copy()
+        done += chunk
+        Y = np.concatenate(ys_all)
+        R = Y[:, :3 * nb].reshape(-1, nb, 3)
+        eps = [steady_state_error(R[(k - 1) * n:k * n + 1], R[k * n:(k + 1) * n + 1], np.linspace(0, T, n + 1))
+               for k in range(1, done)]
+        if cycles is not None:
+            steady = bool(eps and eps[-1] < steady_tol_m)
+            break
+        if eps and eps[-1] < steady_tol_m:
+            steady = True
+            break
+        if done + 2 > max_cycles:
+            break
+        target_cycles = done + 2
+        total_guess = float(target_cycles)
+        report(progress, done / max_cycles, f"cycle {done}: eps_ss = {1e3 * eps[-1]:.3f} mm")
+
+    t = np.concatenate(ts_all)
+    Y = np.concatenate(ys_all)
+    pe, ve, _ = constraint_errors(model, t, Y)
+    qa = np.empty((len(t), len(model.springs), 3))
+    qda = np.empty_like(qa)
+    for k in range(len(t)):
+        qa[k], qda[k] = kernel.spring_state(Y[k], nb, model.sint, model.sR0)
+    drv = np.array([float(model.driver(x)[0]) for x in t])
+    phases = np.array([phase_times(model.driver, k * T, T) for k in range(done)])
+    lay = model.layout
+    mk = [m for m in lay.markers]
+    traj = Trajectory(
+        t_s=t, r_m=Y[:, :3 * nb].reshape(-1, nb, 3), p=Y[:, 3 * nb:7 * nb].reshape(-1, nb, 4), q_rad=qa,
+        qd_rad_s=qda, driver_rad=drv, phase_times_s=phases,
+        link_spar=np.array([L.spar for L in model.links]), link_s0_m=np.array([L.s0_m for L in model.links]),
+        link_s1_m=np.array([L.s1_m for L in model.links]),
+        link_cm_station_m=np.array([L.cm_station_m for L in model.links]), eps_ss_m=np.array(eps),
+        constraint_error=pe, velocity_error=ve, frequency_hz=model.frequency_hz, half_span_m=lay.half_span_m,
+        root_link=model.root_link, tip_link=model.tip_link, cycles_run=done, steady=steady,
+        seconds=time.perf_counter() - t_start, dof=model.dof, n_links=model.n_links,
+        max_constraint_error=float(np.max(pe)), max_velocity_error=float(np.max(ve)),
+        link_names=tuple(L.name for L in model.links), spring_names=tuple(s.name for s in model.springs),
+        spring_kinds=tuple(s.kind for s in model.springs), marker_labels=tuple(m[0] for m in mk),
+        marker_stations_m=np.array([m[1] for m in mk], dtype=float))
+    report(progress, 1.0, f"done: {done} cycles")
+    return traj
+
+
+def _divergence_message(model: Model, t: float, y: np.ndarray) -> str:
+    try:
+        phi, dphi, ddphi = model.driver(t)
+        P, V = kernel.constraint_residuals(np.nan_to_num(y), model.nb, model.cint, model.cdat, model.nrows,
+                                           float(phi), float(dphi), float(ddphi))
+        k = int(np.argmax(np.abs(P)))
+        worst = f"worst constraint {model.row_names[k]!r} |Φ| = {abs(P[k]):.3g}"
+    except Exception:  # noqa: BLE001 - diagnostics only
+        worst = "constraints could not be evaluated"
+    return f"DSNM state diverged (NaN/inf or unbounded) at t = {t:.6g} s; {worst}"
+
+
+def _check_bounded(model: Model, t: np.ndarray, Y: np.ndarray) -> None:
+    """Stop runs whose links leave a generous box around the wing (divergence)."""
+    nb = model.nb
+    R = Y[:, :3 * nb].reshape(-1, nb, 3)
+    lim = 10.0 * max(model.layout.les_reach_m, model.layout.ds_reach_m, 0.1)
+    bad = np.nonzero(np.max(np.abs(R - model.wing_root), axis=(1, 2)) > lim)[0]
+    if len(bad):
+        k = int(bad[0])
+        raise DivergenceError(_divergence_message(model, float(t[k]), Y[k]))
