@@ -12,6 +12,7 @@ SPEC §1), metres; the viewer's up direction is −z.
 """
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from dataclasses import replace
@@ -48,6 +49,7 @@ class WorkbenchApp:
                  sessions_dir: str | Path | None = None, verbose: bool = False, max_workers: int = 1,
                  autosave: bool = True) -> None:
         self._lock = threading.RLock()
+        self.errors: list[str] = []   # tracebacks of GUI-side failures (also printed to stderr)
         self._applying = 0
         self.dirty = False
         if session_path is not None:
@@ -243,6 +245,9 @@ class WorkbenchApp:
         try:
             cb(job)
         except Exception as e:
+            import traceback
+            self.errors.append(traceback.format_exc())
+            print(self.errors[-1], file=sys.stderr)
             self.notify(f"Could not show the result of {job.name}", f"{type(e).__name__}: {e}", color="red",
                         seconds=None)
 

@@ -158,10 +158,10 @@ def run_dsnm_job(wing: dict, cycles: int, out_path: str, *, progress: Progress |
     report(progress, 0.99, "saving trajectory")
     traj.save_npz(out_path)
     obj = traj.objectives()
-    summary = {"objectives": {k: float(v) for k, v in _as_dict(obj).items()},
-               "cycles_run": int(getattr(traj, "cycles_run", cycles)),
-               "steady": bool(getattr(traj, "steady", False))}
-    return summary
+    return {"objectives": {k: float(v) for k, v in _as_dict(obj).items()},
+            "cycles_run": int(traj.cycles_run), "steady": bool(traj.steady), "links": int(traj.n_links),
+            "dof": int(traj.dof), "max_constraint_error": float(traj.max_constraint_error),
+            "seconds": float(traj.seconds)}
 
 
 def _as_dict(obj: Any) -> dict:
@@ -217,9 +217,9 @@ class Animation:
 
 
 OBJECTIVE_LABELS = {
-    "phi_tip_deg": ("f1", "mean |φtip − φroot|", "°"),
-    "theta_tip_deg": ("f2", "mean |θtip − θroot|", "°"),
-    "x_tip_us_pct": ("f3", "mean |xtip − xroot|, MDS→UDT", "% R"),
+    "phi_tip_deg": ("f1", "mean \\|φtip − φroot\\|", "°"),
+    "theta_tip_deg": ("f2", "mean \\|θtip − θroot\\|", "°"),
+    "x_tip_us_pct": ("f3", "mean \\|xtip − xroot\\|, MDS→UDT", "% R"),
     "x_tip_ds_pct": ("f4", "max (xtip − xroot), UDT→MDS", "% R"),
 }
 
@@ -237,3 +237,59 @@ def objectives_markdown(summary: dict, anim: Optional[Animation] = None) -> str:
     if "steady" in summary:
         extra.append("steady" if summary["steady"] else "**not steady yet**")
     return "\n".join(rows) + ("\n\n" + ", ".join(extra) if extra else "")
+
+
+_LINK_COLORS = {"les": ((35, 35, 35), (110, 110, 110)), "ds": ((60, 90, 160), (120, 150, 210))}
+
+
+def animation_from_trajectory(traj) -> Animation:
+    """Prepare a ``solvers.dsnm.Trajectory`` for playback (pure data reshaping, no physics)."""
+    t = np.asarray(traj.t_s, dtype=float)
+    nl = int(traj.r_m.shape[1])                                 # moving links (n_links also counts the body)
+    p = np.asarray(traj.p, dtype=float)
+    wxyz = p / np.linalg.norm(p, axis=-1, keepdims=True)        # Euler parameters e0..e3 = w, x, y, z
+    seg = np.zeros((nl, 2, 3))
+    colors = []
+    for k in range(nl):
+        cm = float(traj.link_cm_station_m[k])
+        seg[k, 0, 1] = float(traj.link_s0_m[k]) - cm               # link frame: y along the spar
+        seg[k, 1, 1] = float(traj.link_s1_m[k]) - cm
+        spar = str(traj.link_spar[k])
+        colors.append(_LINK_COLORS.get(spar, _LINK_COLORS["les"])[k % 2])
+    T = 1.0 / float(traj.frequency_hz)
+    cyc = np.clip(np.floor((t - t[0]) / T + 1e-9).astype(int), 0, len(traj.phase_times_s) - 1)
+    phase = np.empty(len(t), dtype="<U1")
+    for i, (ti, k) in enumerate(zip(t, cyc)):
+        marks = traj.phase_times_s[k]
+        j = int(np.searchsorted(marks, ti + 1e-12, side="right")) - 1
+        phase[i] = "ABCD"[max(0, j)]
+    sl = traj.cycle_slice(-1)
+    idx = np.arange(len(t))[sl]
+    lo, hi = int(idx[0]), int(idx[-1])
+    frac = (t[lo:hi + 1] - t[lo]) / T
+    angles: dict = {}
+    kinds = list(traj.spring_kinds)
+    for j, name in enumerate(traj.spring_names):
+        if kinds[j] == "cj":
+            for a, sym in enumerate("φθψ"):
+                angles[f"{name} {sym}"] = np.degrees(traj.q_rad[lo:hi + 1, j, a])
+    ang, x = traj.tip_relative()
+    if not angles:
+        for a, sym in enumerate("φθψ"):
+            angles[f"tip−root {sym}"] = np.degrees(ang[lo:hi + 1, a])
+    R = float(traj.half_span_m)
+    tipz = traj.r_m[lo:hi + 1, traj.tip_link, 2]
+    tips = {"x tip−root": 100.0 * x[lo:hi + 1] / R, "z tip (about its mean)": 100.0 * (tipz - tipz.mean()) / R}
+    top = traj.r_m[0, traj.tip_link]
+    return Animation(t_s=t, dt_s=float(t[1] - t[0]), pos_m=np.asarray(traj.r_m, dtype=float), wxyz=wxyz,
+                     link_segments_m=seg, link_colors=tuple(colors), phase=phase, cycle_index=cyc,
+                     loop_start=lo, loop_end=hi, cycle_frac=frac, angle_series=angles, tip_series=tips,
+                     label_pos_m=(float(top[0]), float(top[1]) * 0.6, -0.12))
+
+
+def load_animation(npz_path: str | Path) -> Animation:
+    """Read a saved DSNM trajectory (npz, no pickle) and prepare it for playback."""
+    dsnm = dsnm_module()
+    if dsnm is None:
+        raise ValueError("the DSNM solver (solvers.dsnm) is not available to read the saved run")
+    return animation_from_trajectory(dsnm.Trajectory.load_npz(npz_path))

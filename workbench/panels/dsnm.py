@@ -166,22 +166,24 @@ class DsnmPanel:
             self.plot_angles.remove()
             self.plot_tip.remove()
         gui = self.app.server.gui
-        series_a = [uplot.Series(label="cycle")]
+        series_a = [uplot.Series(label="t / T")]
         data_a = [x]
         colors = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
         for k, (name, y) in enumerate(anim.angle_series.items()):
             series_a.append(uplot.Series(label=name, stroke=colors[k % len(colors)], width=1.5))
             data_a.append(y)
-        series_t = [uplot.Series(label="cycle")]
+        series_t = [uplot.Series(label="t / T")]
         data_t = [x]
         for k, (name, y) in enumerate(anim.tip_series.items()):
             series_t.append(uplot.Series(label=name, stroke=colors[k % len(colors)], width=1.5))
             data_t.append(y)
         with self.plots_folder:
             self.plot_angles = gui.add_uplot(tuple(np.asarray(d, dtype=float) for d in data_a), tuple(series_a),
-                                             title="Joint angles over the steady cycle (°)", aspect=1.6)
+                                             title="Joint angles over the steady cycle (°)", aspect=1.6,
+                                             scales={"x": {"time": False}})
             self.plot_tip = gui.add_uplot(tuple(np.asarray(d, dtype=float) for d in data_t), tuple(series_t),
-                                          title="Tip relative to root (% of R)", aspect=1.6)
+                                          title="Tip relative to root (% of R)", aspect=1.6,
+                                          scales={"x": {"time": False}})
 
     def _clear_animation(self) -> None:
         with self._anim_lock:
