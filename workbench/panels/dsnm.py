@@ -16,7 +16,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..app import WorkbenchApp
     from ..jobs import Job
 
-PLAYBACK_FPS = 30.0
+PLAYBACK_FPS = 40.0  # scene updates per second while playing (target ≥ 25 frames/s)
 
 
 class DsnmPanel:
