@@ -360,9 +360,101 @@ def mesh_box(lx: float, ly: float, lz: float, order: int = 2, size_m: Optional[f
     return TetMesh(pts, t, order, face_groups=groups).check(required=("root", "tip"))
 
 
+#: default sizes for a CCM mesh (metres): global, in the hinge, on the gap faces
+DEFAULT_SIZE_M = 1.6e-3
+DEFAULT_GAP_SIZE_M = 0.8e-3
+SIZE_GRADING = 0.5  # element size grows by this much per unit distance from a refined zone
+
+
 def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_m: Optional[float] = None,
-             gap_size_m: Optional[float] = None, progress: Optional[Callable[[float, str], None]] = None) -> TetMesh:
-    """Tet mesh of a CCM (``geometry.ccm.CCMDesign``) with groups root, tip,
-    gap_root_side, gap_tip_side (faces) and hinge (elements). NOT YET IMPLEMENTED
-    in this commit: the signature is fixed so the FE room can code against it."""
-    raise NotImplementedError("mesh_ccm is being written (branch geometry); use mesh_box meanwhile")
+             gap_size_m: Optional[float] = None,
+             progress: Optional[Callable[[float, str], None]] = None) -> TetMesh:
+    """Tet mesh of a CCM (``geometry.ccm.CCMDesign``; refused designs raise ValueError).
+
+    Groups: faces "root" (y = 0), "tip" (y = L), "gap_root_side", "gap_tip_side"
+    (picked on the planes of :func:`geometry.ccm.gap_faces` with outward normals);
+    elements "hinge" (centroid inside the half ring). Sizes (m): ``size_m`` global
+    (default 1.6 mm), ``hinge_size_m`` in the half ring (default Rt/3, ≤ size_m),
+    ``gap_size_m`` on the gap faces (default 0.8 mm); the size grows by
+    SIZE_GRADING per unit distance away from the refined zones. ``progress(frac, msg)``
+    is called a few times. Straight-sided quadratic tets (order 2) by default.
+    """
+    from .ccm import CCMDesign, build_solid, gap_faces, joint_frame
+    if not isinstance(design, CCMDesign):
+        raise ValueError(f"design must be a CCMDesign, got {type(design).__name__}")
+    check_choice("order", order, (1, 2))
+    h = DEFAULT_SIZE_M if size_m is None else check_positive("size_m", size_m, "m")
+    hh = min(h, design.rt_m / 3.0) if hinge_size_m is None else check_positive("hinge_size_m", hinge_size_m, "m")
+    hg = min(h, DEFAULT_GAP_SIZE_M) if gap_size_m is None else check_positive("gap_size_m", gap_size_m, "m")
+    for name, v in (("size_m", h), ("hinge_size_m", hh), ("gap_size_m", hg)):
+        if not 0.1e-3 <= v <= 10e-3:
+            raise ValueError(f"{name} = {v * 1e3:.6g} mm is outside the allowed range [0.1, 10] mm")
+    _report(progress, 0.0, "building solid")
+    solid = build_solid(design)
+    jf = joint_frame(design)
+    gr, gt = gap_faces(design)
+    L = design.length_m
+    ri, ro, g = design.inner_radius_m, design.outer_radius_m, design.gap_m
+    o, ea, ep, ez = jf.origin_m * 1e3, jf.axis, jf.across, jf.down
+    gd, gn = jf.gap_dir, jf.gap_normal
+    ri_mm, ro_mm, g2_mm = ri * 1e3, ro * 1e3, 0.5 * g * 1e3
+    h_mm, hh_mm, hg_mm = h * 1e3, hh * 1e3, hg * 1e3
+
+    def size_at(x: float, y: float, z: float) -> float:
+        r = np.array((x, y, z)) - o
+        zl, pl = r @ ez, r @ ep
+        rad = math.hypot(pl, zl)
+        dh = max(0.0, rad - ro_mm, ri_mm - rad, -zl)
+        t, s_ = r @ gd, r @ gn
+        dg = abs(abs(s_) - g2_mm) if t >= 0.0 else math.hypot(abs(s_) - g2_mm, t)
+        return min(h_mm, hh_mm + SIZE_GRADING * dh, hg_mm + SIZE_GRADING * dg)
+
+    verts_mm = solid.vertices_m * 1e3
+    faces = solid.faces
+    with _Gmsh() as gmsh:
+        gmsh.model.add("ccm")
+        tag = gmsh.model.addDiscreteEntity(2)
+        gmsh.model.mesh.addNodes(2, tag, np.arange(1, len(verts_mm) + 1), verts_mm.ravel())
+        gmsh.model.mesh.addElementsByType(tag, 2, np.arange(1, len(faces) + 1), (faces + 1).ravel())
+        gmsh.model.mesh.classifySurfaces(math.radians(30.0), True, True, math.pi)
+        gmsh.model.mesh.createGeometry()
+        surfs = [t for _, t in gmsh.model.getEntities(2)]
+        loop = gmsh.model.geo.addSurfaceLoop(surfs)
+        gmsh.model.geo.addVolume([loop])
+        gmsh.model.geo.synchronize()
+        for opt in ("Mesh.MeshSizeExtendFromBoundary", "Mesh.MeshSizeFromPoints", "Mesh.MeshSizeFromCurvature"):
+            gmsh.option.setNumber(opt, 0)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", h_mm)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", min(hh_mm, hg_mm))
+        gmsh.option.setNumber("Mesh.Optimize", 1)
+        gmsh.model.mesh.setSizeCallback(lambda dim, tag, x, y, z, lc: size_at(x, y, z))
+        _report(progress, 0.1, "meshing surfaces")
+        gmsh.model.mesh.generate(2)
+        _report(progress, 0.4, "meshing volume")
+        gmsh.model.mesh.generate(3)
+        if order == 2:
+            _report(progress, 0.8, "quadratic nodes")
+            gmsh.model.mesh.setOrder(2)
+        pts_mm, t = _extract_tets(gmsh, order)
+    pts = pts_mm * 1e-3
+    bf = _boundary_faces(t, order)
+    tol = 2e-6
+    groups = {
+        "root": _pick_faces(pts, bf, np.zeros(3), np.array([0.0, -1.0, 0.0]), tol),
+        "tip": _pick_faces(pts, bf, np.array([0.0, L, 0.0]), np.array([0.0, 1.0, 0.0]), tol),
+        "gap_root_side": _pick_faces(pts, bf, gr.point_m, gr.normal, tol),
+        "gap_tip_side": _pick_faces(pts, bf, gt.point_m, gt.normal, tol),
+    }
+    cen = pts[t[:, :4]].mean(axis=1)
+    loc = jf.to_local(cen)
+    rad = np.hypot(loc[:, 1], loc[:, 2])
+    hinge = np.flatnonzero((loc[:, 2] >= 0.0) & (rad >= ri) & (rad <= ro))
+    mesh = TetMesh(pts, t, order, face_groups=groups, elem_groups={"hinge": hinge})
+    mesh.check(required=CCM_FACE_GROUPS + CCM_ELEM_GROUPS)
+    _report(progress, 1.0, f"{mesh.n_elements} elements, {mesh.dofs} DOF")
+    return mesh
+
+
+def _report(progress, frac: float, msg: str) -> None:
+    if progress is not None:
+        progress(min(1.0, max(0.0, frac)), msg)
