@@ -361,8 +361,8 @@ def mesh_box(lx: float, ly: float, lz: float, order: int = 2, size_m: Optional[f
 
 
 #: default sizes for a CCM mesh (metres): global, in the hinge, on the gap faces
-DEFAULT_SIZE_M = 1.6e-3
-DEFAULT_GAP_SIZE_M = 0.8e-3
+DEFAULT_SIZE_M = 2.4e-3
+DEFAULT_GAP_SIZE_M = 1.0e-3
 SIZE_GRADING = 0.5  # element size grows by this much per unit distance from a refined zone
 
 
@@ -374,8 +374,8 @@ def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_
     Groups: faces "root" (y = 0), "tip" (y = L), "gap_root_side", "gap_tip_side"
     (picked on the planes of :func:`geometry.ccm.gap_faces` with outward normals);
     elements "hinge" (centroid inside the half ring). Sizes (m): ``size_m`` global
-    (default 1.6 mm), ``hinge_size_m`` in the half ring (default Rt/3, ≤ size_m),
-    ``gap_size_m`` on the gap faces (default 0.8 mm); the size grows by
+    (default 2.4 mm), ``hinge_size_m`` in the half ring (default Rt/3, ≤ size_m),
+    ``gap_size_m`` on the gap faces (default 1.0 mm); the size grows by
     SIZE_GRADING per unit distance away from the refined zones. ``progress(frac, msg)``
     is called a few times. Straight-sided quadratic tets (order 2) by default.
     """
