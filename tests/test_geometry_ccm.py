@@ -204,3 +204,11 @@ def test_export_path_validated(tmp_path):
     with pytest.raises(ValueError, match="folder"):
         (tmp_path / "d.stl").mkdir()
         s.export(tmp_path / "d.stl")
+
+
+@pytest.mark.parametrize("name", ["btscm456a", "fscm474a"])
+def test_volume_matches_independent_cad_kernel(name):
+    """OpenCASCADE (true circles) and manifold3d (64-gons) agree on the same features."""
+    from geometry.occ import occ_volume_m3
+    d = design_preset(name)
+    assert build_solid(d).volume_m3 == pytest.approx(occ_volume_m3(d), rel=1e-3)
