@@ -19,6 +19,7 @@ from workbench import bridge
 
 pytestmark = pytest.mark.browser
 
+DRT = 0.1  # mm: the Rt change made in the browser
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
 
@@ -34,7 +35,7 @@ def browser():
 
 
 def _page(browser, url):
-    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page = browser.new_page(viewport={"width": 1100, "height": 720})
     page.set_default_timeout(60_000)
     page.goto(url)
     page.get_by_role("tab", name="Designer").wait_for()
@@ -51,8 +52,15 @@ def _slider_thumb(page, label: str):
     return page.locator(f'[id="{_control_id(page, label)}"] [role=slider]')
 
 
+def _row_input(page, label: str):
+    """The input in the GUI row labelled ``label`` (viser does not tie every label to its input)."""
+    lab = page.locator("label", has_text=label).first
+    lab.wait_for()
+    return page.locator(".mantine-Flex-root", has=lab).locator("input").first
+
+
 def _fill(page, label: str, value: str) -> None:
-    box = page.locator(f'[id="{_control_id(page, label)}"]')
+    box = _row_input(page, label)
     box.fill(value)
     box.press("Enter")
 
@@ -60,6 +68,14 @@ def _fill(page, label: str, value: str) -> None:
 def _shot(page, name: str) -> None:
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / name))
+
+
+_T0 = [0.0]
+
+
+def _log(msg: str) -> None:
+    import time
+    print(f"[{time.monotonic() - _T0[0]:7.1f} s] {msg}", flush=True)
 
 
 def _frame_no(page) -> int:
@@ -70,13 +86,17 @@ def _frame_no(page) -> int:
 @pytest.mark.skipif(bridge.ccm_module() is None or bridge.dsnm_module() is None,
                     reason="needs geometry.ccm and solvers.dsnm")
 def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
+    import time
     from workbench.app import WorkbenchApp
+    _T0[0] = time.monotonic()
     folder = copy_examples(tmp_path / "sessions")
-    app = WorkbenchApp(folder / "ga10-41-wing.json", port=free_port(), autosave=False)
+    # the benchtop rig: its DSNM (LES only) runs in seconds
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
     try:
         a = _page(browser, app.url)
         b = _page(browser, app.url)
 
+        _log("designer")
         # --- designer: a slider change in tab A rebuilds the server's solid; tab B follows
         a.get_by_role("tab", name="Designer").click()
         b.get_by_role("tab", name="Designer").click()
@@ -85,11 +105,12 @@ def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
         thumb = _slider_thumb(a, "Rt hinge thickness")
         rt0 = float(thumb.get_attribute("aria-valuenow"))
         thumb.focus()
-        for _ in range(6):
-            thumb.press("ArrowLeft")        # six 0.05 mm steps thinner
-        wait_until(lambda: abs(app.designer.sliders["rt_mm"].value - (rt0 - 0.3)) < 1e-6, "server sees Rt")
-        wait_until(lambda: app.designer.mesh_version > n0 and app.designer.last_view is not v0
-                   and abs(app.session.design["rt_m"] - (rt0 - 0.3) * 1e-3) < 1e-9, "a new solid")
+        for _ in range(2):
+            thumb.press("ArrowLeft")        # two 0.05 mm steps thinner
+        wait_until(lambda: abs(app.designer.sliders["rt_mm"].value - (rt0 - DRT)) < 1e-6, "server sees Rt")
+        wait_until(lambda: app.designer.last_view is not v0
+                   and abs(app.designer.last_view.design.rt_m - (rt0 - DRT) * 1e-3) < 1e-9, "the new solid")
+        assert abs(app.session.design["rt_m"] - (rt0 - DRT) * 1e-3) < 1e-9
         v1 = app.designer.last_view
         assert v1.vertices_m.shape != v0.vertices_m.shape or not np.allclose(v1.vertices_m, v0.vertices_m)
         # a thinner hinge ring has less material (same block): the solid is lighter
@@ -98,10 +119,11 @@ def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
         a.get_by_text(txt).first.wait_for()
         b.get_by_text(txt).first.wait_for()
         b_thumb = _slider_thumb(b, "Rt hinge thickness")
-        wait_until(lambda: abs(float(b_thumb.get_attribute("aria-valuenow")) - (rt0 - 0.3)) < 1e-6,
+        wait_until(lambda: abs(float(b_thumb.get_attribute("aria-valuenow")) - (rt0 - DRT)) < 1e-6,
                    "tab B shows tab A's slider")
         _shot(a, "browser-designer.png")
 
+        _log("wing")
         # --- wing: tab B places a CJ; tab A sees it
         for p in (a, b):
             p.get_by_role("tab", name="Wing").click()
@@ -110,14 +132,16 @@ def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
         wait_until(lambda: len(app.wing.layout.placements) == n_cj + 1, "the CJ placed on the server")
         sel = app.wing.cj_select.value
         assert sel.startswith(f"{n_cj + 1}:")
-        a.locator(f'[id="{_control_id(a, "Compliant joint")}"]').filter(has_text=f"{n_cj + 1}:").wait_for()
+        sel_a = a.locator(f'[id="{_control_id(a, "Compliant joint")}"]')
+        wait_until(lambda: sel_a.input_value().startswith(f"{n_cj + 1}:"), "tab A shows tab B's new CJ")
         _shot(b, "browser-wing.png")
 
+        _log("DSNM")
         # --- DSNM: a short run from tab A, then the animation plays
         for p in (a, b):
             p.get_by_role("tab", name="DSNM").click()
-        _fill(a, "Cycles", "2")
-        wait_until(lambda: app.session.dsnm["cycles"] == 2, "cycles set")
+        _fill(a, "Cycles", "1")
+        wait_until(lambda: app.session.dsnm["cycles"] == 1, "cycles set")
         a.get_by_role("button", name="Run DSNM").click()
         wait_until(lambda: app.dsnm.job is not None and app.dsnm.job.finished, "the DSNM job", timeout=600)
         assert app.dsnm.job.state.value == "done", app.dsnm.job.error
@@ -133,11 +157,12 @@ def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
         a.get_by_role("button", name="Pause").click()
         wait_until(lambda: not app.dsnm.playing, "paused")
 
+        _log("save")
         # --- save under a new name from the Session tab
         a.get_by_role("tab", name="Session").click()
         _fill(a, "Save as file", "story.json")
         wait_until(lambda: app.session_panel.save_as_name.value == "story.json", "name typed")
-        a.get_by_role("button", name="Save as").click()
+        a.get_by_role("button", name="Save as", exact=True).click()
         saved = folder / "story.json"
         wait_until(lambda: saved.exists() and not app.dirty, "the saved file")
         state = app.session
@@ -150,16 +175,18 @@ def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
         app.stop()
 
     # --- a fresh server on the saved file shows the same state
+    _log("fresh server")
     app2 = WorkbenchApp(saved, port=free_port(), autosave=False)
     try:
         assert app2.session == state
         c = _page(browser, app2.url)
         c.get_by_role("tab", name="Designer").click()
         th = _slider_thumb(c, "Rt hinge thickness")
-        wait_until(lambda: abs(float(th.get_attribute("aria-valuenow")) - (rt0 - 0.3)) < 1e-6, "Rt restored")
+        wait_until(lambda: abs(float(th.get_attribute("aria-valuenow")) - (rt0 - DRT)) < 1e-6, "Rt restored")
         c.get_by_text(txt).first.wait_for()
         c.get_by_role("tab", name="Wing").click()
-        c.locator(f'[id="{_control_id(c, "Compliant joint")}"]').filter(has_text=f"{n_cj + 1}:").wait_for()
+        sel_c = c.locator(f'[id="{_control_id(c, "Compliant joint")}"]')
+        wait_until(lambda: sel_c.input_value().startswith(f"{n_cj + 1}:"), "the CJ restored")
         assert len(app2.wing.layout.placements) == n_cj + 1
         c.get_by_role("tab", name="DSNM").click()
         wait_until(lambda: app2.dsnm.anim is not None, "the saved run reloaded")

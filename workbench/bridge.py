@@ -109,6 +109,7 @@ class SolidView:
     volume_m3: float
     watertight: bool
     components: int
+    design: Any = None
 
 
 def build_view(design) -> SolidView:
@@ -117,7 +118,7 @@ def build_view(design) -> SolidView:
     solid = m.build_solid(design)
     return SolidView(np.asarray(solid.vertices_m, dtype=np.float32), np.asarray(solid.faces, dtype=np.uint32),
                      float(solid.length_m), float(solid.mass_kg), float(solid.volume_m3),
-                     bool(solid.watertight), int(solid.bodies))
+                     bool(solid.watertight), int(solid.bodies), design)
 
 
 def export_design(design, path: str | Path) -> Path:

@@ -140,6 +140,7 @@ class WingPanel:
         self._commit(layout)
         self._set_preset_custom()
         self._refresh(select=select)
+        self.app.set_ui(selected_cj=self.selected or 0)
         return True
 
     def _set_preset_custom(self) -> None:
