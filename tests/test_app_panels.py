@@ -1,0 +1,98 @@
+"""App panels without a browser: the designer explains invalid designs in words and keeps the
+last valid one, its solid tracks the geometry and exports a closed mesh of the same volume,
+the wing panel refuses bad placements with a reason, and `workbench serve` refuses bad flags."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import pytest
+
+from _apputil import ROOT, copy_examples, free_port, wait_until
+from workbench import bridge
+
+needs_ccm = pytest.mark.skipif(bridge.ccm_module() is None, reason="geometry.ccm not in this build")
+
+
+@pytest.fixture
+def app(tmp_path):
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path / "sessions")
+    a = WorkbenchApp(folder / "fscm474a-design.json", port=free_port(), autosave=False)
+    yield a
+    a.stop()
+
+
+def _set(app, key, value):
+    app.designer.sliders[key].value = value
+    return app.designer.sliders[key]
+
+
+@needs_ccm
+def test_designer_shows_reference_design_and_tracks_geometry(app):
+    d = app.designer
+    wait_until(lambda: d.last_view is not None, "the first solid")
+    v0 = d.last_view
+    # FSCM474A: SPEC §3 says 45–52 mm long and 6–11 g (7.4 g as made)
+    assert 45e-3 <= v0.length_m <= 52e-3 and 6e-3 <= v0.mass_kg <= 11e-3
+    assert v0.watertight and v0.components == 1
+    assert f"{v0.mass_kg * 1e3:.2f} g" in d.info.content
+    _set(app, "rt_mm", 3.0)                        # thinner hinge ring → less Delrin
+    wait_until(lambda: d.last_view.design.rt_m == pytest.approx(3.0e-3), "the thinner solid")
+    assert d.last_view.mass_kg < v0.mass_kg
+    assert app.session.design["rt_m"] == pytest.approx(3.0e-3)
+    assert app.session.presets["design"] is None   # no longer the preset
+
+
+@needs_ccm
+def test_designer_explains_invalid_combination_and_keeps_last_valid(app):
+    d = app.designer
+    wait_until(lambda: d.last_view is not None, "the first solid")
+    _set(app, "rt_mm", 4.0)
+    wait_until(lambda: d.last_view.design.rt_m == pytest.approx(4.0e-3), "Rt 4")
+    good = dict(app.session.design)
+    _set(app, "rc_mm", 2.5)                         # Rc − Rt/2 = 0.5 mm < 1 mm (eq. 2.5/5.3)
+    wait_until(lambda: d.last_error is not None, "the refusal")
+    assert "inner radius" in d.last_error and "1 mm" in d.last_error
+    assert "Invalid design" in d.info.content and d.mesh_handle is None
+    assert app.session.design == good               # the session keeps the last valid design
+    _set(app, "rc_mm", 3.5)
+    wait_until(lambda: d.mesh_handle is not None and d.last_error is None, "a valid solid again")
+
+
+@needs_ccm
+@pytest.mark.parametrize("fmt", ["stl", "3mf", "glb"])
+def test_export_is_the_same_closed_solid(app, fmt):
+    import trimesh
+    d = app.designer
+    wait_until(lambda: d.last_view is not None, "the first solid")
+    d.export_fmt.value = fmt
+    d._on_export(SimpleNamespace(client=None))
+    out = app.store.folder / "exports" / f"fscm474a-design-ccm.{fmt}"
+    assert out.is_file()
+    m = trimesh.load(out, force="mesh")
+    scale = 1.0 if fmt == "glb" else 1e-3             # STL/3MF in mm, GLB in m
+    assert m.is_watertight
+    assert m.volume * scale ** 3 == pytest.approx(d.last_view.volume_m3, rel=1e-3)
+
+
+def test_wing_refuses_bad_placements_with_reason(app):
+    w = app.wing
+    before = app.session.wing
+    assert not w.move_cj(0, "les", 0.9999)          # the CJ would stick out past the LES tip
+    assert "off the spar" in w.last_error or "within 1 mm" in w.last_error
+    assert app.session.wing == before and "Refused" in w.reason.content
+    assert w.move_cj(0, "ds", 0.5)                  # moving to the diagonal spar is fine
+    assert app.session.wing["placements"][0]["spar"] == "ds"
+    assert w.pos.value == pytest.approx(50.0)
+
+
+@pytest.mark.parametrize("argv, word", [(["serve", "--port", "70000"], "--port"),
+                                        (["serve", "no-such-session.json"], "does not exist")])
+def test_serve_refuses_bad_arguments(argv, word, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "workbench", *argv, "--json"], cwd=ROOT, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2
+    assert word in json.loads(r.stdout)["error"]
