@@ -25,10 +25,20 @@ def run(args: argparse.Namespace, progress: Progress) -> dict | None:
         raise ValueError(f"--port = {args.port} is outside the allowed range [1, 65535]")
     if args.session is not None and not Path(args.session).is_file():
         raise ValueError(f"session file {args.session!r} does not exist")
+    import contextlib
+    import signal
+
     from ..app import WorkbenchApp  # viser is imported only here
-    app = WorkbenchApp(args.session, host=args.host, port=args.port, sessions_dir=args.sessions_dir)
-    print(f"CCM workbench serving at {app.url}  (Ctrl+C to stop)", file=sys.stderr, flush=True)
-    if not args.json:
-        print(app.url, flush=True)
-    app.serve_forever()
+
+    def _terminate(signum, frame):  # SIGTERM (and SIGINT where ignored) stop cleanly
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, _terminate)
+    signal.signal(signal.SIGINT, _terminate)
+    out = sys.stdout
+    with contextlib.redirect_stdout(sys.stderr):  # viser's messages must not mix with --json output
+        app = WorkbenchApp(args.session, host=args.host, port=args.port, sessions_dir=args.sessions_dir)
+        print(f"CCM workbench serving at {app.url}  (Ctrl+C to stop)", file=sys.stderr, flush=True)
+        if not args.json:
+            print(app.url, file=out, flush=True)
+        app.serve_forever()
     return {"url": app.url, "stopped": True}
