@@ -96,3 +96,28 @@ def test_serve_refuses_bad_arguments(argv, word, tmp_path):
                        text=True, timeout=120)
     assert r.returncode == 2
     assert word in json.loads(r.stdout)["error"]
+
+
+def test_serve_prints_url_serves_locally_and_stops_cleanly(tmp_path):
+    import signal
+    import urllib.request
+    folder = copy_examples(tmp_path / "sessions")
+    port = free_port()
+    p = subprocess.Popen([sys.executable, "-m", "workbench", "serve", str(folder / "ga10-41-wing.json"),
+                          "--port", str(port), "--json"], cwd=ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    err_lines = []
+    try:
+        for line in p.stderr:                     # the app is ready once it prints its URL
+            err_lines.append(line)
+            if "serving at" in line:
+                break
+        assert p.poll() is None, "".join(err_lines)
+        assert urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=30).status == 200
+    finally:
+        p.send_signal(signal.SIGTERM)
+        out, err = p.communicate(timeout=60)
+    assert p.returncode == 0, err
+    err = "".join(err_lines) + err
+    assert f"serving at http://127.0.0.1:{port}" in err
+    assert json.loads(out) == {"url": f"http://127.0.0.1:{port}", "stopped": True}   # one JSON object

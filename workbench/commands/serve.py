@@ -32,11 +32,11 @@ def run(args: argparse.Namespace, progress: Progress) -> dict | None:
 
     def _terminate(signum, frame):  # SIGTERM (and SIGINT where ignored) stop cleanly
         raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, _terminate)
-    signal.signal(signal.SIGINT, _terminate)
     out = sys.stdout
     with contextlib.redirect_stdout(sys.stderr):  # viser's messages must not mix with --json output
         app = WorkbenchApp(args.session, host=args.host, port=args.port, sessions_dir=args.sessions_dir)
+        signal.signal(signal.SIGTERM, _terminate)
+        signal.signal(signal.SIGINT, _terminate)
         print(f"CCM workbench serving at {app.url}  (Ctrl+C to stop)", file=sys.stderr, flush=True)
         if not args.json:
             print(app.url, file=out, flush=True)
