@@ -104,8 +104,15 @@ class WorkbenchApp:
             self.job_cancel.on_click(lambda _: self.cancel_jobs())
         self._update_status()
 
+    def show_view(self, view: str) -> None:
+        """Switch the 3D view to "CCM" or "Wing" (only when it changes: cameras reset then)."""
+        if self.view.value != view:
+            self.view.value = view
+
     def _on_view(self) -> None:
         v = self.view.value
+        if not self.applying:
+            self.set_ui(tab="designer" if v == "CCM" else "wing")
         self.designer.set_visible(v == "CCM")
         self.wing.set_visible(v == "Wing")
         for c in self.server.get_clients().values():

@@ -215,6 +215,7 @@ class Animation:
     angle_series: dict
     tip_series: dict
     label_pos_m: tuple
+    cj_marks: tuple = ()
 
 
 OBJECTIVE_LABELS = {
@@ -281,11 +282,23 @@ def animation_from_trajectory(traj) -> Animation:
     R = float(traj.half_span_m)
     tipz = traj.r_m[lo:hi + 1, traj.tip_link, 2]
     tips = {"x tip−root": 100.0 * x[lo:hi + 1] / R, "z tip (about its mean)": 100.0 * (tipz - tipz.mean()) / R}
+    # CJ markers: spring j of a spar joins that spar's links j and j+1 (springs listed spar by spar,
+    # in link order); the marker rides on the outer link at its inboard end.
+    cj_marks = []
+    spars = list(dict.fromkeys(str(x) for x in traj.link_spar))
+    j = 0
+    for sp in spars:
+        links = [k for k in range(nl) if str(traj.link_spar[k]) == sp]
+        for a in range(len(links) - 1):
+            if j < len(kinds) and kinds[j] == "cj":
+                outer = links[a + 1]
+                cj_marks.append((outer, (0.0, float(traj.link_s0_m[outer] - traj.link_cm_station_m[outer]), 0.0)))
+            j += 1
     top = traj.r_m[0, traj.tip_link]
     return Animation(t_s=t, dt_s=float(t[1] - t[0]), pos_m=np.asarray(traj.r_m, dtype=float), wxyz=wxyz,
                      link_segments_m=seg, link_colors=tuple(colors), phase=phase, cycle_index=cyc,
                      loop_start=lo, loop_end=hi, cycle_frac=frac, angle_series=angles, tip_series=tips,
-                     label_pos_m=(float(top[0]), float(top[1]) * 0.6, -0.12))
+                     label_pos_m=(float(top[0]), float(top[1]) * 0.6, -0.12), cj_marks=tuple(cj_marks))
 
 
 def load_animation(npz_path: str | Path) -> Animation:

@@ -85,6 +85,7 @@ class DesignerPanel:
     def _on_preset(self, _) -> None:
         if self.app.applying or self.preset.value == "custom":
             return
+        self.app.show_view("CCM")
         d = bridge.design_preset_dict(self.preset.value)
         kind, values = bridge.design_to_ui(d)
         with self.app._lock:
@@ -105,6 +106,7 @@ class DesignerPanel:
     def _on_change(self, _) -> None:
         if self.app.applying:
             return
+        self.app.show_view("CCM")
         self.sliders["theta_a_deg"].disabled = self.kind.value != "fscm"
         try:
             design = bridge.design_from_ui(self.kind.value, self.values())

@@ -122,6 +122,7 @@ class DsnmPanel:
             results = {**self.app.session.results, "dsnm": {"kind": "dsnm", "file": rel, "summary": summary}}
             self.app.update_session(results=results)
             self.show_result(path, summary)
+            self.app.show_view("Wing")
             self.set_playing(True)
 
         self.job = self.app.submit(bridge.run_dsnm_job, wing, cycles, str(path), name=f"DSNM, {cycles} cycles",
@@ -145,6 +146,9 @@ class DsnmPanel:
                 sc.add_line_segments(f"/wing/anim/link{k}/rod", seg[None], colors=anim.link_colors[k],
                                      line_width=4.0)
                 self._link_handles.append(fr)
+            for m, (k, off) in enumerate(anim.cj_marks):
+                sc.add_box(f"/wing/anim/link{k}/cj{m}", dimensions=(0.0127, 0.02, 0.0127), color=(230, 80, 60),
+                           position=off)
             self._label = sc.add_label("/wing/anim/phase", "A", position=tuple(anim.label_pos_m))
             self._static_visible(False)
             n = len(anim.t_s)

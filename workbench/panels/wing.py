@@ -132,6 +132,7 @@ class WingPanel:
         self._refresh(select=self.selected)  # controls back to the last valid layout
 
     def _try(self, build, select: int | None) -> bool:
+        self.app.show_view("Wing")
         try:
             layout = build()
         except ValueError as e:
@@ -153,6 +154,7 @@ class WingPanel:
     def _on_preset(self, _) -> None:
         if self.app.applying or self.preset.value == "custom":
             return
+        self.app.show_view("Wing")
         layout = self.wm.layout_preset(self.preset.value)
         self._commit(layout, preset=self.preset.value)
         self._refresh(select=0)
