@@ -95,6 +95,7 @@ def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
     try:
         a = _page(browser, app.url)
         b = _page(browser, app.url)
+        assert a.get_by_role("button", name=re.compile("share", re.I)).count() == 0   # offline: no share tunnel
 
         _log("designer")
         # --- designer: a slider change in tab A rebuilds the server's solid; tab B follows
