@@ -121,3 +121,47 @@ def test_serve_prints_url_serves_locally_and_stops_cleanly(tmp_path):
     err = "".join(err_lines) + err
     assert f"serving at http://127.0.0.1:{port}" in err
     assert json.loads(out) == {"url": f"http://127.0.0.1:{port}", "stopped": True}   # one JSON object
+
+
+@pytest.mark.skipif(bridge.dsnm_module() is None, reason="solvers.dsnm not in this build")
+def test_animation_poses_keep_the_spar_joined_and_phases_in_order(tmp_path):
+    """The playback data (link CM + Euler parameters → wxyz, rods in link frames) must draw a
+    joined spar: each link's outboard end meets the next link's inboard end (the spherical
+    joints of the model) in every frame, and the phase labels run A→B→C→D at the run's marks."""
+    import numpy as np
+    from geometry.wing import layout_preset
+    from solvers.dsnm import simulate
+    traj = simulate(layout_preset("csa-40"), cycles=1, spar_flex=False)
+    path = tmp_path / "run.npz"
+    traj.save_npz(path)
+    anim = bridge.load_animation(path)
+
+    def rot(q):
+        w, x, y, z = q
+        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    nl = anim.pos_m.shape[1]
+    assert nl >= 2
+    gap = 0.0
+    tip_z = []
+    for f in range(0, len(anim.t_s), 5):
+        ends = [(anim.pos_m[f, k] + rot(anim.wxyz[f, k]) @ anim.link_segments_m[k, 0],
+                 anim.pos_m[f, k] + rot(anim.wxyz[f, k]) @ anim.link_segments_m[k, 1]) for k in range(nl)]
+        for k in range(nl - 1):
+            gap = max(gap, np.linalg.norm(ends[k][1] - ends[k + 1][0]))
+        tip_z.append(ends[-1][1][2])
+    assert gap < 1e-4                 # joined within the constraint tolerance (m)
+    assert np.ptp(tip_z) > 0.1        # and the tip really flaps (±28° over ~0.5 m: a few hundred mm)
+    # the root end stays at the wing root (clamped rig)
+    root = anim.pos_m[:, 0] + np.einsum("fij,j->fi", np.array([rot(q) for q in anim.wxyz[:, 0]]),
+                                        anim.link_segments_m[0, 0])
+    assert np.ptp(root, axis=0).max() < 1e-4
+    marks = traj.phase_times_s[0]
+    for label, tm in zip("ABCD", marks):
+        i = int(np.searchsorted(anim.t_s, tm + 1e-9))
+        if i < len(anim.t_s):
+            assert anim.phase[i] == label
+    assert list(dict.fromkeys(anim.phase)) == ["A", "B", "C", "D"]
+    assert anim.loop_end - anim.loop_start == traj.samples_per_cycle
+    assert len(anim.cj_marks) == 1   # the CSA joint
