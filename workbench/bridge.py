@@ -47,14 +47,28 @@ def dsnm_module():
 
 #: GUI parameters of a design, in GUI units, with the CCMDesign field each maps to.
 #: (label, key, unit, lo, hi, step) — bounds from SPEC §3 (Table 5.1).
-DESIGN_SLIDERS = (
-    ("φc contact angle", "phi_c_deg", "°", 35.0, 145.0, 0.1),
-    ("φj joint angle", "phi_j_deg", "°", 35.0, 145.0, 0.1),
-    ("ϑa axial rotation", "theta_a_deg", "°", 90.0, 180.0, 0.5),
-    ("Rc hinge radius", "rc_mm", "mm", 2.5, 4.0, 0.05),
-    ("Rt hinge thickness", "rt_mm", "mm", 2.5, 4.0, 0.05),
-    ("g contact gap", "gap_mm", "mm", 0.25, 1.0, 0.05),
+_SLIDER_DEFS = (
+    ("φc contact angle", "phi_c_deg", "°", "phi_c", 0.1),
+    ("φj joint angle", "phi_j_deg", "°", "phi_j", 0.1),
+    ("ϑa axial rotation", "theta_a_deg", "°", "theta_a", 0.5),
+    ("Rc hinge radius", "rc_mm", "mm", "rc", 0.05),
+    ("Rt hinge thickness", "rt_mm", "mm", "rt", 0.05),
+    ("g contact gap", "gap_mm", "mm", "gap", 0.05),
+    ("c pocket clearance", "clearance_mm", "mm", "clearance", 0.05),
 )
+_FALLBACK_BOUNDS = {"phi_c": (35.0, 145.0), "phi_j": (35.0, 145.0), "theta_a": (90.0, 180.0), "rc": (2.5, 4.0),
+                    "rt": (2.5, 4.0), "gap": (0.1, 2.0), "clearance": (0.1, 2.0)}
+
+
+def _design_sliders() -> tuple:
+    m = ccm_module()
+    bounds = getattr(m, "BOUNDS_DEG_MM", _FALLBACK_BOUNDS) if m is not None else _FALLBACK_BOUNDS
+    return tuple((label, key, unit, float(bounds[b][0]), float(bounds[b][1]), step)
+                 for label, key, unit, b, step in _SLIDER_DEFS)
+
+
+#: (label, key, unit, lo, hi, step): the designer's sliders, bounds from geometry.ccm.BOUNDS_DEG_MM.
+DESIGN_SLIDERS = _design_sliders()
 
 
 def design_presets() -> tuple[str, ...]:
@@ -70,7 +84,8 @@ def design_from_ui(kind: str, values: dict[str, float]):
     v = dict(values)
     return m.CCMDesign.from_deg_mm(kind=kind, phi_c_deg=v["phi_c_deg"], phi_j_deg=v["phi_j_deg"],
                                    theta_a_deg=v["theta_a_deg"] if kind == "fscm" else None,
-                                   rc_mm=v["rc_mm"], rt_mm=v["rt_mm"], gap_mm=v["gap_mm"])
+                                   rc_mm=v["rc_mm"], rt_mm=v["rt_mm"], gap_mm=v["gap_mm"],
+                                   clearance_mm=v.get("clearance_mm"))
 
 
 def design_to_ui(design_dict: dict) -> tuple[str, dict[str, float]]:
@@ -79,7 +94,7 @@ def design_to_ui(design_dict: dict) -> tuple[str, dict[str, float]]:
     d = m.CCMDesign.from_dict(design_dict)
     return d.kind, {"phi_c_deg": math.degrees(d.phi_c_rad), "phi_j_deg": math.degrees(d.phi_j_rad),
                     "theta_a_deg": math.degrees(d.theta_a_rad), "rc_mm": d.rc_m * 1e3,
-                    "rt_mm": d.rt_m * 1e3, "gap_mm": d.gap_m * 1e3}
+                    "rt_mm": d.rt_m * 1e3, "gap_mm": d.gap_m * 1e3, "clearance_mm": d.clearance_m * 1e3}
 
 
 def design_dict(design) -> dict:

@@ -35,6 +35,8 @@ class DesignerPanel:
         for label, key, unit, lo, hi, step in bridge.DESIGN_SLIDERS:
             self.sliders[key] = gui.add_slider(f"{label} ({unit})", min=lo, max=hi, step=step,
                                                initial_value=round((lo + hi) / 2, 3))
+        self.c_is_g = gui.add_checkbox("c = g (clearance follows the gap)", initial_value=True)
+        self.sliders["clearance_mm"].disabled = True
         self.info = gui.add_markdown("")
         self.export_fmt = gui.add_dropdown("Export format", ("stl", "3mf", "glb"), initial_value="stl")
         self.export_btn = gui.add_button("Export solid")
@@ -58,6 +60,7 @@ class DesignerPanel:
         self.kind.on_update(self._on_change)
         for s in self.sliders.values():
             s.on_update(self._on_change)
+        self.c_is_g.on_update(self._on_change)
         self.export_btn.on_click(self._on_export)
 
     # ------------------------------------------------------------------ session
@@ -70,6 +73,8 @@ class DesignerPanel:
             s = self.sliders[key]
             s.value = min(s.max, max(s.min, round(v / s.step) * s.step)) if key != "theta_a_deg" or kind == "fscm" \
                 else s.value
+        self.c_is_g.value = abs(values["clearance_mm"] - values["gap_mm"]) < 1e-9
+        self.sliders["clearance_mm"].disabled = bool(self.c_is_g.value)
         p = session.presets.get("design")
         self.preset.value = p if p in self.preset.options else "custom"
         self.sliders["theta_a_deg"].disabled = kind != "fscm"
@@ -80,7 +85,10 @@ class DesignerPanel:
 
     # ------------------------------------------------------------------ events
     def values(self) -> dict[str, float]:
-        return {k: float(s.value) for k, s in self.sliders.items()}
+        v = {k: float(s.value) for k, s in self.sliders.items()}
+        if self.c_is_g.value:
+            v["clearance_mm"] = v["gap_mm"]
+        return v
 
     def _on_preset(self, _) -> None:
         if self.app.applying or self.preset.value == "custom":
@@ -98,6 +106,8 @@ class DesignerPanel:
                     s = self.sliders[key]
                     s.value = min(s.max, max(s.min, v))
                 self.sliders["theta_a_deg"].disabled = kind != "fscm"
+                self.c_is_g.value = abs(values["clearance_mm"] - values["gap_mm"]) < 1e-9
+                self.sliders["clearance_mm"].disabled = bool(self.c_is_g.value)
             finally:
                 self.app._applying -= 1
         self.app.update_session(design=d, presets={**self.app.session.presets, "design": self.preset.value})
@@ -108,6 +118,7 @@ class DesignerPanel:
             return
         self.app.show_view("CCM")
         self.sliders["theta_a_deg"].disabled = self.kind.value != "fscm"
+        self.sliders["clearance_mm"].disabled = bool(self.c_is_g.value)
         try:
             design = bridge.design_from_ui(self.kind.value, self.values())
         except ValueError as e:
