@@ -17,10 +17,10 @@ eq. 3.21, CJ springs eq. 3.26–3.29 and 3R equivalent joints eq. 3.28.
 from .model import (DEFAULT_BETA_S, PARAMETER_NAMES, PRB_3R_COEFFS, PRB_3R_FRACTIONS, LoadTerm, Model,
                     build_model, project_velocities)
 from .simulate import DivergenceError, WallTimeExceeded, constraint_errors, make_rhs, phase_times, simulate, \
-    steady_state_error
+    spring_energy, steady_state_error
 from .trajectory import Trajectory, relative_angles, rotation_matrices
 
 __all__ = ["simulate", "build_model", "Model", "Trajectory", "LoadTerm", "PARAMETER_NAMES", "DEFAULT_BETA_S",
            "PRB_3R_FRACTIONS", "PRB_3R_COEFFS", "DivergenceError", "WallTimeExceeded", "make_rhs",
-           "constraint_errors", "steady_state_error", "phase_times", "project_velocities", "relative_angles",
+           "constraint_errors", "spring_energy", "steady_state_error", "phase_times", "project_velocities", "relative_angles",
            "rotation_matrices"]

@@ -99,44 +99,109 @@ def joint_angles_jac(R):
     return q, Q
 
 
+@njit(cache=True, inline="always")
+def _v(a, k):
+    return (a[k, 0], a[k, 1], a[k, 2])
+
+
+@njit(cache=True, inline="always")
+def cr(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=True, inline="always")
+def dt(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(cache=True, inline="always")
+def ad(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+@njit(cache=True, inline="always")
+def sb(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+@njit(cache=True, inline="always")
+def sc(s, a):
+    return (s * a[0], s * a[1], s * a[2])
+
+
+@njit(cache=True, inline="always")
+def mvA(A, k, x):
+    """A[k] @ x (x a tuple or 3-array)."""
+    return (A[k, 0, 0] * x[0] + A[k, 0, 1] * x[1] + A[k, 0, 2] * x[2],
+            A[k, 1, 0] * x[0] + A[k, 1, 1] * x[1] + A[k, 1, 2] * x[2],
+            A[k, 2, 0] * x[0] + A[k, 2, 1] * x[1] + A[k, 2, 2] * x[2])
+
+
+@njit(cache=True, inline="always")
+def mtvA(A, k, x):
+    """A[k]ᵀ @ x."""
+    return (A[k, 0, 0] * x[0] + A[k, 1, 0] * x[1] + A[k, 2, 0] * x[2],
+            A[k, 0, 1] * x[0] + A[k, 1, 1] * x[1] + A[k, 2, 1] * x[2],
+            A[k, 0, 2] * x[0] + A[k, 1, 2] * x[1] + A[k, 2, 2] * x[2])
+
+
+@njit(cache=True, inline="always")
+def c3(cdat, c, o):
+    return (cdat[c, o], cdat[c, o + 1], cdat[c, o + 2])
+
+
 @njit(cache=True)
 def _kin(y, nb):
-    """Unpack positions, rotation matrices, velocities, inertial angular velocities."""
-    r = np.empty((nb, 3))
-    A = np.empty((nb, 3, 3))
-    v = np.empty((nb, 3))
-    wl = np.empty((nb, 3))
-    w = np.empty((nb, 3))
+    """Positions, rotations, velocities, body and inertial angular velocities; index nb = ground."""
+    r = np.zeros((nb + 1, 3))
+    A = np.zeros((nb + 1, 3, 3))
+    v = np.zeros((nb + 1, 3))
+    wl = np.zeros((nb + 1, 3))
+    w = np.zeros((nb + 1, 3))
+    A[nb, 0, 0] = 1.0
+    A[nb, 1, 1] = 1.0
+    A[nb, 2, 2] = 1.0
     o_p = 3 * nb
     o_v = 7 * nb
     o_w = 10 * nb
     for i in range(nb):
+        e0 = y[o_p + 4 * i]
+        e1 = y[o_p + 4 * i + 1]
+        e2 = y[o_p + 4 * i + 2]
+        e3 = y[o_p + 4 * i + 3]
+        n = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
+        e0 /= n
+        e1 /= n
+        e2 /= n
+        e3 /= n
+        A[i, 0, 0] = e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3
+        A[i, 0, 1] = 2 * (e1 * e2 - e0 * e3)
+        A[i, 0, 2] = 2 * (e1 * e3 + e0 * e2)
+        A[i, 1, 0] = 2 * (e1 * e2 + e0 * e3)
+        A[i, 1, 1] = e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3
+        A[i, 1, 2] = 2 * (e2 * e3 - e0 * e1)
+        A[i, 2, 0] = 2 * (e1 * e3 - e0 * e2)
+        A[i, 2, 1] = 2 * (e2 * e3 + e0 * e1)
+        A[i, 2, 2] = e0 * e0 - e1 * e1 - e2 * e2 + e3 * e3
         for k in range(3):
             r[i, k] = y[3 * i + k]
             v[i, k] = y[o_v + 3 * i + k]
             wl[i, k] = y[o_w + 3 * i + k]
-        A[i] = rot(y[o_p + 4 * i], y[o_p + 4 * i + 1], y[o_p + 4 * i + 2], y[o_p + 4 * i + 3])
         for k in range(3):
             w[i, k] = A[i, k, 0] * wl[i, 0] + A[i, k, 1] * wl[i, 1] + A[i, k, 2] * wl[i, 2]
     return r, A, v, wl, w
 
 
-@njit(cache=True)
-def _link(i, r, A, v, w):
-    if i < 0:
-        return np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3)
-    return r[i].copy(), A[i].copy(), v[i].copy(), w[i].copy()
-
-
-@njit(cache=True)
-def _put(C, row, i, coef_r, coef_w, A):
-    """C[row, link i] += [coef_rᵀ, (coef_w)ᵀ A_i] (ω̇′ columns)."""
-    if i < 0:
+@njit(cache=True, inline="always")
+def _put(C, row, i, nb, cr_, cw, A):
+    """C[row, link i] += [cr_ᵀ, cwᵀ A_i] (ω̇′ columns); ground (i = nb) has no columns."""
+    if i >= nb:
         return
+    C[row, 6 * i] += cr_[0]
+    C[row, 6 * i + 1] += cr_[1]
+    C[row, 6 * i + 2] += cr_[2]
     for k in range(3):
-        C[row, 6 * i + k] += coef_r[k]
-    for k in range(3):
-        C[row, 6 * i + 3 + k] += coef_w[0] * A[i, 0, k] + coef_w[1] * A[i, 1, k] + coef_w[2] * A[i, 2, k]
+        C[row, 6 * i + 3 + k] += cw[0] * A[i, 0, k] + cw[1] * A[i, 1, k] + cw[2] * A[i, 2, k]
 
 
 @njit(cache=True)
@@ -147,7 +212,7 @@ def _constraints(y, nb, cint, cdat, nrows, phi_dr, dphi_dr, ddphi_dr):
     gam = np.zeros(nrows)
     Phi = np.zeros(nrows)
     dPhi = np.zeros(nrows)
-    zero = np.zeros(3)
+    zero = (0.0, 0.0, 0.0)
     row = 0
     cph = np.cos(phi_dr)
     sph = np.sin(phi_dr)
@@ -155,100 +220,137 @@ def _constraints(y, nb, cint, cdat, nrows, phi_dr, dphi_dr, ddphi_dr):
         typ = cint[c, 0]
         i = cint[c, 1]
         j = cint[c, 2]
-        ri, Ai, vi, wi = _link(i, r, A, v, w)
-        rj, Aj, vj, wj = _link(j, r, A, v, w)
+        if i < 0:
+            i = nb
+        if j < 0:
+            j = nb
+        ri = _v(r, i)
+        rj = _v(r, j)
+        vi = _v(v, i)
+        vj = _v(v, j)
+        wi = _v(w, i)
+        wj = _v(w, j)
         if typ == 0:
-            ui = Ai @ cdat[c, 0:3]
-            uj = Aj @ cdat[c, 3:6]
-            qi = _cross(wi, _cross(wi, ui))
-            qj = _cross(wj, _cross(wj, uj))
-            vpi = vi + _cross(wi, ui)
-            vpj = vj + _cross(wj, uj)
+            ui = mvA(A, i, c3(cdat, c, 0))
+            uj = mvA(A, j, c3(cdat, c, 3))
+            qq = sb(cr(wi, cr(wi, ui)), cr(wj, cr(wj, uj)))
+            vp = sb(ad(vi, cr(wi, ui)), ad(vj, cr(wj, uj)))
+            ph = sb(ad(ri, ui), ad(rj, uj))
+            # d/dẇ of (ẇ×u)_k = (u×e_k)·ẇ
+            _put(C, row, i, nb, (1.0, 0.0, 0.0), (0.0, ui[2], -ui[1]), A)
+            _put(C, row + 1, i, nb, (0.0, 1.0, 0.0), (-ui[2], 0.0, ui[0]), A)
+            _put(C, row + 2, i, nb, (0.0, 0.0, 1.0), (ui[1], -ui[0], 0.0), A)
+            _put(C, row, j, nb, (-1.0, 0.0, 0.0), (0.0, -uj[2], uj[1]), A)
+            _put(C, row + 1, j, nb, (0.0, -1.0, 0.0), (uj[2], 0.0, -uj[0]), A)
+            _put(C, row + 2, j, nb, (0.0, 0.0, -1.0), (-uj[1], uj[0], 0.0), A)
             for k in range(3):
-                e = np.zeros(3)
-                e[k] = 1.0
-                # d/dẇ of (ẇ×u)_k = (u×e_k)·ẇ
-                _put(C, row + k, i, e, _cross(ui, e), A)
-                _put(C, row + k, j, -e, -_cross(uj, e), A)
-                gam[row + k] = -(qi[k] - qj[k])
-                Phi[row + k] = ri[k] + ui[k] - rj[k] - uj[k]
-                dPhi[row + k] = vpi[k] - vpj[k]
+                gam[row + k] = -qq[k]
+                Phi[row + k] = ph[k]
+                dPhi[row + k] = vp[k]
             row += 3
         elif typ == 1 or typ == 3:
-            aj = Aj @ cdat[c, 3:6]
+            aj = mvA(A, j, c3(cdat, c, 3))
             if typ == 1:
-                ai = Ai @ cdat[c, 0:3]
+                ai = mvA(A, i, c3(cdat, c, 0))
                 dai_loc = zero
                 ddai_loc = zero
             else:
-                gl = cdat[c, 6:9]
-                hl = cdat[c, 9:12]
-                cl = cph * hl - sph * gl
-                dl = -sph * hl - cph * gl
-                ai = Ai @ cl
-                dai_loc = Ai @ (dphi_dr * dl)
-                ddai_loc = Ai @ (ddphi_dr * dl - dphi_dr * dphi_dr * cl)
-            dai = _cross(wi, ai) + dai_loc
-            daj = _cross(wj, aj)
-            _put(C, row, i, zero, _cross(ai, aj), A)
-            _put(C, row, j, zero, _cross(aj, ai), A)
-            known_i = _cross(wi, _cross(wi, ai)) + 2.0 * _cross(wi, dai_loc) + ddai_loc
-            known_j = _cross(wj, _cross(wj, aj))
-            gam[row] = -(_dot(known_i, aj) + _dot(ai, known_j) + 2.0 * _dot(dai, daj))
-            Phi[row] = _dot(ai, aj)
-            dPhi[row] = _dot(dai, aj) + _dot(ai, daj)
+                gl = c3(cdat, c, 6)
+                hl = c3(cdat, c, 9)
+                cl = sb(sc(cph, hl), sc(sph, gl))
+                dl = sb(sc(-sph, hl), sc(cph, gl))
+                ai = mvA(A, i, cl)
+                dai_loc = mvA(A, i, sc(dphi_dr, dl))
+                ddai_loc = mvA(A, i, sb(sc(ddphi_dr, dl), sc(dphi_dr * dphi_dr, cl)))
+            dai = ad(cr(wi, ai), dai_loc)
+            daj = cr(wj, aj)
+            _put(C, row, i, nb, zero, cr(ai, aj), A)
+            _put(C, row, j, nb, zero, cr(aj, ai), A)
+            known_i = ad(ad(cr(wi, cr(wi, ai)), sc(2.0, cr(wi, dai_loc))), ddai_loc)
+            known_j = cr(wj, cr(wj, aj))
+            gam[row] = -(dt(known_i, aj) + dt(ai, known_j) + 2.0 * dt(dai, daj))
+            Phi[row] = dt(ai, aj)
+            dPhi[row] = dt(dai, aj) + dt(ai, daj)
             row += 1
         elif typ == 2:
-            ai = Ai @ cdat[c, 0:3]
-            ui = Ai @ cdat[c, 3:6]
-            uj = Aj @ cdat[c, 6:9]
-            d = rj + uj - ri - ui
-            dd = vj + _cross(wj, uj) - vi - _cross(wi, ui)
-            dai = _cross(wi, ai)
-            _put(C, row, i, -ai, _cross(ai, d + ui), A)
-            _put(C, row, j, ai, _cross(uj, ai), A)
-            known = (_dot(_cross(wi, dai), d) + 2.0 * _dot(dai, dd)
-                     + _dot(ai, _cross(wj, _cross(wj, uj)) - _cross(wi, _cross(wi, ui))))
+            ai = mvA(A, i, c3(cdat, c, 0))
+            ui = mvA(A, i, c3(cdat, c, 3))
+            uj = mvA(A, j, c3(cdat, c, 6))
+            d = sb(ad(rj, uj), ad(ri, ui))
+            dd = sb(ad(vj, cr(wj, uj)), ad(vi, cr(wi, ui)))
+            dai = cr(wi, ai)
+            _put(C, row, i, nb, sc(-1.0, ai), cr(ai, ad(d, ui)), A)
+            _put(C, row, j, nb, ai, cr(uj, ai), A)
+            known = (dt(cr(wi, dai), d) + 2.0 * dt(dai, dd)
+                     + dt(ai, sb(cr(wj, cr(wj, uj)), cr(wi, cr(wi, ui)))))
             gam[row] = -known
-            Phi[row] = _dot(ai, d)
-            dPhi[row] = _dot(dai, d) + _dot(ai, dd)
+            Phi[row] = dt(ai, d)
+            dPhi[row] = dt(dai, d) + dt(ai, dd)
             row += 1
         else:  # typ == 4
-            e = cdat[c, 0:3]
-            ui = Ai @ cdat[c, 3:6]
-            _put(C, row, i, e, _cross(ui, e), A)
-            gam[row] = -_dot(e, _cross(wi, _cross(wi, ui)))
-            Phi[row] = _dot(e, ri + ui) - cdat[c, 6]
-            dPhi[row] = _dot(e, vi + _cross(wi, ui))
+            e = c3(cdat, c, 0)
+            ui = mvA(A, i, c3(cdat, c, 3))
+            _put(C, row, i, nb, e, cr(ui, e), A)
+            gam[row] = -dt(e, cr(wi, cr(wi, ui)))
+            Phi[row] = dt(e, ad(ri, ui)) - cdat[c, 6]
+            dPhi[row] = dt(e, ad(vi, cr(wi, ui)))
             row += 1
     return C, gam, Phi, dPhi, r, A, v, wl, w
 
 
 @njit(cache=True)
-def _spring_loads(r, A, w, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, F, T):
+def _joint(A, w, i, j, R0, s):
+    """Relative rotation (inner frame with rest offset R0[s]) of j in i, q, Q and ω_rel."""
+    B = np.empty((3, 3))
+    for a in range(3):
+        for b in range(3):
+            B[a, b] = A[i, a, 0] * R0[s, 0, b] + A[i, a, 1] * R0[s, 1, b] + A[i, a, 2] * R0[s, 2, b]
+    R = np.empty((3, 3))
+    for a in range(3):
+        for b in range(3):
+            R[a, b] = B[0, a] * A[j, 0, b] + B[1, a] * A[j, 1, b] + B[2, a] * A[j, 2, b]
+    dw = (w[j, 0] - w[i, 0], w[j, 1] - w[i, 1], w[j, 2] - w[i, 2])
+    wrel = (B[0, 0] * dw[0] + B[1, 0] * dw[1] + B[2, 0] * dw[2],
+            B[0, 1] * dw[0] + B[1, 1] * dw[1] + B[2, 1] * dw[2],
+            B[0, 2] * dw[0] + B[1, 2] * dw[1] + B[2, 2] * dw[2])
+    return B, R, wrel
+
+
+@njit(cache=True)
+def _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T):
     """Add CJ and 3R spring-damper torques (eq. 3.24–3.29) to the inertial torques T."""
     for s in range(sint.shape[0]):
         i = sint[s, 0]
         j = sint[s, 1]
-        Ai = np.eye(3) if i < 0 else A[i]
-        wi = np.zeros(3) if i < 0 else w[i]
-        Bi = Ai @ sR0[s]
-        R = Bi.T @ A[j]
+        if i < 0:
+            i = nb
+        B, R, wrel = _joint(A, w, i, j, sR0, s)
         q, Q = joint_angles_jac(R)
-        wrel = Bi.T @ (w[j] - wi)
-        qd = Q @ wrel
-        Keff = sK[s].copy()
-        Tq = sK[s] @ q
-        phisc = sphisc[s]
-        if phisc != 0.0 and q[0] / phisc - 1.0 > 0.0:
-            Tq += sKa[s] @ (q - sqsc[s])
-            Keff += sKa[s]
-        Tq += sbeta[s] * (np.abs(Keff) @ qd)
-        tau = Bi @ (-(Q.T @ Tq))
+        qd = np.empty(3)
+        for a in range(3):
+            qd[a] = Q[a, 0] * wrel[0] + Q[a, 1] * wrel[1] + Q[a, 2] * wrel[2]
+        on = sphisc[s] != 0.0 and q[0] / sphisc[s] - 1.0 > 0.0
+        Tq = np.empty(3)
+        for a in range(3):
+            acc = 0.0
+            dmp = 0.0
+            for b in range(3):
+                kab = sK[s, a, b]
+                acc += kab * q[b]
+                if on:
+                    acc += sKa[s, a, b] * (q[b] - sqsc[s, b])
+                    kab += sKa[s, a, b]
+                dmp += abs(kab) * qd[b]
+            Tq[a] = acc + sbeta[s] * dmp
+        # τ = B (−Qᵀ T_q) on the outer link, reaction on the inner
+        tl = (-(Q[0, 0] * Tq[0] + Q[1, 0] * Tq[1] + Q[2, 0] * Tq[2]),
+              -(Q[0, 1] * Tq[0] + Q[1, 1] * Tq[1] + Q[2, 1] * Tq[2]),
+              -(Q[0, 2] * Tq[0] + Q[1, 2] * Tq[1] + Q[2, 2] * Tq[2]))
         for k in range(3):
-            T[j, k] += tau[k]
-            if i >= 0:
-                T[i, k] -= tau[k]
+            tau = B[k, 0] * tl[0] + B[k, 1] * tl[1] + B[k, 2] * tl[2]
+            T[j, k] += tau
+            if i < nb:
+                T[i, k] -= tau
 
 
 @njit(cache=True)
@@ -256,50 +358,80 @@ def rhs(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc,
         Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
     """ẏ for the DSNM state y (see module docstring). Fext, Text: inertial extra loads (nb×3)."""
     C, gam, Phi, dPhi, r, A, v, wl, w = _constraints(y, nb, cint, cdat, nrows, phi_dr, dphi_dr, ddphi_dr)
-    F = np.empty((nb, 3))
-    T = np.zeros((nb, 3))
+    T = np.zeros((nb + 1, 3))
     for i in range(nb):
         for k in range(3):
-            F[i, k] = mass[i] * grav[k] + Fext[i, k]
             T[i, k] = Text[i, k]
-    _spring_loads(r, A, w, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, F, T)
+    _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T)
     n = 6 * nb
     f = np.empty(n)
     minv = np.empty(n)
     for i in range(nb):
-        Tl = A[i].T @ T[i]
-        Jw = J[i] * wl[i]
-        gyro = _cross(wl[i], Jw)
+        Tl = mtvA(A, i, (T[i, 0], T[i, 1], T[i, 2]))
+        wi = (wl[i, 0], wl[i, 1], wl[i, 2])
+        gyro = cr(wi, (J[i, 0] * wi[0], J[i, 1] * wi[1], J[i, 2] * wi[2]))
         for k in range(3):
-            f[6 * i + k] = F[i, k]
+            f[6 * i + k] = mass[i] * grav[k] + Fext[i, k]
             f[6 * i + 3 + k] = Tl[k] - gyro[k]
             minv[6 * i + k] = 1.0 / mass[i]
             minv[6 * i + 3 + k] = 1.0 / J[i, k]
-    rhs_c = gam - 2.0 * alpha * dPhi - beta * beta * Phi
-    CM = C * minv
-    S = CM @ C.T
-    lam = np.linalg.solve(S, CM @ f - rhs_c)
-    acc = minv * (f - C.T @ lam)
+    m = nrows
+    # Schur complement S = C M⁻¹ Cᵀ and b = C M⁻¹ f − (γ − 2αΦ̇ − β²Φ), exploiting zeros of C
+    S = np.zeros((m, m))
+    b = np.empty(m)
+    CM = np.empty((m, n))
+    for a in range(m):
+        acc = 0.0
+        for k in range(n):
+            x = C[a, k] * minv[k]
+            CM[a, k] = x
+            acc += x * f[k]
+        b[a] = acc - (gam[a] - 2.0 * alpha * dPhi[a] - beta * beta * Phi[a])
+    for i in range(nb):
+        o = 6 * i
+        for a in range(m):
+            nz = False
+            for k in range(6):
+                if C[a, o + k] != 0.0:
+                    nz = True
+                    break
+            if not nz:
+                continue
+            for c in range(a, m):
+                acc = 0.0
+                for k in range(6):
+                    acc += CM[a, o + k] * C[c, o + k]
+                if acc != 0.0:
+                    S[a, c] += acc
+    for a in range(m):
+        for c in range(a):
+            S[a, c] = S[c, a]
+    lam = np.linalg.solve(S, b)
     yd = np.empty(13 * nb)
     o_p = 3 * nb
     o_v = 7 * nb
     o_w = 10 * nb
     for i in range(nb):
+        for k in range(6):
+            acc = f[6 * i + k]
+            for a in range(m):
+                acc -= C[a, 6 * i + k] * lam[a]
+            if k < 3:
+                yd[o_v + 3 * i + k] = minv[6 * i + k] * acc
+            else:
+                yd[o_w + 3 * i + k - 3] = minv[6 * i + k] * acc
         e0 = y[o_p + 4 * i]
         e1 = y[o_p + 4 * i + 1]
         e2 = y[o_p + 4 * i + 2]
         e3 = y[o_p + 4 * i + 3]
         wx, wy, wz = wl[i, 0], wl[i, 1], wl[i, 2]
-        nn = e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3 - 1.0
-        kk = 10.0 * nn
+        kk = 10.0 * (e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3 - 1.0)
         yd[o_p + 4 * i] = 0.5 * (-e1 * wx - e2 * wy - e3 * wz) - kk * e0
         yd[o_p + 4 * i + 1] = 0.5 * (e0 * wx + e2 * wz - e3 * wy) - kk * e1
         yd[o_p + 4 * i + 2] = 0.5 * (e0 * wy + e3 * wx - e1 * wz) - kk * e2
         yd[o_p + 4 * i + 3] = 0.5 * (e0 * wz + e1 * wy - e2 * wx) - kk * e3
         for k in range(3):
             yd[3 * i + k] = v[i, k]
-            yd[o_v + 3 * i + k] = acc[6 * i + k]
-            yd[o_w + 3 * i + k] = acc[6 * i + 3 + k]
     return yd
 
 
@@ -320,10 +452,11 @@ def spring_state(y, nb, sint, sR0):
     for s in range(ns):
         i = sint[s, 0]
         j = sint[s, 1]
-        Ai = np.eye(3) if i < 0 else A[i]
-        wi = np.zeros(3) if i < 0 else w[i]
-        Bi = Ai @ sR0[s]
-        q, Q = joint_angles_jac(Bi.T @ A[j])
-        qa[s] = q
-        qda[s] = Q @ (Bi.T @ (w[j] - wi))
+        if i < 0:
+            i = nb
+        B, R, wrel = _joint(A, w, i, j, sR0, s)
+        q, Q = joint_angles_jac(R)
+        for a in range(3):
+            qa[s, a] = q[a]
+            qda[s, a] = Q[a, 0] * wrel[0] + Q[a, 1] * wrel[1] + Q[a, 2] * wrel[2]
     return qa, qda

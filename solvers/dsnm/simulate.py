@@ -26,7 +26,7 @@ from . import kernel
 from .model import DEFAULT_BETA_S, DriverFn, Model, build_model
 from .trajectory import Trajectory, rotation_matrices
 
-__all__ = ["simulate", "DivergenceError", "WallTimeExceeded", "make_rhs", "steady_state_error",
+__all__ = ["spring_energy", "simulate", "DivergenceError", "WallTimeExceeded", "make_rhs", "steady_state_error",
            "constraint_errors", "phase_times"]
 
 
@@ -239,7 +239,9 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     lay = model.layout
     mk = [m for m in lay.markers]
     traj = Trajectory(
-        t_s=t, r_m=Y[:, :3 * nb].reshape(-1, nb, 3), p=Y[:, 3 * nb:7 * nb].reshape(-1, nb, 4), q_rad=qa,
+        t_s=t, r_m=Y[:, :3 * nb].reshape(-1, nb, 3), p=Y[:, 3 * nb:7 * nb].reshape(-1, nb, 4),
+        v_m_s=Y[:, 7 * nb:10 * nb].reshape(-1, nb, 3), wl_rad_s=Y[:, 10 * nb:].reshape(-1, nb, 3),
+        link_mass_kg=model.mass.copy(), link_inertia_kg_m2=model.inertia.copy(), q_rad=qa,
         qd_rad_s=qda, driver_rad=drv, phase_times_s=phases,
         link_spar=np.array([L.spar for L in model.links]), link_s0_m=np.array([L.s0_m for L in model.links]),
         link_s1_m=np.array([L.s1_m for L in model.links]),
@@ -253,6 +255,24 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         marker_stations_m=np.array([m[1] for m in mk], dtype=float))
     report(progress, 1.0, f"done: {done} cycles")
     return traj
+
+
+def spring_energy(model: Model, traj: Trajectory) -> np.ndarray:
+    """Elastic energy (nt,) J of all spring joints: ½ qᵀ K_s q (+ ½ (q−q_sc)ᵀ (Ka∘Ks) (q−q_sc) in contact).
+
+    Exact potential for symmetric Ks and Ka∘Ks (uncoupled joints); coupled joints are
+    not conservative by design (eq. 3.27) and have no potential.
+    """
+    q = traj.q_rad
+    e = 0.5 * np.einsum("tsi,sij,tsj->t", q, model.sK, q)
+    for s in range(len(model.springs)):
+        ph = model.sphisc[s]
+        if ph == 0.0:
+            continue
+        on = q[:, s, 0] / ph - 1.0 > 0
+        d = q[:, s, :] - model.sqsc[s]
+        e += np.where(on, 0.5 * np.einsum("ti,ij,tj->t", d, model.sKa[s], d), 0.0)
+    return e
 
 
 def _divergence_message(model: Model, t: float, y: np.ndarray) -> str:

@@ -14,7 +14,7 @@ import numpy as np
 
 __all__ = ["Trajectory", "rotation_matrices", "relative_angles"]
 
-_ARRAYS = ("t_s", "r_m", "p", "q_rad", "qd_rad_s", "driver_rad", "phase_times_s", "link_spar", "link_s0_m",
+_ARRAYS = ("t_s", "r_m", "p", "v_m_s", "wl_rad_s", "link_mass_kg", "link_inertia_kg_m2", "q_rad", "qd_rad_s", "driver_rad", "phase_times_s", "link_spar", "link_s0_m",
            "link_s1_m", "link_cm_station_m", "eps_ss_m", "constraint_error", "velocity_error")
 _SCALARS = ("frequency_hz", "half_span_m", "root_link", "tip_link", "cycles_run", "steady", "seconds", "dof",
             "n_links", "max_constraint_error", "max_velocity_error")
@@ -51,7 +51,9 @@ class Trajectory:
     """Result of :func:`solvers.dsnm.simulate`.
 
     t_s (nt,) fixed-step output times (s), a cycle starting at phase A at t = 0;
-    r_m (nt, nb, 3) link CM positions; p (nt, nb, 4) Euler parameters;
+    r_m (nt, nb, 3) link CM positions; p (nt, nb, 4) Euler parameters; v_m_s (nt, nb, 3)
+    CM velocities; wl_rad_s (nt, nb, 3) body-frame angular velocities ω′; link_mass_kg (nb,),
+    link_inertia_kg_m2 (nb, 3) principal inertia in link axes;
     q_rad, qd_rad_s (nt, ns, 3) joint angles (eq. 3.25) and rates of every spring
     joint (``spring_names``; kinds "cj"/"3r"); driver_rad (nt,) φDr;
     phase_times_s (ncycles, 4) times of phases A, B (UDT), C (MDS), D (DUT);
@@ -62,6 +64,10 @@ class Trajectory:
     t_s: np.ndarray
     r_m: np.ndarray
     p: np.ndarray
+    v_m_s: np.ndarray
+    wl_rad_s: np.ndarray
+    link_mass_kg: np.ndarray
+    link_inertia_kg_m2: np.ndarray
     q_rad: np.ndarray
     qd_rad_s: np.ndarray
     driver_rad: np.ndarray
@@ -170,6 +176,15 @@ class Trajectory:
         R = self.half_span_m
         return {"phi_tip_deg": math.degrees(f1), "theta_tip_deg": math.degrees(f2),
                 "x_tip_us_pct": 100 * f3 / R, "x_tip_ds_pct": 100 * f4 / R}
+
+    def kinetic_energy(self) -> np.ndarray:
+        """Total kinetic energy (nt,) J: Σ ½ m v² + ½ ω′ᵀ J′ ω′."""
+        return (0.5 * np.einsum("n,tni->t", self.link_mass_kg, self.v_m_s ** 2)
+                + 0.5 * np.einsum("ni,tni->t", self.link_inertia_kg_m2, self.wl_rad_s ** 2))
+
+    def gravity_energy(self, gravity_m_s2=(0.0, 0.0, 9.81)) -> np.ndarray:
+        """Gravitational potential (nt,) J: −Σ m g·r (gravity +z in the body frame)."""
+        return -np.einsum("n,tni,i->t", self.link_mass_kg, self.r_m, np.asarray(gravity_m_s2, float))
 
     # ---- files ----------------------------------------------------------------------------
     def save_npz(self, path) -> Path:
