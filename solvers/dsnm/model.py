@@ -472,6 +472,10 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
         cons.append((1, dtip, lk, np.r_[n_loc, a2, np.zeros(6)], "collar dot-1 (h_DS·a2_LES)", 1))
         s_int = np.array([0, layout.interface_station_m - links[lk].cm_station_m, 0.0])
         cons.append((2, dtip, lk, np.r_[n_loc, np.zeros(3), s_int, np.zeros(3)], "collar dot-2 (h_DS·d_ij)", 1))
+        # in-plane: the interface point stays on the DS tip link's axis (f_DS·d_ij = 0); without it the
+        # whole DS swings freely about its root in the wing plane (a zero-stiffness mode; decisions.md)
+        cons.append((2, dtip, lk, np.r_[np.array([1.0, 0, 0]), np.zeros(3), s_int, np.zeros(3)],
+                     "collar dot-2 in-plane (f_DS·d_ij)", 1))
 
     nb = len(links)
     cint = np.array([[c[0], c[1], c[2]] for c in cons], dtype=np.int64)
