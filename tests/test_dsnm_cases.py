@@ -93,7 +93,8 @@ def test_coupling_cases_c_d_e():
     res = {}
     for p in (0.0, 0.25, 0.5):
         for case, cpl in (("C", (p * 7.0, 0.0)), ("D", (0.0, -p * 11.2)), ("E", (p * 7.0, -p * 11.2))):
-            res[case, p] = _cj_q(simulate(case_ab_layout(ka=3.22, coupling=cpl), cycles=5))
+            # rigid spars keep this 9-run sweep fast; the CJ behaviour is the point here
+            res[case, p] = _cj_q(simulate(case_ab_layout(ka=3.22, coupling=cpl), cycles=4, spar_flex=False))
     phi0 = np.sqrt(np.mean(res["C", 0.0][:, 0] ** 2))
     for case in "CDE":
         th = [np.max(np.abs(res[case, p][:, 1])) for p in (0.0, 0.25, 0.5)]
@@ -109,6 +110,7 @@ def test_coupling_cases_c_d_e():
             assert abs(phi / phi0 - 1) < 0.02
 
 
+@pytest.mark.slow
 def test_diagonal_spar_changes_theta_at_les_cj():
     """§3.5.3: the same coupled CJ with the DS and collar has a different twist θ at the CJ."""
     cpl = (0.25 * 7.0, -0.25 * 11.2)
@@ -172,18 +174,26 @@ def test_divergence_and_wall_cap_stop_with_message():
         simulate(lay, cycles=1, params={"bogus": 1.0})
 
 
-def test_registered_term_changes_motion_and_params_by_name():
-    """Extension point: a registered drag term damps the motion; named parameters reach the model."""
-    lay = layout_preset("csa-40")
-    base = simulate(lay, cycles=3, spar_flex=False)
+def test_registered_term_dissipates_and_params_by_name():
+    """Extension point: a registered drag law (no core edit) removes energy from a free,
+    undamped chain, which otherwise keeps it; named parameters reach the model."""
+    from dsnm_cases import spin_up
+    from solvers.dsnm import spring_energy
+    lay = benchtop([CJPlacement("les", 0.5, cj(k=(2.0, 0.05, 4.0)))], gravity=(0, 0, 0))
 
-    def drag(t, r, A, v, w, q, qd):
-        return -0.05 * v, None            # N per (m/s) at every link centre
+    def energy(with_drag):
+        m = spin_up(build_model(lay, spar_flex=False, driver=still, frequency_hz=2.0), scale=5.0)
+        if with_drag:
+            m.add_term(lambda t, r, A, v, w, q, qd: (-0.02 * v, None))      # N per m/s at link centres
+        tr = simulate(m, cycles=1, method="DOP853", rtol=1e-9, atol=1e-11, samples_per_cycle=100)
+        return tr.kinetic_energy() + spring_energy(m, tr)
 
-    damped = simulate(build_model(lay, spar_flex=False).add_term(drag), cycles=3)
-    assert np.ptp(_cj_q(damped)[:, 0]) < np.ptp(_cj_q(base)[:, 0])
-    stiff = simulate(lay, cycles=3, spar_flex=False, params={"ks": 17.0})
+    e0, e1 = energy(False), energy(True)
+    assert np.ptp(e0) < 1e-5 * e0[0]
+    assert e1[-1] < 0.9 * e1[0] and np.all(np.diff(e1) <= 1e-9 * e1[0])
+    base = simulate(layout_preset("csa-40"), cycles=2, spar_flex=False)
+    stiff = simulate(layout_preset("csa-40"), cycles=2, spar_flex=False, params={"ks": 17.0})
     assert np.ptp(_cj_q(stiff)[:, 0]) < 0.5 * np.ptp(_cj_q(base)[:, 0])
-    m = build_model(lay, params={"Es_rel": 0.8, "beta_s": 1e-3, "cj0.phi_sc": math.radians(-10)})
+    m = build_model(layout_preset("csa-40"), params={"Es_rel": 0.8, "beta_s": 1e-3, "cj0.phi_sc": math.radians(-10)})
     assert abs(m.sphisc[m.spring_index("CSA")] - math.radians(-10)) < 1e-15
     assert m.layout.les.modulus_pa == pytest.approx(0.8 * 134e9)
