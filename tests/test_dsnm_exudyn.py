@@ -1,0 +1,39 @@
+"""Independent engine: the same benchtop model in Exudyn (issue 4 acceptance)."""
+import numpy as np
+import pytest
+from scipy.interpolate import interp1d
+
+from geometry.wing import layout_preset
+from solvers.dsnm import build_model, simulate
+
+exudyn = pytest.importorskip("exudyn")
+from solvers.dsnm.exudyn_model import simulate_exudyn  # noqa: E402
+
+
+def _compare(spar_flex, cycles=5, step=2e-4):
+    lay = layout_preset("csa-40")
+    m = build_model(lay, spar_flex=spar_flex)
+    T = 1 / lay.driver.frequency_hz
+    st = [s for _, s in lay.markers if s > 0]
+    te, pe = simulate_exudyn(m, cycles * T, step=step, stations_m=st)
+    tr = simulate(m, cycles=cycles, rtol=1e-8, atol=1e-10, samples_per_cycle=400)
+    ours = interp1d(tr.t_s, tr.markers(st), axis=0)(np.clip(te, 0, tr.t_s[-1]))
+    rms = np.sqrt(np.mean(np.sum((ours - pe) ** 2, axis=-1), axis=0))
+    span = np.ptp(pe[:, -1, 2])
+    return 100 * rms / lay.half_span_m, span, tr
+
+
+def test_exudyn_rigid_links_bilinear_cj_tip_within_half_percent():
+    """Rigid links, one bilinear CJ (CSA, contact at −14°), prescribed driver, gravity: every
+    marker (tip included) within 0.5 % of the half span RMS over 5 cycles."""
+    pct, span, tr = _compare(False)
+    assert span > 0.2                           # the tip really flaps (metres of z travel)
+    assert np.any(tr.q_rad[:, 0, 0] < np.radians(-14))   # and the joint goes into contact
+    assert np.max(pct) < 0.5, pct
+
+
+@pytest.mark.slow
+def test_exudyn_with_3r_spar_joints():
+    """The same with the 3R equivalent spar joints (9 links / 21 DOF)."""
+    pct, span, tr = _compare(True, step=1e-4)
+    assert np.max(pct) < 0.5, pct
