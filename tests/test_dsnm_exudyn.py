@@ -12,7 +12,8 @@ from solvers.dsnm.exudyn_model import simulate_exudyn  # noqa: E402
 
 def _compare(spar_flex, cycles=5, step=2e-4):
     lay = layout_preset("csa-40")
-    m = build_model(lay, spar_flex=spar_flex)
+    # contact at −3° (instead of CSA's −14°) so the bilinear branch is exercised at this driver amplitude
+    m = build_model(lay, spar_flex=spar_flex, params={"phi_sc": np.radians(-3.0)})
     T = 1 / lay.driver.frequency_hz
     st = [s for _, s in lay.markers if s > 0]
     te, pe = simulate_exudyn(m, cycles * T, step=step, stations_m=st)
@@ -24,11 +25,11 @@ def _compare(spar_flex, cycles=5, step=2e-4):
 
 
 def test_exudyn_rigid_links_bilinear_cj_tip_within_half_percent():
-    """Rigid links, one bilinear CJ (CSA, contact at −14°), prescribed driver, gravity: every
+    """Rigid links, one bilinear CJ (CSA, contact moved to −3°), prescribed driver, gravity: every
     marker (tip included) within 0.5 % of the half span RMS over 5 cycles."""
     pct, span, tr = _compare(False)
     assert span > 0.2                           # the tip really flaps (metres of z travel)
-    assert np.any(tr.q_rad[:, 0, 0] < np.radians(-14))   # and the joint goes into contact
+    assert np.any(tr.q_rad[:, 0, 0] < np.radians(-4))   # and the joint goes into contact
     assert np.max(pct) < 0.5, pct
 
 
