@@ -170,15 +170,19 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     nb = model.nb
     n = samples_per_cycle
     ncalls = [0]
+    last_report = [t_start]
     target_cycles = cycles if cycles is not None else min_cycles
     total_guess = float(target_cycles)
 
     def guarded(t, y):
         ncalls[0] += 1
         if ncalls[0] % 200 == 0:
-            if wall_time_s is not None and time.perf_counter() - t_start > wall_time_s:
+            now = time.perf_counter()
+            if wall_time_s is not None and now - t_start > wall_time_s:
                 raise WallTimeExceeded(f"DSNM run exceeded its wall-time cap of {wall_time_s:g} s at t = {t:.5g} s")
-            report(progress, t / (total_guess * T), f"t = {t:.3f} s")
+            if progress is not None and now - last_report[0] > 0.5:
+                last_report[0] = now
+                report(progress, t / (total_guess * T), f"t = {t:.3f} s")
         yd = f(t, y)
         if not np.all(np.isfinite(yd)) or not np.all(np.isfinite(y)):
             raise DivergenceError(_divergence_message(model, t, y))
