@@ -460,3 +460,21 @@ def spring_state(y, nb, sint, sR0):
             qa[s, a] = q[a]
             qda[s, a] = Q[a, 0] * wrel[0] + Q[a, 1] * wrel[1] + Q[a, 2] * wrel[2]
     return qa, qda
+
+
+@njit(cache=True)
+def fd_jacobian(t, y, f0, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+                Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
+    """Forward-difference Jacobian ∂ẏ/∂y (n×n) of :func:`rhs` at (t, y) with ẏ(y) = f0, all compiled."""
+    n = y.shape[0]
+    Jm = np.empty((n, n))
+    yy = y.copy()
+    for c in range(n):
+        h = 1.49e-8 * max(abs(y[c]), 1e-2)
+        yy[c] = y[c] + h
+        fc = rhs(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+                 Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta)
+        for r in range(n):
+            Jm[r, c] = (fc[r] - f0[r]) / h
+        yy[c] = y[c]
+    return Jm

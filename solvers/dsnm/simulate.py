@@ -1,9 +1,9 @@
 """Time integration of the DSNM (§3.4): stiff adaptive integrator, fixed-step output, steady state.
 
 :func:`simulate` integrates eq. 3.30 with Baumgarte stabilisation (eq. 3.21)
-by an adaptive stiff integrator (scipy ``LSODA`` by default: variable-order
-BDF/Adams with automatic stiffness switching, the analogue of MATLAB's
-ode15s), resamples its dense output at a fixed step, and applies the
+by an adaptive stiff integrator (scipy ``BDF`` by default: variable-order
+(1–5) backward differentiation formulas, the analogue of MATLAB's ode15s,
+with a compiled finite-difference Jacobian), resamples its dense output at a fixed step, and applies the
 steady-state rule of eq. 3.31 (run 5 cycles, then 2 at a time, until the
 largest per-link RMS distance between consecutive cycles is below 0.5 mm).
 Diverging or NaN states stop the run with :class:`DivergenceError` naming the
@@ -26,7 +26,7 @@ from . import kernel
 from .model import DEFAULT_BETA_S, DriverFn, Model, build_model
 from .trajectory import Trajectory, rotation_matrices
 
-__all__ = ["spring_energy", "simulate", "DivergenceError", "WallTimeExceeded", "make_rhs", "steady_state_error",
+__all__ = ["spring_energy", "simulate", "DivergenceError", "WallTimeExceeded", "make_rhs", "make_jac", "steady_state_error",
            "constraint_errors", "phase_times"]
 
 
@@ -81,6 +81,25 @@ def make_rhs(model: Model, alpha: float = 20.0, beta: float = 20.0):
     return f
 
 
+def make_jac(model: Model, alpha: float = 20.0, beta: float = 20.0):
+    """Compiled forward-difference Jacobian ``J(t, y)`` of :func:`make_rhs`; None when load terms
+    (Python callables) are registered — the integrator then differences itself."""
+    if model.terms:
+        return None
+    nb = model.nb
+    args = (nb, model.mass, model.inertia, model.grav, model.cint, model.cdat, model.nrows, model.sint,
+            model.sK, model.sKa, model.sphisc, model.sqsc, model.sbeta, model.sR0)
+    zeros = np.zeros((nb, 3))
+    drv = model.driver
+
+    def jac(t, y):
+        phi, dphi, ddphi = (float(x) for x in drv(t))
+        f0 = kernel.rhs(t, y, *args, zeros, zeros, phi, dphi, ddphi, alpha, beta)
+        return kernel.fd_jacobian(t, y, f0, *args, zeros, zeros, phi, dphi, ddphi, alpha, beta)
+
+    return jac
+
+
 def constraint_errors(model: Model, t: np.ndarray, Y: np.ndarray):
     """Per-sample max |Φ| and max |Φ̇| (eq. 3.19–3.20) and the index of the worst row."""
     pe = np.empty(len(t))
@@ -128,7 +147,7 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
              params: Mapping | None = None, driver: DriverFn | None = None,
              frequency_hz: float | None = None, spar_flex: bool = True, beta_s: float = DEFAULT_BETA_S,
              terms: Sequence = (), stabilize: bool = True, alpha: float = 20.0, beta: float = 20.0,
-             method: str = "LSODA", rtol: float = 1e-6, atol: float = 1e-8,
+             method: str = "BDF", rtol: float = 1e-4, atol: float = 1e-6,
              samples_per_cycle: int = 200, steady_tol_m: float = 5e-4, min_cycles: int = 5,
              max_cycles: int = 41, wall_time_s: float | None = None,
              progress: Progress | None = None) -> Trajectory:
@@ -166,6 +185,7 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         raise ValueError(f"wall_time_s = {wall_time_s!r} must be > 0")
     a, b = (alpha, beta) if stabilize else (0.0, 0.0)
     f = make_rhs(model, a, b)
+    jac = make_jac(model, a, b)
     T = 1.0 / model.frequency_hz
     nb = model.nb
     n = samples_per_cycle
@@ -200,7 +220,8 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         t_eval = t0 + T * np.arange(1, chunk * n + 1) / n
         t_eval[-1] = t1
         try:
-            sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+            kw = {} if jac is None or method in ("RK45", "RK23", "DOP853") else {"jac": jac}
+            sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
         except (np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError) as e:
             raise DivergenceError(f"{_divergence_message(model, t0, y)} ({e})") from None
         if not sol.success:
