@@ -304,71 +304,81 @@ def _tool_extents_mm(d: CCMDesign) -> tuple[float, float, float]:
     return half_axis, depth, rise
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Features:
-    """The named features of a design (manifold3d solids in millimetres, block frame)."""
+    """The named features of a design, in millimetres.
 
+    Every cutting feature is a prism along the hinge axis e_a, so each is held as
+    its 2D profile (manifold3d ``CrossSection``) in the J (p, z) plane — e_p to the
+    right, e_z (down) up the page — and turned into a 3D solid in the block frame
+    by :meth:`prism`. ``block`` is the 3D sleeve block.
+    """
+
+    design: CCMDesign
     block: object
     hole: object
     hinge: object
     pocket: object
     gap: object
+    half_axis_mm: float
+
+    def prism(self, section):
+        """Extrude a (p, z) profile along the hinge axis over ±half_axis and place it
+        in the block frame (mm): (u, v, w) → J (a, p, z) = (w − half_axis, u, v) → B."""
+        T = _frame_matrix_mm(self.design)
+        P = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        q = np.array([-self.half_axis_mm, 0.0, 0.0])
+        A = np.zeros((3, 4))
+        A[:, :3] = T[:, :3] @ P
+        A[:, 3] = T[:, :3] @ q + T[:, 3]
+        return section.extrude(2.0 * self.half_axis_mm).transform(A)
 
     def cutter(self):
-        return self.hole + self.gap + self.pocket
+        """All cuts (hole ∪ gap ∪ pocket) as one 3D prism, mm."""
+        return self.prism(self.hole + self.gap + self.pocket)
 
 
-def build_features(d: CCMDesign, segments: int = CIRCLE_SEGMENTS) -> Features:
-    """Build the named features (see module docstring) with manifold3d, in mm."""
-    M = _manifold().Manifold
+def build_features(d: CCMDesign, segments: int = CIRCLE_SEGMENTS, hinge_grow_m: float = 0.0) -> Features:
+    """Build the named features (see module docstring) with manifold3d, in mm.
+
+    ``hinge_grow_m`` grows the hinge profile radially and up into the rectangular
+    part (a clean tool for cutting the hinge out)."""
+    mf = _manifold()
+    M, X = mf.Manifold, mf.CrossSection
     mm = 1e3
     L, lw = d.length_m * mm, d.lw_m * mm
     ri, ro, c, g = d.inner_radius_m * mm, d.outer_radius_m * mm, d.clearance_m * mm, d.gap_m * mm
     ha, depth, rise = _tool_extents_mm(d)
-    T = _frame_matrix_mm(d)
 
-    def along_a(r):  # cylinder about the J x axis (the hinge axis), centred
-        return M.cylinder(2 * ha, r, circular_segments=segments, center=True).rotate((0.0, 90.0, 0.0))
+    def rect(u0, u1, v0, v1):
+        return X.square((u1 - u0, v1 - v0)).translate((u0, v0))
 
-    def box(x0, x1, y0, y1, z0, z1):
-        return M.cube((x1 - x0, y1 - y0, z1 - z0)).translate((x0, y0, z0))
+    def disc(r):
+        return X.circle(r, segments)
 
-    block = box(-lw / 2, lw / 2, 0.0, L, -lw / 2, lw / 2)
-    hole_j = along_a(ri)
-    outer_j = along_a(ro)
-    lower_j = box(-ha, ha, -ro - 1.0, ro + 1.0, 0.0, ro + 1.0)
-    hinge_j = (outer_j - hole_j) ^ lower_j
-    pocket_j = box(-ha, ha, -(ro + c), ro + c, 0.0, depth) - outer_j
-    # gap slab: J coords (a, p, z) = (s_a, t cos φc + s sin φc, −t sin φc + s cos φc), t ∈ [0, rise]
-    cphi, sphi = math.cos(d.phi_c_rad), math.sin(d.phi_c_rad)
-    slab = box(-ha, ha, 0.0, rise, -g / 2, g / 2)  # (a, t, s)
-    to_j = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, cphi, sphi, 0.0], [0.0, -sphi, cphi, 0.0]])
-    gap_j = slab.transform(to_j)
-    tb = lambda m: m.transform(T)  # noqa: E731
-    hinge = tb(hinge_j) ^ block
-    return Features(block=block, hole=tb(hole_j), hinge=hinge, pocket=tb(pocket_j), gap=tb(gap_j))
+    gr = hinge_grow_m * mm
+    block = M.cube((lw, L, lw)).translate((-lw / 2, 0.0, -lw / 2))
+    hole = disc(ri)
+    hinge = (disc(ro + gr) - disc(max(ri - gr, 1e-3))) ^ rect(-ro - 1.0, ro + 1.0, -gr, ro + 1.0)
+    pocket = rect(-(ro + c), ro + c, 0.0, depth) - disc(ro)
+    # gap: (t, s) ∈ [0, rise] × [−g/2, g/2] → (p, z) = (t cos φc + s sin φc, −t sin φc + s cos φc)
+    gap = rect(0.0, rise, -g / 2, g / 2).rotate(-math.degrees(d.phi_c_rad))
+    return Features(design=d, block=block, hole=hole, hinge=hinge, pocket=pocket, gap=gap, half_axis_mm=ha)
 
 
 def hinge_solid(d: CCMDesign, grow_m: float = 0.0, segments: int = CIRCLE_SEGMENTS):
-    """The hinge (lower half ring) ∩ block as a manifold3d solid in metres.
+    """The hinge (lower half ring) as a manifold3d solid in metres.
 
-    ``grow_m`` > 0 grows it radially and up into the rectangular part by that
-    much, which makes a clean cutting tool for removing the hinge from the solid.
+    With ``grow_m`` = 0 it is the hinge ∩ block (the hinge body of the solid);
+    ``grow_m`` > 0 grows it radially and up into the rectangular part by that much
+    and leaves it long (a clean cutting tool for removing the hinge).
     """
-    M = _manifold().Manifold
-    mm = 1e3
-    ha, _, _ = _tool_extents_mm(d)
-    gr = grow_m * mm
-    ri, ro = d.inner_radius_m * mm - gr, d.outer_radius_m * mm + gr
-    cyl = lambda r: M.cylinder(2 * ha, r, circular_segments=segments, center=True).rotate((0.0, 90.0, 0.0))  # noqa
-    lower = M.cube((2 * ha, 2 * ro + 2, ro + 1 + gr)).translate((-ha, -ro - 1, -gr))
-    h = ((cyl(ro) - cyl(ri)) ^ lower).transform(_frame_matrix_mm(d))
-    L, lw = d.length_m * mm, d.lw_m * mm
-    block = M.cube((lw, L, lw)).translate((-lw / 2, 0.0, -lw / 2))
-    return (h ^ block).scale((1e-3, 1e-3, 1e-3))
+    f = build_features(d, segments=segments, hinge_grow_m=grow_m)
+    h = f.prism(f.hinge)
+    if grow_m == 0.0:
+        h = h ^ f.block
+    return h.scale((1e-3, 1e-3, 1e-3))
 
-
-# --- the solid -------------------------------------------------------------------
 
 @dataclass(frozen=True, eq=False)
 class Solid:

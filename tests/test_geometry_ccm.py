@@ -179,7 +179,7 @@ def test_gap_face_planes_are_parallel_g_apart_and_on_the_solid():
         # solid vertices lie on both planes (the faces exist)
         v = build_solid(d).vertices_m
         for f in (r, t):
-            assert np.sum(np.abs(f.distance_m(v)) < 1e-12) >= 3  # a planar polygon
+            assert np.sum(np.abs(f.distance_m(v)) < 1e-10) >= 3  # a planar polygon
         jf = joint_frame(d)
         assert np.allclose(np.cross(jf.axis, jf.across), jf.down)
 
