@@ -399,6 +399,16 @@ class Solid:
     def mass_kg(self) -> float:
         return self.volume_m3 * DELRIN_DENSITY_KG_M3
 
+    @property
+    def hinge(self):
+        """The hinge (lower half ring) body of this solid, manifold3d, metres."""
+        return hinge_solid(self.design)
+
+    @property
+    def gap_faces(self) -> tuple["GapFace", "GapFace"]:
+        """(root side, tip side) planes of the contact gap, see :func:`gap_faces`."""
+        return gap_faces(self.design)
+
     @cached_property
     def vertices_m(self) -> np.ndarray:
         mesh = self.manifold.to_mesh64() if hasattr(self.manifold, "to_mesh64") else self.manifold.to_mesh()

@@ -141,7 +141,7 @@ def test_removing_hinge_leaves_root_and_tip(kind, theta_a, phi_j):
     assert bbs[0][1] == pytest.approx(0.0, abs=1e-9) and bbs[0][4] < s.length_m - 1e-3  # root part
     assert bbs[1][4] == pytest.approx(s.length_m, abs=1e-9) and bbs[1][1] > 1e-3  # tip part
     # the hinge is really in the solid: its volume ≈ half an annulus swept across the section
-    hv = hinge_solid(d).volume()
+    hv = s.hinge.volume()
     assert (s.manifold ^ hinge_solid(d)).volume() == pytest.approx(hv, rel=1e-6)
     assert hv > 0.5 * 0.5 * math.pi * (d.outer_radius_m ** 2 - d.inner_radius_m ** 2) * d.lw_m
 
