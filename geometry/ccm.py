@@ -12,8 +12,9 @@ z0 = −lw/2 + lh (the underside of the "rectangular part"), and axes
     e_p = (−cos φj, sin φj, 0)  in-plane, across the hinge (≈ +y at φj = 90°),
     e_z = (0, 0, 1)             down.
 
-Named features (each a manifold3d solid; cutting tools are extended past the
-section's circumscribed circle, radius lw/√2, so the topology holds at every ϑa):
+Named features (:class:`Features`). Every cut is a prism along e_a, kept as its 2D
+profile in the J (p, z) plane and extruded once; the tools reach past the section's
+circumscribed circle, radius lw/√2, so the topology holds at every ϑa:
 
 * ``block``   the lw × lw × L sleeve block (never rotated);
 * ``hole``    cylinder of radius Ri = Rc − Rt/2 about the axis (C, e_a);
@@ -36,7 +37,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Optional
