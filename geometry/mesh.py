@@ -427,6 +427,7 @@ def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_
         gmsh.option.setNumber("Mesh.MeshSizeMax", h_mm)
         gmsh.option.setNumber("Mesh.MeshSizeMin", min(hh_mm, hg_mm))
         gmsh.option.setNumber("Mesh.Optimize", 1)
+        gmsh.option.setNumber("Mesh.OptimizeNetgen", 1)  # removes slivers at skewed side-face cuts
         gmsh.model.mesh.setSizeCallback(lambda dim, tag, x, y, z, lc: size_at(x, y, z))
         _report(progress, 0.1, "meshing surfaces")
         gmsh.model.mesh.generate(2)
