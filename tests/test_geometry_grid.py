@@ -4,6 +4,7 @@ root to tip, or is refused by the documented validity rule with its reason; the
 refused fraction is printed and must be well under half. Designs outside the
 bounds or constraints raise ValueError naming field, value and bound."""
 import itertools
+import os
 import time
 
 import numpy as np
@@ -22,30 +23,44 @@ def grid(kind, levels):
         yield pc, pj, rc, rt, th
 
 
-def sweep(kind, levels):
-    built = refused = outside = 0
+def _check_one(args):
+    """Build one grid design; return "built", "refused" or "outside" (asserting on the way)."""
+    kind, pc, pj, rc, rt, th = args
+    feasible = rc - rt / 2 >= 1.0 - 1e-9 and rc + rt / 2 <= 6.0 + 1e-9
+    if not feasible:
+        with pytest.raises(ValueError, match=r"rc - rt/2 = .* mm .*bound 1 mm"):
+            CCMDesign.from_deg_mm(kind, pc, pj, rc, rt, theta_a_deg=th)
+        return "outside"
+    d = CCMDesign.from_deg_mm(kind, pc, pj, rc, rt, theta_a_deg=th)
+    try:
+        s = build_solid(d)
+    except ValueError as e:
+        assert "invalid CCM design" in str(e) and any(r in str(e) for r in RULE_REASONS), str(e)
+        return "refused"
+    assert s.watertight and s.bodies == 1 and s.volume_m3 > 0
+    return "built"
+
+
+def _check_chunk(chunk):
+    return [_check_one(a) for a in chunk]
+
+
+def sweep(kind, levels, workers=1):
     t0 = time.perf_counter()
-    for pc, pj, rc, rt, th in grid(kind, levels):
-        feasible = rc - rt / 2 >= 1.0 - 1e-9 and rc + rt / 2 <= 6.0 + 1e-9
-        if not feasible:
-            with pytest.raises(ValueError, match=r"rc - rt/2 = .* mm .*bound 1 mm"):
-                CCMDesign.from_deg_mm(kind, pc, pj, rc, rt, theta_a_deg=th)
-            outside += 1
-            continue
-        d = CCMDesign.from_deg_mm(kind, pc, pj, rc, rt, theta_a_deg=th)
-        try:
-            s = build_solid(d)
-        except ValueError as e:
-            assert "invalid CCM design" in str(e) and any(r in str(e) for r in RULE_REASONS), str(e)
-            refused += 1
-            continue
-        assert s.watertight and s.bodies == 1 and s.volume_m3 > 0
-        built += 1
+    todo = [(kind, *g) for g in grid(kind, levels)]
+    if workers > 1:
+        import multiprocessing as mp
+        chunks = [todo[i::workers * 8] for i in range(workers * 8)]
+        with mp.get_context("fork").Pool(workers) as pool:
+            res = [r for part in pool.map(_check_chunk, chunks) for r in part]
+    else:
+        res = _check_chunk(todo)
+    built, refused, outside = (res.count(k) for k in ("built", "refused", "outside"))
     n = built + refused
     frac = refused / n
     print(f"\n{kind}: {levels}-level grid, {n} feasible designs ({outside} outside eq. 2.5/5.3 refused), "
           f"{built} built, {refused} refused by the validity rule = {100 * frac:.1f} %, "
-          f"{1e3 * (time.perf_counter() - t0) / (n + outside):.1f} ms/design")
+          f"{time.perf_counter() - t0:.0f} s with {workers} process(es)")
     return frac
 
 
@@ -58,7 +73,7 @@ def test_coarse_grid_builds_or_is_refused_with_reason(kind, levels):
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["btscm", "fscm"])
 def test_seven_level_grid_builds_or_is_refused_with_reason(kind):
-    assert sweep(kind, 7) < 0.25
+    assert sweep(kind, 7, workers=min(2, os.cpu_count() or 1)) < 0.25
 
 
 @pytest.mark.parametrize("kind,key,bound,step", [
