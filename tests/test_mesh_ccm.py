@@ -123,3 +123,21 @@ def test_refined_zones_are_finer():
     assert np.median(vol[ends]) > 3 * np.median(vol[hinge])
     gr, _ = gap_faces(d)
     assert m.quality().min_quality > 0.02
+
+
+def test_progress_can_cancel_and_gmsh_recovers():
+    class Stop(Exception):
+        pass
+
+    seen = []
+
+    def cb(frac, msg):
+        seen.append((frac, msg))
+        if frac >= 0.1:
+            raise Stop()
+
+    with pytest.raises(Stop):
+        mesh_ccm(design_preset("btscm456a"), progress=cb)
+    assert [f for f, _ in seen] == [0.0, 0.1]
+    from geometry.mesh import mesh_box
+    assert mesh_box(0.01, 0.02, 0.004, order=1, size_m=0.004).volume_m3() == pytest.approx(8e-7)
