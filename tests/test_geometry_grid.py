@@ -90,3 +90,13 @@ def test_just_outside_the_bounds_is_refused(kind, key, bound, step):
         CCMDesign.from_deg_mm(**a)
     a[key] = bound  # the bound itself is allowed
     CCMDesign.from_deg_mm(**a)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(kind=st.sampled_from(["btscm", "fscm"]), pc=st.floats(35, 145), pj=st.floats(35, 145),
+       rc=st.floats(2.5, 4.0), rt=st.floats(2.5, 4.0), th=st.floats(90, 180))
+def test_random_designs_off_grid_build_or_are_refused(kind, pc, pj, rc, rt, th):
+    assert _check_one((kind, pc, pj, rc, rt, th if kind == "fscm" else None)) in ("built", "refused", "outside")
