@@ -36,7 +36,8 @@ def _check_one(args):
         s = build_solid(d)
     except ValueError as e:
         assert "invalid CCM design" in str(e) and any(r in str(e) for r in RULE_REASONS), str(e)
-        return "refused"
+        return "refused: " + ("end margin" if ("face" in str(e) and "within" in str(e)) or " cut the " in str(e)
+                              else "one body" if "falls apart" in str(e) else "hinge path")
     assert s.watertight and s.bodies == 1 and s.volume_m3 > 0
     return "built"
 
@@ -55,11 +56,13 @@ def sweep(kind, levels, workers=1):
             res = [r for part in pool.map(_check_chunk, chunks) for r in part]
     else:
         res = _check_chunk(todo)
-    built, refused, outside = (res.count(k) for k in ("built", "refused", "outside"))
+    built, outside = res.count("built"), res.count("outside")
+    why = {k: res.count(k) for k in sorted(set(res)) if k.startswith("refused")}
+    refused = sum(why.values())
     n = built + refused
     frac = refused / n
     print(f"\n{kind}: {levels}-level grid, {n} feasible designs ({outside} outside eq. 2.5/5.3 refused), "
-          f"{built} built, {refused} refused by the validity rule = {100 * frac:.1f} %, "
+          f"{built} built, {refused} refused by the validity rule = {100 * frac:.1f} % {why}, "
           f"{time.perf_counter() - t0:.0f} s with {workers} process(es)")
     return frac
 
@@ -99,4 +102,5 @@ from hypothesis import given, settings, strategies as st  # noqa: E402
 @given(kind=st.sampled_from(["btscm", "fscm"]), pc=st.floats(35, 145), pj=st.floats(35, 145),
        rc=st.floats(2.5, 4.0), rt=st.floats(2.5, 4.0), th=st.floats(90, 180))
 def test_random_designs_off_grid_build_or_are_refused(kind, pc, pj, rc, rt, th):
-    assert _check_one((kind, pc, pj, rc, rt, th if kind == "fscm" else None)) in ("built", "refused", "outside")
+    r = _check_one((kind, pc, pj, rc, rt, th if kind == "fscm" else None))
+    assert r in ("built", "outside") or r.startswith("refused: ")
