@@ -473,11 +473,13 @@ class Solid:
 def split_without_hinge(solid: "Solid", grow_m: float = 0.05e-3) -> list:
     """Bodies (manifold3d, metres) left when the hinge, grown by ``grow_m``, is cut out
     of the solid; numerical slivers under 1e-12 m³ (0.001 mm³) are dropped. A valid
-    CCM gives exactly two: the root part and the tip part."""
-    d = solid.design
-    mm = solid.manifold.scale((1e3, 1e3, 1e3))
-    tool = hinge_solid(d, grow_m=grow_m).scale((1e3, 1e3, 1e3))
-    return [p.scale((1e-3, 1e-3, 1e-3)) for p in (mm - tool).decompose() if p.volume() > 1e-3]
+    CCM gives exactly two: the root part and the tip part.
+
+    Computed as block − prism(hole ∪ gap ∪ pocket ∪ grown hinge), which equals
+    solid − grown hinge but needs one boolean against the 12-triangle block."""
+    f = build_features(solid.design, hinge_grow_m=grow_m)
+    rest = f.block - f.prism(f.hole + f.gap + f.pocket + f.hinge)
+    return [p.scale((1e-3, 1e-3, 1e-3)) for p in rest.decompose() if p.volume() > 1e-3]
 
 
 def _invalid(d: CCMDesign, reason: str) -> ValueError:

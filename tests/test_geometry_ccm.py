@@ -137,6 +137,10 @@ def test_removing_hinge_leaves_root_and_tip(kind, theta_a, phi_j):
     assert len(s.manifold.decompose()) == 1
     parts = split_without_hinge(s)
     assert len(parts) == 2
+    # the same by a plain 3D boolean: solid minus the grown hinge body
+    direct = [p for p in (s.manifold - hinge_solid(d, grow_m=0.05e-3)).decompose() if p.volume() > 1e-12]
+    assert len(direct) == 2
+    assert sum(p.volume() for p in direct) == pytest.approx(sum(p.volume() for p in parts), rel=1e-6)
     bbs = sorted((np.asarray(p.bounding_box()) for p in parts), key=lambda b: b[1])
     assert bbs[0][1] == pytest.approx(0.0, abs=1e-9) and bbs[0][4] < s.length_m - 1e-3  # root part
     assert bbs[1][4] == pytest.approx(s.length_m, abs=1e-9) and bbs[1][1] > 1e-3  # tip part
