@@ -50,7 +50,7 @@ class WorkbenchApp:
                  autosave: bool = True) -> None:
         self._lock = threading.RLock()
         self.errors: list[str] = []   # tracebacks of GUI-side failures (also printed to stderr)
-        self._applying = 0
+        self._tl = threading.local()
         self.dirty = False
         if session_path is not None:
             session_path = Path(session_path)
@@ -150,6 +150,17 @@ class WorkbenchApp:
                 self.session = replace(self.session, ui=ui)
 
     # -------------------------------------------------------------- state
+    @property
+    def _applying(self) -> int:
+        """Depth of programmatic GUI updates on *this* thread (viser runs update callbacks
+        synchronously in the setter, so our own sets are recognised; other threads' user
+        edits are not suppressed)."""
+        return getattr(self._tl, "n", 0)
+
+    @_applying.setter
+    def _applying(self, n: int) -> None:
+        self._tl.n = n
+
     @property
     def applying(self) -> bool:
         """True while the GUI is being set from a session (panels ignore their callbacks)."""
