@@ -165,3 +165,27 @@ def test_animation_poses_keep_the_spar_joined_and_phases_in_order(tmp_path):
     assert list(dict.fromkeys(anim.phase)) == ["A", "B", "C", "D"]
     assert anim.loop_end - anim.loop_start == traj.samples_per_cycle
     assert len(anim.cj_marks) == 1   # the CSA joint
+
+
+def test_session_panel_open_save_and_refusal(app):
+    sp = app.session_panel
+    sp.open("benchtop-csa40.json")
+    assert app.store.current.name == "benchtop-csa40.json" and not app.dirty
+    assert app.wing.layout.kind == "benchtop" and app.session.presets["wing"] == "csa-40"
+    if bridge.ccm_module() is not None:
+        assert app.designer.kind.value == "btscm"
+        assert app.designer.sliders["theta_a_deg"].disabled
+    before = app.session
+    bad = app.store.folder / "broken.json"
+    bad.write_text('{"schema": "session/1", "name": ')
+    sp.open("broken.json")
+    assert "Open refused" in sp.msg.content and "not valid JSON" in sp.msg.content
+    assert app.session == before and app.store.current.name == "benchtop-csa40.json"
+    sp.save_as("../escape.json")
+    assert "outside" in sp.msg.content and not (app.store.folder.parent / "escape.json").exists()
+    assert app.wing.move_cj(0, "les", 0.5)
+    assert app.dirty
+    sp.save()
+    assert not app.dirty
+    from workbench.session import load_session
+    assert load_session(app.store.folder / "benchtop-csa40.json") == app.session

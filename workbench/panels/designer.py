@@ -151,6 +151,8 @@ class DesignerPanel:
                 self._req = None
             try:
                 view = bridge.build_view(design)
+                if self._stop:
+                    return
             except ValueError as e:
                 self._show_invalid(str(e))
                 continue
@@ -199,6 +201,8 @@ class DesignerPanel:
         self.app.notify("Exported", f"{out.name} ({len(data) / 1024:.0f} kB) saved in {out.parent}", color="green")
 
     def stop(self) -> None:
+        """Stop the build thread (waits for a build in progress)."""
         with self._cv:
             self._stop = True
             self._cv.notify()
+        self._worker.join(10.0)

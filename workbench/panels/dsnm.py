@@ -274,3 +274,4 @@ class DsnmPanel:
 
     def stop(self) -> None:
         self._stop.set()
+        self._thread.join(5.0)
