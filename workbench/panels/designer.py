@@ -163,7 +163,7 @@ class DesignerPanel:
 
     def _show(self, view: bridge.SolidView, t0: float) -> None:
         self.mesh_handle = self.app.server.scene.add_mesh_simple(
-            SOLID_NODE, view.vertices_m, view.faces, color=(230, 200, 120), flat_shading=False, side="double")
+            SOLID_NODE, view.vertices_m, view.faces, color=(230, 200, 120), flat_shading=True, side="double")
         self.app.server.flush()
         self.last_view = view
         self.last_error = None
