@@ -1,0 +1,222 @@
+"""Static Newton solver and the generalised-α integrator with adaptive steps.
+
+Time integration follows Arnold & Brüls (2007), the generalised-α method of
+Chung & Hulbert (1993) written with equilibrium at the step points::
+
+    q_{n+1} = q_n + h·v_n + h²(½ − β)·a_n + h²β·a_{n+1}
+    v_{n+1} = v_n + h(1 − γ)·a_n + hγ·a_{n+1}
+    (1 − αm)·a_{n+1} + αm·a_n = (1 − αf)·q̈_{n+1} + αf·q̈_n
+    M·q̈_{n+1} + f(q_{n+1}, v_{n+1}) = 0          (free DOFs)
+
+with αm = (2ρ∞ − 1)/(ρ∞ + 1), αf = ρ∞/(ρ∞ + 1), γ = ½ + αf − αm,
+β = ¼(γ + ½)². ρ∞ = 1 is the trapezoidal rule (no numerical dissipation);
+ρ∞ < 1 damps the unresolved high modes. Steps adapt by the local error
+estimate h²|β − 1/6|·‖q̈_{n+1} − q̈_n‖ (Zienkiewicz & Xie) and are cut when
+Newton fails — e.g. at the CCM contact switch, where the stiffness jumps.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from solvers.progress import Progress, report
+from .model import Structure
+
+__all__ = ["solve_static", "GenAlpha", "integrate", "StepHistory"]
+
+
+def solve_static(s: Structure, f_ext, n_load_steps: int = 10, tol: float = 1e-10,
+                 max_iter: int = 50, q0: np.ndarray | None = None, t: float = 0.0) -> np.ndarray:
+    """Equilibrium f(q) = λ·f_ext(q) for λ = 1/n … 1 (Newton, full tangent).
+
+    f_ext: a vector or a callable q -> vector (for configuration-dependent moments).
+    Prescribed DOFs take their values at time t. Returns q (ndof,).
+    """
+    q = np.zeros(s.ndof) if q0 is None else q0.copy()
+    qp, _, _ = s.prescribed(t)
+    q[s.presc] = qp[s.presc]
+    v = np.zeros(s.ndof)
+    fr = s.free
+    fx = f_ext if callable(f_ext) else (lambda _q, F=np.asarray(f_ext, float): F)
+    for k in range(1, n_load_steps + 1):
+        lam = k / n_load_steps
+        for it in range(max_iter):
+            f, K, _ = s.forces(q, v, want_tangent=True)
+            r = (f - lam * fx(q))[fr]
+            scale = max(1.0, np.abs(lam * fx(q)).max())
+            if np.abs(r).max() < tol * scale:
+                break
+            dq = np.linalg.solve(K[np.ix_(fr, fr)], -r)
+            q[fr] += dq
+        else:
+            raise RuntimeError(f"static Newton did not converge at load factor {lam:.3g}")
+    return q
+
+
+@dataclass(frozen=True)
+class GenAlpha:
+    """Integrator settings. rho_inf: spectral radius at infinity (0–1);
+    h_max_s, h_min_s: step bounds (s); atol_m, atol_rad: local error tolerances
+    on translations (m) and rotations (rad); newton_tol: relative residual."""
+
+    rho_inf: float = 0.8
+    h_max_s: float = 1e-3
+    h_min_s: float = 1e-7
+    atol_m: float = 2e-5
+    atol_rad: float = 2e-4
+    newton_tol: float = 1e-8
+    max_iter: int = 12
+    adaptive: bool = True
+
+    @property
+    def coeffs(self):
+        r = self.rho_inf
+        am = (2 * r - 1) / (r + 1)
+        af = r / (r + 1)
+        g = 0.5 + af - am
+        b = 0.25 * (g + 0.5) ** 2
+        return am, af, g, b
+
+
+@dataclass
+class StepHistory:
+    """Accepted steps: t (n,), q, v, qdd (n, ndof); counters."""
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    qdd: np.ndarray
+    rejected: int
+    newton_iterations: int
+    tangents: int
+
+
+def integrate(s: Structure, t_end: float, q0: np.ndarray | None = None, v0: np.ndarray | None = None,
+              opts: GenAlpha = GenAlpha(), f_ext=None, progress: Progress | None = None,
+              t0: float = 0.0) -> StepHistory:
+    """Integrate M·q̈ + f(q, q̇) = f_ext from t0 to t_end; returns every accepted step.
+
+    q0, v0 default to the rigid pose and velocity of the prescribed motion at t0
+    (zero deformation). Modified Newton: the iteration matrix is reused across
+    steps until convergence slows.
+    """
+    am, af, gam, bet = opts.coeffs
+    fr = s.free
+    M = s.M
+    Mff = M[np.ix_(fr, fr)]
+    fx = (lambda t: 0.0) if f_ext is None else f_ext
+
+    def rigid(t):
+        qp, vp, ap = s.prescribed(t)
+        return qp, vp, ap
+
+    qp, vp, ap = rigid(t0)
+    q = qp.copy() if q0 is None else q0.copy()
+    v = vp.copy() if v0 is None else v0.copy()
+    if q0 is None and s.carried:
+        # carry the free nodes with the rigid shoulder motion too
+        q, v = _rigid_field(s, t0)
+    q[s.presc] = qp[s.presc]
+    v[s.presc] = vp[s.presc]
+    f = s.forces(q, v) - fx(t0)
+    qdd = ap.copy()
+    qdd[fr] = np.linalg.solve(Mff, -(f + M @ qdd)[fr] + (M[np.ix_(fr, fr)] @ qdd[fr]))
+    a = qdd.copy()
+    t = t0
+    T, Q, V, A = [t], [q.copy()], [v.copy()], [qdd.copy()]
+    h = opts.h_max_s
+    rejected = iters = tangents = 0
+    lu = None
+    lu_h = None
+    bp = bet * (1 - af) / (1 - am)
+    gp = gam * (1 - af) / (1 - am)
+    fscale = max(1e-12, np.abs(s.f_grav).max(), np.abs(M @ qdd).max())
+    span = t_end - t0
+    while t < t_end - 1e-14:
+        h = min(h, t_end - t)
+        tn = t + h
+        qp, vp, ap = rigid(tn)
+        qdd1 = qdd.copy()
+        qdd1[s.presc] = ap[s.presc]
+        ok = False
+        for attempt in range(2):
+            if lu is None or lu_h != h:
+                _, K, C = s.forces(q, v, want_tangent=True)
+                S = M + gp * h * C + bp * h * h * K
+                lu = sla.lu_factor(S[np.ix_(fr, fr)])
+                lu_h = h
+                tangents += 1
+            x = qdd1.copy()
+            last = np.inf
+            for it in range(opts.max_iter):
+                a1 = (af * qdd + (1 - af) * x - am * a) / (1 - am)
+                q1 = q + h * v + h * h * (0.5 - bet) * a + h * h * bet * a1
+                v1 = v + h * (1 - gam) * a + h * gam * a1
+                q1[s.presc] = qp[s.presc]
+                v1[s.presc] = vp[s.presc]
+                r = (M @ x + s.forces(q1, v1) - fx(tn))[fr]
+                iters += 1
+                rn = np.abs(r).max()
+                if not np.isfinite(rn):
+                    break
+                if rn < opts.newton_tol * fscale:
+                    ok = True
+                    break
+                if it > 2 and rn > 0.5 * last:
+                    break  # slow: refresh the tangent
+                last = rn
+                x[fr] -= sla.lu_solve(lu, r)
+            if ok:
+                break
+            lu = None  # retry once with a fresh tangent at this step
+        if not ok:
+            rejected += 1
+            lu = None
+            h *= 0.25
+            if h < opts.h_min_s:
+                raise RuntimeError(f"wing FE: step size fell below {opts.h_min_s:g} s at t = {t:.6g} s")
+            continue
+        err = 0.0
+        if opts.adaptive:
+            e = h * h * abs(bet - 1.0 / 6.0) * (x - qdd)[fr]
+            rot = s.is_rot[fr]
+            err = max(np.abs(e[~rot]).max(initial=0) / opts.atol_m, np.abs(e[rot]).max(initial=0) / opts.atol_rad)
+            if err > 1.0 and h > opts.h_min_s * 4:
+                rejected += 1
+                h *= max(0.2, 0.9 * err ** (-1 / 3))
+                lu = None
+                continue
+        a = (af * qdd + (1 - af) * x - am * a) / (1 - am)
+        q, v, qdd, t = q1, v1, x, tn
+        T.append(t); Q.append(q.copy()); V.append(v.copy()); A.append(qdd.copy())
+        if opts.adaptive:
+            grow = 2.0 if err == 0 else min(2.0, max(1.0, 0.9 * err ** (-1 / 3)))
+            hn = min(opts.h_max_s, h * grow)
+            if hn > 1.2 * h or hn < h:
+                h = hn
+                lu = None
+        report(progress, (t - t0) / span, f"t = {t:.4f} s")
+    return StepHistory(np.array(T), np.array(Q), np.array(V), np.array(A), rejected, iters, tangents)
+
+
+def _rigid_field(s: Structure, t: float):
+    """Every node carried rigidly by the shoulder at time t: (q, v)."""
+    phi, phid, _ = s.driver(t)
+    from .rotation import expm
+    R = expm(phi * s.axis)
+    q = np.zeros(s.ndof)
+    v = np.zeros(s.ndof)
+    w = phid * s.axis
+    for i in range(len(s.X)):
+        r0 = s.X[i] - s.pivot
+        r = R @ r0
+        q[s.dof[i, :3]] = r - r0
+        v[s.dof[i, :3]] = np.cross(w, r)
+        q[s.dof[i, 3:]] = phi * s.axis
+        v[s.dof[i, 3:]] = w
+    for i in s.clamped:
+        q[s.dof[i]] = 0.0
+        v[s.dof[i]] = 0.0
+    return q, v
