@@ -91,12 +91,14 @@ def local_deformation(qe: np.ndarray, X1: np.ndarray, X2: np.ndarray, E0: np.nda
     X1, X2: reference node positions (..., 3) (m); E0: reference element frame
     (..., 3, 3), columns [axis, n2, n3]; l0: reference length (...).
     """
-    x1 = X1 + qe[..., 0:3]
-    x2 = X2 + qe[..., 6:9]
     Q1 = expm(qe[..., 3:6]) @ E0
     Q2 = expm(qe[..., 9:12]) @ E0
-    dx = x2 - x1
+    dX = X2 - X1
+    du = qe[..., 6:9] - qe[..., 0:3]
+    dx = dX + du
     ln = np.sqrt(np.einsum("...i,...i->...", dx, dx))
+    # l − l0 without cancellation (EA is large): (2·dX·du + du·du)/(l + l0)
+    dl = (2.0 * np.einsum("...i,...i->...", dX, du) + np.einsum("...i,...i->...", du, du)) / (ln + l0)
     r1 = dx / ln[..., None]
     qv = 0.5 * (Q1[..., :, 1] + Q2[..., :, 1])
     r3 = np.cross(r1, qv)
@@ -105,7 +107,7 @@ def local_deformation(qe: np.ndarray, X1: np.ndarray, X2: np.ndarray, E0: np.nda
     RrT = np.stack([r1, r2, r3], -2)  # rows = frame axes: Rrᵀ
     th1 = logm(RrT @ Q1)
     th2 = logm(RrT @ Q2)
-    return np.concatenate([(ln - l0)[..., None], th1, th2], -1)
+    return np.concatenate([dl[..., None], th1, th2], -1)
 
 
 def _steps(l0: np.ndarray, h: float) -> np.ndarray:
@@ -116,7 +118,7 @@ def _steps(l0: np.ndarray, h: float) -> np.ndarray:
     return s
 
 
-def _b_matrix(qe, X1, X2, E0, l0, h=1e-6):
+def _b_matrix(qe, X1, X2, E0, l0, h=5e-6):
     """d and B = ∂d/∂qe (..., 7, 12) by central differences."""
     steps = _steps(l0, h)  # (...,12)
     eye = np.eye(12)
@@ -127,7 +129,14 @@ def _b_matrix(qe, X1, X2, E0, l0, h=1e-6):
                            E0[(Ellipsis, None, slice(None), slice(None))], l0[ex])
     d0 = dd[..., 24, :]
     B = (dd[..., 0:12, :] - dd[..., 12:24, :]) / (2.0 * steps[..., :, None])  # (...,12,7)
-    return d0, np.swapaxes(B, -1, -2)
+    B = np.swapaxes(B, -1, -2)
+    # axial row analytically (EA is large: finite-difference noise would dominate)
+    dx = (X2 - X1) + (qe[..., 6:9] - qe[..., 0:3])
+    r1 = dx / np.sqrt(np.einsum("...i,...i->...", dx, dx))[..., None]
+    B[..., 0, :] = 0.0
+    B[..., 0, 0:3] = -r1
+    B[..., 0, 6:9] = r1
+    return d0, B
 
 
 def element_forces(qe, ve, X1, X2, E0, l0, Kl, beta):
@@ -145,7 +154,7 @@ def element_forces(qe, ve, X1, X2, E0, l0, Kl, beta):
     return fe, fd, C, d
 
 
-def element_tangent(qe, X1, X2, E0, l0, Kl, h=1e-5):
+def element_tangent(qe, X1, X2, E0, l0, Kl, h=1e-4):
     """Tangent stiffness ∂f_elastic/∂qe (..., 12, 12), central differences of f."""
     steps = _steps(l0, h)
     pert = np.eye(12) * steps[..., None, :]

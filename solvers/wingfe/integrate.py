@@ -27,7 +27,7 @@ from .model import Structure
 __all__ = ["solve_static", "GenAlpha", "integrate", "StepHistory"]
 
 
-def solve_static(s: Structure, f_ext, n_load_steps: int = 10, tol: float = 1e-10,
+def solve_static(s: Structure, f_ext, n_load_steps: int = 10, tol: float = 1e-8,
                  max_iter: int = 50, q0: np.ndarray | None = None, t: float = 0.0) -> np.ndarray:
     """Equilibrium f(q) = λ·f_ext(q) for λ = 1/n … 1 (Newton, full tangent).
 
