@@ -24,6 +24,12 @@ import numpy as np
 from geometry.validate import check_positive, check_range
 from .rotation import expm, logm
 
+try:  # compiled kernels (same maths); the numpy code below is the reference
+    from . import _kernels as _k
+    USE_NUMBA = True
+except Exception:  # pragma: no cover - numba missing
+    USE_NUMBA = False
+
 __all__ = ["BeamSection", "circular_section", "local_deformation", "element_kl",
            "element_forces", "element_tangent"]
 
@@ -145,6 +151,10 @@ def element_forces(qe, ve, X1, X2, E0, l0, Kl, beta):
     Kl: (..., 7, 7) local stiffness; beta: (...) Rayleigh coefficients (s).
     Returns (f_elastic, f_damping, C, d).
     """
+    if USE_NUMBA and qe.ndim == 2:
+        fe, fd, C, d = _k.forces_batch(np.ascontiguousarray(qe), np.ascontiguousarray(ve), X1, X2,
+                                       np.ascontiguousarray(E0), l0, Kl, np.asarray(beta, float), 5e-6)
+        return fe, fd, C, d
     d, B = _b_matrix(qe, X1, X2, E0, l0)
     fl = np.einsum("...ij,...j->...i", Kl, d)
     fe = np.einsum("...ji,...j->...i", B, fl)
@@ -156,6 +166,8 @@ def element_forces(qe, ve, X1, X2, E0, l0, Kl, beta):
 
 def element_tangent(qe, X1, X2, E0, l0, Kl, h=1e-4):
     """Tangent stiffness ∂f_elastic/∂qe (..., 12, 12), central differences of f."""
+    if USE_NUMBA and qe.ndim == 2:
+        return _k.tangent_batch(np.ascontiguousarray(qe), X1, X2, np.ascontiguousarray(E0), l0, Kl, 5e-6, h)
     steps = _steps(l0, h)
     pert = np.eye(12) * steps[..., None, :]
     qp = np.concatenate([qe[..., None, :] + pert, qe[..., None, :] - pert], -2)  # (...,24,12)

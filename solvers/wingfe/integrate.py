@@ -25,6 +25,7 @@ from solvers.progress import Progress, report
 from .model import Structure
 
 __all__ = ["solve_static", "GenAlpha", "integrate", "StepHistory"]
+_DEBUG = False
 
 
 def solve_static(s: Structure, f_ext, n_load_steps: int = 10, tol: float = 1e-8,
@@ -69,6 +70,7 @@ class GenAlpha:
     newton_tol: float = 1e-8
     max_iter: int = 12
     adaptive: bool = True
+    tangent_each_step: bool = True
 
     @property
     def coeffs(self):
@@ -141,24 +143,32 @@ def integrate(s: Structure, t_end: float, q0: np.ndarray | None = None, v0: np.n
         qdd1 = qdd.copy()
         qdd1[s.presc] = ap[s.presc]
         ok = False
+
+        def stage(x):
+            a1 = (af * qdd + (1 - af) * x - am * a) / (1 - am)
+            q1 = q + h * v + h * h * (0.5 - bet) * a + h * h * bet * a1
+            v1 = v + h * (1 - gam) * a + h * gam * a1
+            q1[s.presc] = qp[s.presc]
+            v1[s.presc] = vp[s.presc]
+            return q1, v1
+
         for attempt in range(2):
-            if lu is None or lu_h != h:
-                _, K, C = s.forces(q, v, want_tangent=True)
+            x = qdd1.copy()
+            q1, v1 = stage(x)
+            if lu is None or lu_h != h or opts.tangent_each_step or attempt:
+                _, K, C = s.forces(q1, v1, want_tangent=True)
                 S = M + gp * h * C + bp * h * h * K
                 lu = sla.lu_factor(S[np.ix_(fr, fr)])
                 lu_h = h
                 tangents += 1
-            x = qdd1.copy()
             last = np.inf
             for it in range(opts.max_iter):
-                a1 = (af * qdd + (1 - af) * x - am * a) / (1 - am)
-                q1 = q + h * v + h * h * (0.5 - bet) * a + h * h * bet * a1
-                v1 = v + h * (1 - gam) * a + h * gam * a1
-                q1[s.presc] = qp[s.presc]
-                v1[s.presc] = vp[s.presc]
+                q1, v1 = stage(x)
                 r = (M @ x + s.forces(q1, v1) - fx(tn))[fr]
                 iters += 1
                 rn = np.abs(r).max()
+                if _DEBUG:
+                    print(it, rn, opts.newton_tol * fscale)
                 if not np.isfinite(rn):
                     break
                 if rn < opts.newton_tol * fscale:

@@ -241,7 +241,11 @@ class Structure:
 
     def strain_energy(self, q: np.ndarray) -> float:
         """Elastic energy of the beams ½Σ dᵀK_l d (J); joints excluded (non-conservative law)."""
-        d = local_deformation(q[self.edof], self.X1, self.X2, self.E0, self.l0)
+        from . import beam
+        if beam.USE_NUMBA:
+            d = beam._k.deform_batch(np.ascontiguousarray(q[self.edof]), self.X1, self.X2, self.E0, self.l0)
+        else:
+            d = local_deformation(q[self.edof], self.X1, self.X2, self.E0, self.l0)
         return float(0.5 * np.einsum("ei,eij,ej->", d, self.Kl, d))
 
     def node_pose(self, q: np.ndarray, node: int):

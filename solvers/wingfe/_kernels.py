@@ -1,0 +1,175 @@
+"""Numba kernels of the co-rotational beam (same maths as beam.py's numpy reference).
+
+Compiled once (cache=True). ``beam.element_forces``/``element_tangent`` call these
+for (ne, 12) inputs; tests check both implementations agree.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _mm(A, B):
+    C = np.empty((A.shape[0], B.shape[1]))
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            acc = 0.0
+            for k in range(A.shape[1]):
+                acc += A[i, k] * B[k, j]
+            C[i, j] = acc
+    return C
+
+
+@njit(cache=True)
+def _mv(A, x):
+    y = np.empty(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for k in range(A.shape[1]):
+            acc += A[i, k] * x[k]
+        y[i] = acc
+    return y
+
+
+@njit(cache=True)
+def _mtv(A, x):
+    y = np.empty(A.shape[1])
+    for i in range(A.shape[1]):
+        acc = 0.0
+        for k in range(A.shape[0]):
+            acc += A[k, i] * x[k]
+        y[i] = acc
+    return y
+
+
+@njit(cache=True)
+def _expm(v):
+    th2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    if th2 < 1e-8:
+        a = 1.0 - th2 / 6.0 + th2 * th2 / 120.0
+        b = 0.5 - th2 / 24.0 + th2 * th2 / 720.0
+    else:
+        th = np.sqrt(th2)
+        a = np.sin(th) / th
+        b = (1.0 - np.cos(th)) / th2
+    x, y, z = v[0], v[1], v[2]
+    R = np.empty((3, 3))
+    R[0, 0] = 1.0 - b * (y * y + z * z)
+    R[1, 1] = 1.0 - b * (x * x + z * z)
+    R[2, 2] = 1.0 - b * (x * x + y * y)
+    R[0, 1] = -a * z + b * x * y
+    R[1, 0] = a * z + b * x * y
+    R[0, 2] = a * y + b * x * z
+    R[2, 0] = -a * y + b * x * z
+    R[1, 2] = -a * x + b * y * z
+    R[2, 1] = a * x + b * y * z
+    return R
+
+
+@njit(cache=True)
+def _logm(R):
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    w = 0.5 * np.sqrt(max(1.0 + tr, 0.0))
+    ws = max(w, 1e-12)
+    vx = (R[2, 1] - R[1, 2]) / (4.0 * ws)
+    vy = (R[0, 2] - R[2, 0]) / (4.0 * ws)
+    vz = (R[1, 0] - R[0, 1]) / (4.0 * ws)
+    s = np.sqrt(vx * vx + vy * vy + vz * vz)
+    if s < 1e-12:
+        fac = 2.0 / ws
+    else:
+        fac = 2.0 * np.arctan2(s, w) / s
+    out = np.empty(3)
+    out[0] = vx * fac; out[1] = vy * fac; out[2] = vz * fac
+    return out
+
+
+@njit(cache=True)
+def _cross(a, b):
+    c = np.empty(3)
+    c[0] = a[1] * b[2] - a[2] * b[1]
+    c[1] = a[2] * b[0] - a[0] * b[2]
+    c[2] = a[0] * b[1] - a[1] * b[0]
+    return c
+
+
+@njit(cache=True)
+def _deform(qe, X1, X2, E0, l0):
+    Q1 = _mm(_expm(qe[3:6]), E0)
+    Q2 = _mm(_expm(qe[9:12]), E0)
+    dX = X2 - X1
+    du = qe[6:9] - qe[0:3]
+    dx = dX + du
+    ln = np.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2)
+    dl = (2.0 * (dX[0] * du[0] + dX[1] * du[1] + dX[2] * du[2]) + (du[0] ** 2 + du[1] ** 2 + du[2] ** 2)) / (ln + l0)
+    r1 = dx / ln
+    qv = 0.5 * (Q1[:, 1] + Q2[:, 1])
+    r3 = _cross(r1, qv)
+    r3 = r3 / np.sqrt(r3[0] ** 2 + r3[1] ** 2 + r3[2] ** 2)
+    r2 = _cross(r3, r1)
+    RrT = np.empty((3, 3))
+    RrT[0] = r1; RrT[1] = r2; RrT[2] = r3
+    d = np.empty(7)
+    d[0] = dl
+    d[1:4] = _logm(_mm(RrT, Q1))
+    d[4:7] = _logm(_mm(RrT, Q2))
+    return d
+
+
+@njit(cache=True)
+def _bmat(qe, X1, X2, E0, l0, h):
+    d0 = _deform(qe, X1, X2, E0, l0)
+    B = np.zeros((7, 12))
+    for j in range(12):
+        st = h * l0 if (j < 3 or (6 <= j < 9)) else h
+        qp = qe.copy(); qp[j] += st
+        qm = qe.copy(); qm[j] -= st
+        B[:, j] = (_deform(qp, X1, X2, E0, l0) - _deform(qm, X1, X2, E0, l0)) / (2.0 * st)
+    dx = (X2 - X1) + (qe[6:9] - qe[0:3])
+    r1 = dx / np.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2)
+    B[0, :] = 0.0
+    B[0, 0:3] = -r1
+    B[0, 6:9] = r1
+    return d0, B
+
+
+@njit(cache=True)
+def forces_batch(qe, ve, X1, X2, E0, l0, Kl, beta, h):
+    ne = qe.shape[0]
+    fe = np.zeros((ne, 12)); fd = np.zeros((ne, 12)); C = np.zeros((ne, 12, 12)); D = np.zeros((ne, 7))
+    for e in range(ne):
+        d, B = _bmat(qe[e], X1[e], X2[e], E0[e], l0[e], h)
+        fl = _mv(Kl[e], d)
+        fe[e] = _mtv(B, fl)
+        Ce = beta[e] * _mm(B.T.copy(), _mm(Kl[e], B))
+        C[e] = Ce
+        fd[e] = _mv(Ce, ve[e])
+        D[e] = d
+    return fe, fd, C, D
+
+
+@njit(cache=True)
+def tangent_batch(qe, X1, X2, E0, l0, Kl, hb, ht):
+    """Central differences of the elastic force (forward ones are too poor under large axial force)."""
+    ne = qe.shape[0]
+    K = np.zeros((ne, 12, 12))
+    for e in range(ne):
+        for j in range(12):
+            st = ht * l0[e] if (j < 3 or (6 <= j < 9)) else ht
+            qp = qe[e].copy(); qp[j] += st
+            qm = qe[e].copy(); qm[j] -= st
+            dp, Bp = _bmat(qp, X1[e], X2[e], E0[e], l0[e], hb)
+            dm, Bm = _bmat(qm, X1[e], X2[e], E0[e], l0[e], hb)
+            K[e, :, j] = (_mtv(Bp, _mv(Kl[e], dp)) - _mtv(Bm, _mv(Kl[e], dm))) / (2.0 * st)
+        K[e] = 0.5 * (K[e] + K[e].T)
+    return K
+
+
+@njit(cache=True)
+def deform_batch(qe, X1, X2, E0, l0):
+    ne = qe.shape[0]
+    D = np.zeros((ne, 7))
+    for e in range(ne):
+        D[e] = _deform(qe[e], X1[e], X2[e], E0[e], l0[e])
+    return D
