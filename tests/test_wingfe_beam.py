@@ -114,7 +114,7 @@ def test_undamped_free_vibration_conserves_energy_over_100_periods():
     q0 = solve_static(s, F, n_load_steps=1)
     fa = 1.875104 ** 2 / (2 * np.pi) * np.sqrt(EI / (SEC.mass_per_m * L ** 4))
     T1 = 1 / fa
-    opts = GenAlpha(rho_inf=1.0, h_max_s=T1 / 20, adaptive=False, newton_tol=1e-9, tangent_each_step=False)
+    opts = GenAlpha(rho_inf=1.0, h_max_s=T1 / 20, adaptive=False, newton_tol=1e-9, tangent="reuse")
     hist = integrate(s, 100 * T1, q0=q0, v0=np.zeros(s.ndof), opts=opts)
     E = np.array([0.5 * v @ s.M @ v + s.strain_energy(q) for q, v in zip(hist.q, hist.v)])
     assert np.abs(E / E[0] - 1).max() < 1e-4

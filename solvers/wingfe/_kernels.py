@@ -142,19 +142,25 @@ def forces_batch(qe, ve, X1, X2, E0, l0, Kl, beta, h):
         d, B = _bmat(qe[e], X1[e], X2[e], E0[e], l0[e], h)
         fl = _mv(Kl[e], d)
         fe[e] = _mtv(B, fl)
-        Ce = beta[e] * _mm(B.T.copy(), _mm(Kl[e], B))
-        C[e] = Ce
-        fd[e] = _mv(Ce, ve[e])
+        Km = _mm(B.T.copy(), _mm(Kl[e], B))
+        C[e] = Km
+        fd[e] = beta[e] * _mv(Km, ve[e])
         D[e] = d
-    return fe, fd, C, D
+    return fe, fd, C, D  # C holds the material stiffness Bᵀ·K_l·B
 
 
 @njit(cache=True)
-def tangent_batch(qe, X1, X2, E0, l0, Kl, hb, ht):
-    """Central differences of the elastic force (forward ones are too poor under large axial force)."""
+def tangent_batch(qe, ve, X1, X2, E0, l0, Kl, beta, hb, ht):
+    """∂(f_elastic + f_damping)/∂qe by central differences.
+
+    The elastic part is symmetrised; the damping part β·Bᵀ·K_l·B(q)·v is not
+    (its q-dependence matters: a fast rigid rotation times the axial EA).
+    Central, not forward, differences: forward ones are too poor under large axial force.
+    """
     ne = qe.shape[0]
     K = np.zeros((ne, 12, 12))
     for e in range(ne):
+        Kd = np.zeros((12, 12))
         for j in range(12):
             st = ht * l0[e] if (j < 3 or (6 <= j < 9)) else ht
             qp = qe[e].copy(); qp[j] += st
@@ -162,7 +168,11 @@ def tangent_batch(qe, X1, X2, E0, l0, Kl, hb, ht):
             dp, Bp = _bmat(qp, X1[e], X2[e], E0[e], l0[e], hb)
             dm, Bm = _bmat(qm, X1[e], X2[e], E0[e], l0[e], hb)
             K[e, :, j] = (_mtv(Bp, _mv(Kl[e], dp)) - _mtv(Bm, _mv(Kl[e], dm))) / (2.0 * st)
-        K[e] = 0.5 * (K[e] + K[e].T)
+            if beta[e] != 0.0:
+                fp = _mtv(Bp, _mv(Kl[e], _mv(Bp, ve[e])))
+                fm = _mtv(Bm, _mv(Kl[e], _mv(Bm, ve[e])))
+                Kd[:, j] = beta[e] * (fp - fm) / (2.0 * st)
+        K[e] = 0.5 * (K[e] + K[e].T) + Kd
     return K
 
 

@@ -146,36 +146,47 @@ def _b_matrix(qe, X1, X2, E0, l0, h=5e-6):
 
 
 def element_forces(qe, ve, X1, X2, E0, l0, Kl, beta):
-    """Elastic and damping nodal forces (..., 12) and the damping matrix (..., 12, 12).
+    """Elastic and damping nodal forces (..., 12), damping matrix and material stiffness.
 
     Kl: (..., 7, 7) local stiffness; beta: (...) Rayleigh coefficients (s).
-    Returns (f_elastic, f_damping, C, d).
+    Returns (f_elastic, f_damping, C, d, Km) with Km = Bᵀ·K_l·B (the tangent
+    without geometric terms) and C = β·Km.
     """
+    beta = np.asarray(beta, float)
     if USE_NUMBA and qe.ndim == 2:
-        fe, fd, C, d = _k.forces_batch(np.ascontiguousarray(qe), np.ascontiguousarray(ve), X1, X2,
-                                       np.ascontiguousarray(E0), l0, Kl, np.asarray(beta, float), 5e-6)
-        return fe, fd, C, d
+        fe, fd, Km, d = _k.forces_batch(np.ascontiguousarray(qe), np.ascontiguousarray(ve), X1, X2,
+                                        np.ascontiguousarray(E0), l0, Kl, beta, 5e-6)
+        return fe, fd, beta[:, None, None] * Km, d, Km
     d, B = _b_matrix(qe, X1, X2, E0, l0)
     fl = np.einsum("...ij,...j->...i", Kl, d)
     fe = np.einsum("...ji,...j->...i", B, fl)
-    KB = Kl @ B
-    C = beta[..., None, None] * np.einsum("...ji,...jk->...ik", B, KB)
+    Km = np.einsum("...ji,...jk->...ik", B, Kl @ B)
+    C = beta[..., None, None] * Km
     fd = np.einsum("...ij,...j->...i", C, ve)
-    return fe, fd, C, d
+    return fe, fd, C, d, Km
 
 
-def element_tangent(qe, X1, X2, E0, l0, Kl, h=1e-4):
-    """Tangent stiffness ∂f_elastic/∂qe (..., 12, 12), central differences of f."""
+def element_tangent(qe, X1, X2, E0, l0, Kl, h=1e-4, ve=None, beta=None):
+    """Tangent ∂f/∂qe (..., 12, 12) of the elastic force (symmetrised) plus, when
+    ``ve`` and ``beta`` are given, of the damping force β·Bᵀ·K_l·B(q)·v; central differences."""
+    if ve is None or beta is None:
+        ve = np.zeros_like(qe)
+        beta = np.zeros(qe.shape[:-1])
     if USE_NUMBA and qe.ndim == 2:
-        return _k.tangent_batch(np.ascontiguousarray(qe), X1, X2, np.ascontiguousarray(E0), l0, Kl, 5e-6, h)
+        return _k.tangent_batch(np.ascontiguousarray(qe), np.ascontiguousarray(ve), X1, X2,
+                                np.ascontiguousarray(E0), l0, Kl, np.asarray(beta, float), 5e-6, h)
     steps = _steps(l0, h)
     pert = np.eye(12) * steps[..., None, :]
     qp = np.concatenate([qe[..., None, :] + pert, qe[..., None, :] - pert], -2)  # (...,24,12)
     ex = (Ellipsis, None)
     d, B = _b_matrix(qp, X1[ex + (slice(None),)], X2[ex + (slice(None),)],
                      E0[(Ellipsis, None, slice(None), slice(None))], l0[ex])
-    fl = np.einsum("...ij,...j->...i", Kl[(Ellipsis, None, slice(None), slice(None))], d)
+    Klx = Kl[(Ellipsis, None, slice(None), slice(None))]
+    fl = np.einsum("...ij,...j->...i", Klx, d)
     f = np.einsum("...ji,...j->...i", B, fl)  # (...,24,12)
+    Bv = np.einsum("...ij,...j->...i", B, ve[..., None, :])
+    fd = beta[..., None, None] * np.einsum("...ji,...j->...i", B, np.einsum("...ij,...j->...i", Klx, Bv))
     K = (f[..., 0:12, :] - f[..., 12:24, :]) / (2.0 * steps[..., :, None])  # row j: ∂f/∂q_j
+    Kd = (fd[..., 0:12, :] - fd[..., 12:24, :]) / (2.0 * steps[..., :, None])
     K = np.swapaxes(K, -1, -2)
-    return 0.5 * (K + np.swapaxes(K, -1, -2))
+    return 0.5 * (K + np.swapaxes(K, -1, -2)) + np.swapaxes(Kd, -1, -2)

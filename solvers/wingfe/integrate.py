@@ -60,7 +60,11 @@ def solve_static(s: Structure, f_ext, n_load_steps: int = 10, tol: float = 1e-8,
 class GenAlpha:
     """Integrator settings. rho_inf: spectral radius at infinity (0–1);
     h_max_s, h_min_s: step bounds (s); atol_m, atol_rad: local error tolerances
-    on translations (m) and rotations (rad); newton_tol: relative residual."""
+    on translations (m) and rotations (rad); newton_tol: relative residual;
+    tangent: "material" (Bᵀ·K_l·B from each residual evaluation, no geometric
+    terms: cheap, linear convergence), "exact" (differenced, at the predicted
+    and first corrected state of every step) or "reuse" (differenced, kept
+    across steps until convergence slows)."""
 
     rho_inf: float = 0.8
     h_max_s: float = 1e-3
@@ -70,7 +74,8 @@ class GenAlpha:
     newton_tol: float = 1e-8
     max_iter: int = 12
     adaptive: bool = True
-    tangent_each_step: bool = True
+    tangent: str = "material"
+    rigid_predictor: bool = True
 
     @property
     def coeffs(self):
@@ -136,6 +141,7 @@ def integrate(s: Structure, t_end: float, q0: np.ndarray | None = None, v0: np.n
     gp = gam * (1 - af) / (1 - am)
     fscale = max(1e-12, np.abs(s.f_grav).max(), np.abs(M @ qdd).max())
     span = t_end - t0
+    rot_f = s.is_rot[fr]
     while t < t_end - 1e-14:
         h = min(h, t_end - t)
         tn = t + h
@@ -152,36 +158,61 @@ def integrate(s: Structure, t_end: float, q0: np.ndarray | None = None, v0: np.n
             v1[s.presc] = vp[s.presc]
             return q1, v1
 
+        xpred = qdd1.copy()
+        if s.carried and opts.rigid_predictor:
+            qr = _rigid_transport(s, q, v, t, tn, h)
+            a1p = (qr - q - h * v - h * h * (0.5 - bet) * a) / (h * h * bet)
+            xpred[fr] = (((1 - am) * a1p + am * a - af * qdd) / (1 - af))[fr]
         for attempt in range(2):
-            x = qdd1.copy()
+            x = xpred.copy()
             q1, v1 = stage(x)
-            if lu is None or lu_h != h or opts.tangent_each_step or attempt:
+            material = opts.tangent == "material" and attempt == 0
+            if not material and (lu is None or lu_h != h or opts.tangent == "exact" or attempt):
                 _, K, C = s.forces(q1, v1, want_tangent=True)
-                S = M + gp * h * C + bp * h * h * K
-                lu = sla.lu_factor(S[np.ix_(fr, fr)])
+                lu = sla.lu_factor((M + gp * h * C + bp * h * h * K)[np.ix_(fr, fr)])
                 lu_h = h
                 tangents += 1
             last = np.inf
+            dq_small = False
             for it in range(opts.max_iter):
                 q1, v1 = stage(x)
-                r = (M @ x + s.forces(q1, v1) - fx(tn))[fr]
+                if material:
+                    f1, K, C = s.forces(q1, v1, want_tangent="material")
+                else:
+                    f1 = s.forces(q1, v1)
+                r = (M @ x + f1 - fx(tn))[fr]
                 iters += 1
                 rn = np.abs(r).max()
                 if _DEBUG:
                     print(it, rn, opts.newton_tol * fscale)
                 if not np.isfinite(rn):
                     break
-                if rn < opts.newton_tol * fscale:
+                if rn < opts.newton_tol * fscale or (it > 0 and dq_small):
                     ok = True
                     break
                 if it > 2 and rn > 0.5 * last:
                     break  # slow: refresh the tangent
+                if material:
+                    lu = sla.lu_factor((M + gp * h * C + bp * h * h * K)[np.ix_(fr, fr)])
+                    lu_h = None
+                elif attempt == 1 or (it == 1 and opts.tangent == "exact"):
+                    # the predictor's error makes a spurious axial force (EA is large) and with
+                    # it a spurious geometric stiffness: refresh once at the corrected state
+                    _, K, C = s.forces(q1, v1, want_tangent=True)
+                    lu = sla.lu_factor((M + gp * h * C + bp * h * h * K)[np.ix_(fr, fr)])
+                    tangents += 1
                 last = rn
-                x[fr] -= sla.lu_solve(lu, r)
+                dx = sla.lu_solve(lu, r)
+                x[fr] -= dx
+                dqc = np.abs(bp * h * h * dx)
+                dq_small = (dqc[~rot_f].max(initial=0) < 1e-4 * opts.atol_m
+                            and dqc[rot_f].max(initial=0) < 1e-4 * opts.atol_rad)
             if ok:
                 break
-            lu = None  # retry once with a fresh tangent at this step
+            lu = None  # retry once with a fresh exact tangent at this step
         if not ok:
+            if _DEBUG:
+                print("newton fail", t, h)
             rejected += 1
             lu = None
             h *= 0.25
@@ -194,6 +225,8 @@ def integrate(s: Structure, t_end: float, q0: np.ndarray | None = None, v0: np.n
             rot = s.is_rot[fr]
             err = max(np.abs(e[~rot]).max(initial=0) / opts.atol_m, np.abs(e[rot]).max(initial=0) / opts.atol_rad)
             if err > 1.0 and h > opts.h_min_s * 4:
+                if _DEBUG:
+                    print("error reject", t, h, err)
                 rejected += 1
                 h *= max(0.2, 0.9 * err ** (-1 / 3))
                 lu = None
@@ -209,6 +242,27 @@ def integrate(s: Structure, t_end: float, q0: np.ndarray | None = None, v0: np.n
                 lu = None
         report(progress, (t - t0) / span, f"t = {t:.4f} s")
     return StepHistory(np.array(T), np.array(Q), np.array(V), np.array(A), rejected, iters, tangents)
+
+
+def _rigid_transport(s: Structure, q, v, t0: float, t1: float, h: float) -> np.ndarray:
+    """Predictor: the state at t0 advanced by its velocity relative to the shoulder's
+    rigid rotation, then carried by that rotation to t1 (no spurious axial strain)."""
+    from .rotation import expm, logm
+    p0, pd0, _ = s.driver(t0)
+    p1, _, _ = s.driver(t1)
+    ax = s.axis
+    dR = expm((p1 - p0) * ax)
+    w = pd0 * ax
+    out = q.copy()
+    X = s.X
+    tr = s.dof[:, :3]
+    rt = s.dof[:, 3:]
+    r = X + q[tr] - s.pivot
+    vrel = v[tr] - np.cross(w, r)
+    out[tr] = s.pivot + (r + h * vrel) @ dR.T - X
+    psi = q[rt] + h * (v[rt] - w)
+    out[rt] = logm(dR[None] @ expm(psi))
+    return out
 
 
 def _rigid_field(s: Structure, t: float):

@@ -34,9 +34,15 @@ class BilinearLaw:
     When the CJ gives no (θ, ψ) at contact, they are taken on the static path of
     a pure bending moment (q = Ks⁻¹·(Mx, 0, 0) at φ = φsc), which keeps the
     torque continuous across contact for quasi-static bending.
+
+    The unit step u(φ/φsc − 1) is smoothed over ``band_rad`` of bending past φsc
+    (a C¹ ramp centred on φsc): with it the torque, and the damping that jumps with
+    |K|, stay continuous so Newton converges through the contact switch. The
+    band (default 1e-3 rad ≈ 0.06°) is far below the joint's swing.
     """
 
     cj: CompliantJoint
+    band_rad: float = 1e-3
 
     @property
     def q_sc(self) -> np.ndarray:
@@ -50,14 +56,27 @@ class BilinearLaw:
         """u(φ/φsc − 1): contact when φ is past φsc on the far side from 0."""
         return bool(q[0] / self.cj.phi_sc_rad - 1.0 > 0.0)
 
+    def step(self, phi: float) -> tuple[float, float]:
+        """Smoothed u and du/dφ."""
+        sgn = 1.0 if self.cj.phi_sc_rad > 0 else -1.0
+        z = sgn * (phi - self.cj.phi_sc_rad) / self.band_rad + 0.5
+        if z <= 0.0:
+            return 0.0, 0.0
+        if z >= 1.0:
+            return 1.0, 0.0
+        return z * z * (3.0 - 2.0 * z), 6.0 * z * (1.0 - z) * sgn / self.band_rad
+
     def torque(self, q: np.ndarray, qd: np.ndarray):
         """(T, K_eff, C_eff): torque (N·m, resistive), ∂T/∂q, ∂T/∂q̇ (3×3)."""
         ks = self.cj.ks_nm_per_rad
-        u = 1.0 if self.contact(q) else 0.0
+        u, du = self.step(float(q[0]))
         kak = self.cj.ka_rel * ks
-        K = ks + u * kak
-        T = ks @ q + u * kak @ (q - self.q_sc)
-        C = self.cj.beta_s * np.abs(K)
+        Keff = ks + u * kak
+        extra = kak @ (q - self.q_sc)
+        T = ks @ q + u * extra
+        C = self.cj.beta_s * np.abs(Keff)
+        K = Keff.copy()
+        K[:, 0] += du * extra + du * self.cj.beta_s * (np.abs(kak) @ qd)
         return T + C @ qd, K, C
 
 

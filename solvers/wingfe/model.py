@@ -203,26 +203,31 @@ class Structure:
         return q, v, a
 
     # ---- evaluation -----------------------------------------------------
-    def forces(self, q: np.ndarray, v: np.ndarray, want_tangent: bool = False):
+    def forces(self, q: np.ndarray, v: np.ndarray, want_tangent=False):
         """Internal resisting force f(q, v) (elastic + damping + joints), minus gravity.
 
-        Returns f, and if asked (K, C): ∂f/∂q (elastic + joint, damping's
-        q-dependence neglected) and ∂f/∂v.
+        want_tangent: False → f only; True → (f, K, C) with K = ∂f/∂q (beams:
+        elastic and damping by differences; joints: Jᵀ·K·J, J's own variation
+        neglected) and C = ∂f/∂v; "material" → the same but the beams' K is the
+        cheap material part Bᵀ·K_l·B (no geometric terms).
         """
         qe = q[self.edof]
         ve = v[self.edof]
-        fe, fd, Ce, _ = element_forces(qe, ve, self.X1, self.X2, self.E0, self.l0, self.Kl, self.beta)
+        fe, fd, Ce, _, Km = element_forces(qe, ve, self.X1, self.X2, self.E0, self.l0, self.Kl, self.beta)
         f = np.zeros(self.ndof)
         np.add.at(f, self.edof, fe + fd)
         K = C = None
         if want_tangent:
-            Ke = element_tangent(qe, self.X1, self.X2, self.E0, self.l0, self.Kl)
+            if want_tangent == "material":
+                Ke = Km
+            else:
+                Ke = element_tangent(qe, self.X1, self.X2, self.E0, self.l0, self.Kl, ve=ve, beta=self.beta)
             K = np.zeros((self.ndof, self.ndof))
             C = np.zeros((self.ndof, self.ndof))
-            for e in range(len(self.l0)):
-                ix = np.ix_(self.edof[e], self.edof[e])
-                K[ix] += Ke[e]
-                C[ix] += Ce[e]
+            I = np.broadcast_to(self.edof[:, :, None], Ke.shape)
+            J = np.broadcast_to(self.edof[:, None, :], Ke.shape)
+            np.add.at(K, (I, J), Ke)
+            np.add.at(C, (I, J), Ce)
         for jt in self.joints:
             ra, rb = self.dof[jt.a, 3:], self.dof[jt.b, 3:]
             idx = np.concatenate([ra, rb])
