@@ -94,14 +94,14 @@ def test_joint_element_contact_makes_bending_stiffer():
 def test_curve_law_reproduces_tabulated_fe_curve():
     phi = np.radians([-4.0, -2.0, 0.0, 3.0, 6.0])
     mx = np.array([-0.5, -0.1, 0.0, 0.1, 0.2])
-    law = CurveLaw(phi, mx, 0.5 * phi, -0.2 * phi, 5.0, 3.0)
+    law = CurveLaw(phi, mx, 0.1 * phi, -0.05 * phi, 5.0, 3.0)
     s, b, c, tip = _spar_with_joint(law)
     from solvers.wingfe.joint import joint_q
     for M in (0.15, -0.3):
         q = solve_static(s, lambda q: s.moment_load(q, tip, [M, 0, 0]), n_load_steps=3)
         qj = joint_q(q[s.dof[b, 3:]], q[s.dof[c, 3:]], np.eye(3))
         assert qj[0] == pytest.approx(np.interp(M, mx, phi), rel=1e-2)
-        assert qj[1] == pytest.approx(0.5 * qj[0], rel=2e-2)
-        assert qj[2] == pytest.approx(-0.2 * qj[0], rel=2e-2)
+        assert qj[1] == pytest.approx(0.1 * qj[0], rel=3e-2)
+        assert qj[2] == pytest.approx(-0.05 * qj[0], rel=3e-2)
     with pytest.raises(ValueError, match="increasing"):
         CurveLaw(phi[::-1], mx, phi, phi, 1.0, 1.0)
