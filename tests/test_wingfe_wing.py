@@ -83,3 +83,26 @@ def test_cli_wingfe_json_and_bad_input(capsys):
     code = main(["wingfe", "--preset", "nope", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 2 and "nope" in out["error"]
+
+
+def test_progress_callback_can_cancel_a_run():
+    from solvers.progress import Cancelled
+    seen = []
+
+    def cb(frac, msg):
+        seen.append(frac)
+        if len(seen) > 3:
+            raise Cancelled()
+
+    with pytest.raises(Cancelled):
+        simulate(layout_preset("csa-40"), cycles=3, progress=cb)
+    assert 0 < seen[-1] < 0.2 and all(b >= a for a, b in zip(seen, seen[1:]))
+
+
+def test_bad_options_are_refused_by_name():
+    with pytest.raises(ValueError, match="refine"):
+        WingFEOptions(refine=0)
+    with pytest.raises(ValueError, match="rho_inf"):
+        WingFEOptions(rho_inf=float("nan"))
+    with pytest.raises(ValueError, match="cycles"):
+        simulate(layout_preset("csa-40"), cycles=0)
