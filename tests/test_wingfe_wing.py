@@ -66,6 +66,9 @@ def test_contact_limits_one_side_of_the_ccm_swing_and_steps_adapt():
     assert -3.5 < ph_c.min() < -2.0               # contact: stiff beyond φsc
     assert ph_c.max() > 0.8 * ph_l.max()          # the flexible side is unaffected
     assert rc.stats["steps"] > 0 and np.all(np.isfinite(rc.node_xyz_m))
+    # markers at any station: the layout's S500 equals the tip node; S300 agrees with points()
+    assert np.allclose(rc.markers_m["S500"], rc.node_xyz_m[:, -1], atol=1e-12)
+    assert np.allclose(rc.points([0.3])[:, 0], rc.markers_m["S300"], atol=1e-12)
     # the tip moves the same way as the driver (rigid part dominates) and lags it a little
     z = rc.markers_m["S500"][:, 2]
     assert np.corrcoef(z, rc.driver_rad)[0, 1] > 0.95

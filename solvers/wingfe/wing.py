@@ -250,6 +250,15 @@ class WingFEResult:
     seconds: float
     stats: dict = field(default_factory=dict)
     half_span_m: float = 0.518
+    q_out: np.ndarray | None = None
+    model: "WingFEModel | None" = None
+
+    def points(self, stations_m) -> np.ndarray:
+        """Positions (nt, n, 3) (m) of the LES axis at any stations (m from the wing root)."""
+        if self.q_out is None or self.model is None:
+            raise ValueError("this result carries no states (q_out) or model")
+        st = np.atleast_1d(np.asarray(stations_m, float))
+        return np.array([[self.model.point(q, x) for x in st] for q in self.q_out])
 
     @property
     def samples_per_cycle(self) -> int:
@@ -345,4 +354,4 @@ def simulate(layout_or_model, cycles: int = 6, options: WingFEOptions | None = N
         dof=model.dof, seconds=time.perf_counter() - t_start,
         stats={"steps": int(len(hist.t) - 1), "rejected": hist.rejected,
                "newton_iterations": hist.newton_iterations, "tangents": hist.tangents},
-        half_span_m=lay.half_span_m)
+        half_span_m=lay.half_span_m, q_out=Q, model=model)
