@@ -266,24 +266,24 @@ class Structure:
         return f
 
     def point_on_element(self, q: np.ndarray, e: int, xi: float) -> np.ndarray:
-        """Position (m) of the beam axis at ξ ∈ [0, 1] of element e (cubic Hermite in the co-rotated frame)."""
-        qe = q[self.edof[e]]
-        x1 = self.X1[e] + qe[0:3]
-        x2 = self.X2[e] + qe[6:9]
-        Q1 = expm(qe[3:6]) @ self.E0[e]
-        Q2 = expm(qe[9:12]) @ self.E0[e]
-        dx = x2 - x1
-        ln = np.linalg.norm(dx)
+        """Position (m) of the beam axis at ξ ∈ [0, 1] of element e (cubic Hermite in the
+        co-rotated frame). q may be (ndof,) or a history (nt, ndof) → (3,) or (nt, 3)."""
+        qe = np.asarray(q)[..., self.edof[e]]
+        x1 = self.X1[e] + qe[..., 0:3]
+        dx = (self.X2[e] - self.X1[e]) + (qe[..., 6:9] - qe[..., 0:3])
+        Q1 = expm(qe[..., 3:6]) @ self.E0[e]
+        Q2 = expm(qe[..., 9:12]) @ self.E0[e]
+        ln = np.linalg.norm(dx, axis=-1)[..., None]
         r1 = dx / ln
-        qv = 0.5 * (Q1[:, 1] + Q2[:, 1])
+        qv = 0.5 * (Q1[..., :, 1] + Q2[..., :, 1])
         r3 = np.cross(r1, qv)
-        r3 /= np.linalg.norm(r3)
+        r3 /= np.linalg.norm(r3, axis=-1)[..., None]
         r2 = np.cross(r3, r1)
-        RrT = np.stack([r1, r2, r3])
+        RrT = np.stack([r1, r2, r3], -2)
         t1 = logm(RrT @ Q1)
         t2 = logm(RrT @ Q2)
         n1 = xi - 2 * xi ** 2 + xi ** 3
         n2 = xi ** 3 - xi ** 2
-        vloc = ln * (n1 * t1[2] + n2 * t2[2])
-        wloc = -ln * (n1 * t1[1] + n2 * t2[1])
+        vloc = ln * (n1 * t1[..., 2:3] + n2 * t2[..., 2:3])
+        wloc = -ln * (n1 * t1[..., 1:2] + n2 * t2[..., 1:2])
         return x1 + xi * dx + vloc * r2 + wloc * r3

@@ -105,13 +105,16 @@ class WingFEModel:
         return int(self.structure.free.size)
 
     def point(self, q: np.ndarray, station_m: float) -> np.ndarray:
-        """Position (m) of the LES axis at a station, for a state vector q."""
+        """Position (m) of the LES axis at a station, for a state q (ndof,) or history (nt, ndof)."""
         for e, s0, s1 in self.elements:
             if s0 - 1e-12 <= station_m <= s1 + 1e-12:
                 return self.structure.point_on_element(q, e, (station_m - s0) / (s1 - s0))
         if station_m < self.stations_m[0]:  # on the rigid shoulder
-            x, R = self.structure.node_pose(q, self.root_node)
-            return x + R @ np.array([0.0, station_m - self.stations_m[0], 0.0])
+            s = self.structure
+            q = np.asarray(q)
+            x = s.X[self.root_node] + q[..., s.dof[self.root_node, :3]]
+            R = expm(q[..., s.dof[self.root_node, 3:]])
+            return x + R[..., :, 1] * (station_m - self.stations_m[0])
         raise ValueError(f"station {station_m:.4g} m is not on the LES (0 … {self.stations_m[-1]:.4g} m)")
 
 
@@ -258,7 +261,7 @@ class WingFEResult:
         if self.q_out is None or self.model is None:
             raise ValueError("this result carries no states (q_out) or model")
         st = np.atleast_1d(np.asarray(stations_m, float))
-        return np.array([[self.model.point(q, x) for x in st] for q in self.q_out])
+        return np.stack([self.model.point(self.q_out, x) for x in st], axis=1)
 
     @property
     def samples_per_cycle(self) -> int:
@@ -339,7 +342,7 @@ def simulate(layout_or_model, cycles: int = 6, options: WingFEOptions | None = N
         ja[:, j] = joint_angles(np.swapaxes(Rn[:, a] @ jt.S, -1, -2) @ (Rn[:, b] @ jt.S))
     markers = {}
     for label, st in lay.markers:
-        markers[label] = np.array([model.point(q, st) for q in Q])
+        markers[label] = model.point(Q, st)
     drv = np.array([float(lay.driver(x)[0]) for x in tout])
     phases = np.array([phase_times(lay.driver, k * T, T) for k in range(cycles)])
     eps = np.array([steady_state_error(xyz[(k - 1) * n:k * n + 1], xyz[k * n:(k + 1) * n + 1],
