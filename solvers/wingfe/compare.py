@@ -33,6 +33,7 @@ class ModelComparison:
     seconds_fe: float
     seconds_dsnm: float
     tip_label: str
+    note: str = ""
 
     @property
     def speed_ratio(self) -> float:
@@ -42,7 +43,8 @@ class ModelComparison:
         return {"tip_marker_rmse_pct": self.tip_marker_rmse_pct, "markers_rmse_pct": self.markers_rmse_pct,
                 "cj_bending_rmse_deg": self.cj_bending_rmse_deg, "objectives_fe": self.objectives_fe,
                 "objectives_dsnm": self.objectives_dsnm, "seconds_fe": self.seconds_fe,
-                "seconds_dsnm": self.seconds_dsnm, "speed_ratio": self.speed_ratio, "tip_label": self.tip_label}
+                "seconds_dsnm": self.seconds_dsnm, "speed_ratio": self.speed_ratio, "tip_label": self.tip_label,
+                "note": self.note}
 
 
 def marker_rmse_pct(a: np.ndarray, b: np.ndarray, half_span_m: float) -> float:
@@ -79,5 +81,7 @@ def compare_with_dsnm(layout: WingLayout, cycles: int = 6, options: WingFEOption
         qa = d.q_rad[sl_d, k, 0]
         qb = fe_result.joint_angles_rad[sl_f, 0, 0]
         cj_rmse = math.degrees(float(np.sqrt(np.mean((qa - qb) ** 2))))
+    note = ("" if layout.kind == "benchtop" else
+            "full wing: the DSNM includes the diagonal spar and its collar; the wing FE models the LES only")
     return ModelComparison(tip_rmse, allm, cj_rmse, dict(fe_result.objectives), dict(d.objectives()),
-                           fe_result.seconds, secs_d, tip)
+                           fe_result.seconds, secs_d, tip, note)

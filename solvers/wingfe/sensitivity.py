@@ -23,7 +23,11 @@ from geometry.wing import CJPlacement, WingLayout, les_frac_from_half_span_pct
 from solvers.progress import Progress, report
 from .wing import WingFEOptions, simulate
 
-__all__ = ["Perturbation", "SensitivityRow", "SensitivityTable", "sensitivity", "fscm_maker", "OBJECTIVE_UNITS"]
+__all__ = ["Perturbation", "SensitivityRow", "SensitivityTable", "sensitivity", "fscm_maker", "OBJECTIVE_UNITS",
+           "fe_cj_for", "FSCM474A_DESIGN"]
+
+#: FSCM474A design (SPEC §3): φc, φj, ϑa in degrees, Rc, Rt in mm.
+FSCM474A_DESIGN = {"phi_c_deg": 66.0, "phi_j_deg": 105.0, "theta_a_deg": 120.0, "rc_mm": 3.6, "rt_mm": 3.6}
 
 #: FSCM474A length by eq. 5.1: 2(Rc + Rt/2)·sin φj + lh·|cos φc| + lw·|cos φj| + 31.75 mm
 #: with φc 66°, φj 105°, Rc 3.6, Rt 3.6, lh 6, lw 12.7 mm (SPEC §3) = 47.9 mm.
@@ -131,3 +135,24 @@ def fscm_maker(cj_for: Callable[[Mapping], CompliantJoint] | None = None) -> Cal
                           placements=(CJPlacement("les", frac, cj),),
                           markers=(("WR", 0.0), ("TIP", 0.512)))
     return make
+
+
+def fe_cj_for(prm: Mapping, progress: Progress | None = None) -> CompliantJoint:
+    """CJ of an FSCM from the CCM FE (geometry.ccm → geometry.mesh → solvers.fe → CJ).
+
+    prm holds the FSCM474A_DESIGN keys (missing ones take FSCM474A's values). Needs the
+    CCM FE room's public route (``solvers.fe.solve_ccm`` and ``solvers.fe.cj.cj_from_response``);
+    raises NotImplementedError naming what is missing when that room has not landed it.
+    """
+    d = {**FSCM474A_DESIGN, **{k: v for k, v in prm.items() if k in FSCM474A_DESIGN}}
+    try:
+        from geometry.ccm import CCMDesign
+        from geometry.mesh import mesh_ccm
+        from solvers.fe import solve_ccm
+        from solvers.fe.cj import cj_from_response
+    except ImportError as e:  # the FE room's route is not in this build
+        raise NotImplementedError(f"CCM FE → CJ route unavailable ({e}); pass cj_for=... with a CompliantJoint") from None
+    design = CCMDesign.from_deg_mm("fscm", d["phi_c_deg"], d["phi_j_deg"], d["rc_mm"], d["rt_mm"],
+                                   theta_a_deg=d["theta_a_deg"])
+    resp = solve_ccm(mesh_ccm(design), progress=progress)
+    return cj_from_response(resp, length_m=design.length_m, name=f"FSCM Rt {d['rt_mm']} phi_j {d['phi_j_deg']}").joint

@@ -67,6 +67,8 @@ def run(args, progress: Progress) -> dict:
         c = compare_with_dsnm(lay, cycles=args.cycles, options=opt, fe_result=r)
         out["markers_rmse_vs_dsnm_pct"] = {"tip": c.tip_marker_rmse_pct, "all": c.markers_rmse_pct,
                                            "tip_label": c.tip_label}
+        if c.note:
+            out["markers_rmse_vs_dsnm_pct"]["note"] = c.note
         out["dsnm"] = {"objectives": c.objectives_dsnm, "seconds": c.seconds_dsnm,
                        "cj_bending_rmse_deg": c.cj_bending_rmse_deg}
     out["seconds"] = time.perf_counter() - t0
