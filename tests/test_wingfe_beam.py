@@ -141,3 +141,23 @@ def test_damping_is_objective_rigid_rotation_is_not_resisted():
     assert np.abs(f).max() < 1e-6
     v[s.dof[4, 2]] += 0.1  # a deformation rate is damped
     assert np.abs(s.forces(q, v)).max() > 1e-4
+
+
+def test_compiled_kernels_agree_with_numpy_reference():
+    import solvers.wingfe.beam as b
+    sec = circular_section(3.96e-3, 134e9, 1600.0, beta_s=1e-3)
+    s = cantilever(3, sec=sec)
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=s.ndof) * 0.05
+    v = rng.normal(size=s.ndof)
+    if not b.USE_NUMBA:
+        pytest.skip("numba not available")
+    f1, K1, C1 = s.forces(q, v, want_tangent=True)
+    try:
+        b.USE_NUMBA = False
+        f2, K2, C2 = s.forces(q, v, want_tangent=True)
+    finally:
+        b.USE_NUMBA = True
+    assert np.allclose(f1, f2, rtol=1e-7, atol=1e-7 * np.abs(f2).max())
+    assert np.allclose(C1, C2, rtol=1e-7, atol=1e-7 * np.abs(C2).max())
+    assert np.allclose(K1, K2, rtol=1e-4, atol=1e-5 * np.abs(K2).max())
