@@ -205,8 +205,9 @@ def integrate(s: Structure, t_end: float, q0: np.ndarray | None = None, v0: np.n
                 dx = sla.lu_solve(lu, r)
                 x[fr] -= dx
                 dqc = np.abs(bp * h * h * dx)
-                dq_small = (dqc[~rot_f].max(initial=0) < 1e-4 * opts.atol_m
-                            and dqc[rot_f].max(initial=0) < 1e-4 * opts.atol_rad)
+                # converged also when the correction is negligible (residual at its noise floor)
+                dq_small = (dqc[~rot_f].max(initial=0) < 100 * opts.newton_tol * opts.atol_m
+                            and dqc[rot_f].max(initial=0) < 100 * opts.newton_tol * opts.atol_rad)
             if ok:
                 break
             lu = None  # retry once with a fresh exact tangent at this step
