@@ -109,3 +109,15 @@ def test_bad_options_are_refused_by_name():
         WingFEOptions(rho_inf=float("nan"))
     with pytest.raises(ValueError, match="cycles"):
         simulate(layout_preset("csa-40"), cycles=0)
+
+
+def test_cli_wingfe_reads_a_session_file(tmp_path, capsys):
+    lay = _csa(-14.0)
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps({"schema": "session/1", "wing": lay.to_dict()}))
+    code = main(["wingfe", str(f), "--cycles", "1", "--steps-per-cycle", "60", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0, out
+    assert out["ccm_phi_range_deg"]["CSA"][1] > 1.0
+    f.write_text(json.dumps({"schema": "session/1"}))
+    assert main(["wingfe", str(f), "--json"]) == 2

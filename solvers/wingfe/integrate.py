@@ -142,6 +142,7 @@ def integrate(s: Structure, t_end: float, q0: np.ndarray | None = None, v0: np.n
     fscale = max(1e-12, np.abs(s.f_grav).max(), np.abs(M @ qdd).max())
     span = t_end - t0
     rot_f = s.is_rot[fr]
+    last_report = -1.0
     while t < t_end - 1e-14:
         h = min(h, t_end - t)
         tn = t + h
@@ -241,7 +242,10 @@ def integrate(s: Structure, t_end: float, q0: np.ndarray | None = None, v0: np.n
             if hn > 1.2 * h or hn < h:
                 h = hn
                 lu = None
-        report(progress, (t - t0) / span, f"t = {t:.4f} s")
+        frac = (t - t0) / span
+        if frac - last_report >= 0.005 or t >= t_end - 1e-14:  # throttled: ≤ 200 calls per run
+            report(progress, frac, f"t = {t:.4f} s")
+            last_report = frac
     return StepHistory(np.array(T), np.array(Q), np.array(V), np.array(A), rejected, iters, tangents)
 
 
