@@ -47,3 +47,23 @@ def test_sensitivity_signs_match_tables_6_6_and_6_8():
         assert loc.rates[k] > 0, (k, loc.rates)
         assert kpp.rates[k] > 0, (k, kpp.rates)
     assert "Location lL" in tab.markdown()
+
+
+def test_time_step_convergence_through_contact():
+    """CCM with self-contact at −2°: a 4× finer step and 10× tighter error tolerance move the
+    CCM angle by < 0.25° and the tip by < 1 mm (marker accuracy, §3.6) over a cycle with
+    several contact switches."""
+    from dataclasses import replace
+    from geometry.joint import cj_preset
+    from geometry.wing import CJPlacement
+    from solvers.wingfe import simulate
+    cj = replace(cj_preset("csa"), phi_sc_rad=math.radians(-2.0))
+    lay = replace(layout_preset("csa-40"), placements=(CJPlacement("les", 0.4, cj),))
+    a = simulate(lay, cycles=2, options=WingFEOptions(samples_per_cycle=100))
+    b = simulate(lay, cycles=2, options=WingFEOptions(samples_per_cycle=100, steps_per_cycle=400,
+                                                       atol_m=5e-6, atol_rad=5e-5))
+    sl = a.cycle_slice(-1)
+    phi = a.joint_angles_rad[sl, 0, 0]
+    assert phi.min() < math.radians(-2.0) < phi.max()  # it does cross into contact
+    assert np.degrees(np.abs(phi - b.joint_angles_rad[sl, 0, 0])).max() < 0.25
+    assert np.abs(a.markers_m["S500"][sl] - b.markers_m["S500"][sl]).max() < 1e-3
