@@ -50,14 +50,15 @@ BRICK_STIFFNESS_SCALE = 100.0
 class WingFEOptions:
     """Model and integrator choices.
 
-    refine: elements per 3R interval (1 = the §6.3.1 mesh, 4 elements per segment);
+    refine: elements per 3R interval (1 = the §6.3.1 mesh, 4 elements per segment;
+    default 3: f1 within ~1.5 % of a 5× mesh, where the §6.3.1 mesh is ~14 % high);
     lumped: lumped (True) or consistent translational mass; beta_s: spar Rayleigh
     coefficient (s); es_rel: spar modulus multiplier; rho_inf: generalised-α
     spectral radius; steps_per_cycle: largest step = period / this;
     samples_per_cycle: output grid; atol_m / atol_rad: local error tolerances.
     """
 
-    refine: int = 1
+    refine: int = 3
     lumped: bool = True
     beta_s: float = DEFAULT_BETA_S
     es_rel: float = 1.0

@@ -23,7 +23,7 @@ def add_arguments(p) -> None:
     src.add_argument("session", nargs="?", help="session JSON file with a 'wing' layout")
     src.add_argument("--preset", help="wing layout preset (e.g. solid, csa-40, ga10-41, fscm474a)")
     p.add_argument("--cycles", type=int, default=6, help="flapping cycles to run (default 6)")
-    p.add_argument("--refine", type=int, default=1, help="elements per 3R interval (default 1)")
+    p.add_argument("--refine", type=int, default=3, help="elements per 3R interval (default 3; 1 = the §6.3.1 mesh)")
     p.add_argument("--steps-per-cycle", type=int, default=100, help="largest time step = period / this")
     p.add_argument("--compare-dsnm", action="store_true", help="also run the DSNM and report marker RMSE")
 
