@@ -30,8 +30,8 @@ def test_csa40_ccm_bending_angle_matches_dsnm_cj():
 
 def test_sensitivity_signs_match_tables_6_6_and_6_8():
     """FSCM474A CJ in the LES (§6.4.2). Moving the CCM inboard (lL 42 → 40 %) increases
-    bending and both sweeps (Table 6.8 signs); a 10 % softer bending stiffness — what a
-    thinner Rt does to the CJ — increases bending and sweep (Table 6.6 signs)."""
+    both sweeps (Table 6.8 signs); a 10 % softer bending stiffness — what a thinner Rt
+    does to the CJ — increases bending and sweep (Table 6.6 signs; Table 6.8's Rt row)."""
     base = {"ll_pct": 42.0, "k_phiphi": 7.4}
     tab = sensitivity(fscm_maker(), base,
                       [Perturbation("ll_pct", 40.0, "cm", 0.518, "Location lL"),
@@ -43,8 +43,12 @@ def test_sensitivity_signs_match_tables_6_6_and_6_8():
     assert y0["theta_tip_deg"] < 0.5
     assert 0.2 < y0["x_tip_us_pct"] < 1.5 and 0.3 < y0["x_tip_ds_pct"] < 2.5
     loc, kpp = tab.rows
+    for k in ("x_tip_us_pct", "x_tip_ds_pct"):
+        assert loc.rates[k] > 0, (k, loc.rates)          # Table 6.8: +0.5, +0.7 %/cm
+    # with the CCM as a CJ, bending hardly depends on location (DSNM Table 6.6: 0.02 °/cm);
+    # Table 6.8's 1.8 °/cm came from the full FE CCM — see docs/decisions.md
+    assert abs(loc.rates["phi_tip_deg"]) < 0.1
     for k in ("phi_tip_deg", "x_tip_us_pct", "x_tip_ds_pct"):
-        assert loc.rates[k] > 0, (k, loc.rates)
         assert kpp.rates[k] > 0, (k, kpp.rates)
     assert "Location lL" in tab.markdown()
 
