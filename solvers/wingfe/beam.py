@@ -154,7 +154,7 @@ def element_forces(qe, ve, X1, X2, E0, l0, Kl, beta):
     """
     beta = np.asarray(beta, float)
     if USE_NUMBA and qe.ndim == 2:
-        fe, fd, Km, d = _k.forces_batch(np.ascontiguousarray(qe), np.ascontiguousarray(ve), X1, X2,
+        fe, fd, Km, d = _k.forces_batch_fast(np.ascontiguousarray(qe), np.ascontiguousarray(ve), X1, X2,
                                         np.ascontiguousarray(E0), l0, Kl, beta, 5e-6)
         return fe, fd, beta[:, None, None] * Km, d, Km
     d, B = _b_matrix(qe, X1, X2, E0, l0)

@@ -214,20 +214,17 @@ class Structure:
         qe = q[self.edof]
         ve = v[self.edof]
         fe, fd, Ce, _, Km = element_forces(qe, ve, self.X1, self.X2, self.E0, self.l0, self.Kl, self.beta)
-        f = np.zeros(self.ndof)
-        np.add.at(f, self.edof, fe + fd)
+        n = self.ndof
+        f = np.bincount(self.edof.ravel(), weights=(fe + fd).ravel(), minlength=n)
         K = C = None
         if want_tangent:
             if want_tangent == "material":
                 Ke = Km
             else:
                 Ke = element_tangent(qe, self.X1, self.X2, self.E0, self.l0, self.Kl, ve=ve, beta=self.beta)
-            K = np.zeros((self.ndof, self.ndof))
-            C = np.zeros((self.ndof, self.ndof))
-            I = np.broadcast_to(self.edof[:, :, None], Ke.shape)
-            J = np.broadcast_to(self.edof[:, None, :], Ke.shape)
-            np.add.at(K, (I, J), Ke)
-            np.add.at(C, (I, J), Ce)
+            flat = (self.edof[:, :, None] * n + self.edof[:, None, :]).ravel()
+            K = np.bincount(flat, weights=Ke.ravel(), minlength=n * n).reshape(n, n)
+            C = np.bincount(flat, weights=Ce.ravel(), minlength=n * n).reshape(n, n)
         for jt in self.joints:
             ra, rb = self.dof[jt.a, 3:], self.dof[jt.b, 3:]
             idx = np.concatenate([ra, rb])
