@@ -105,3 +105,20 @@ def test_curve_law_reproduces_tabulated_fe_curve():
         assert qj[2] == pytest.approx(-0.05 * qj[0], rel=3e-2)
     with pytest.raises(ValueError, match="increasing"):
         CurveLaw(phi[::-1], mx, phi, phi, 1.0, 1.0)
+
+
+def test_curve_law_from_an_fe_response_shape():
+    """The CCM FE room's CCMResponse layout: cases[...].curve rows [moment, φ, θ, ψ] (rad),
+    row 0 the preloaded state; the law takes each path relative to it."""
+    from types import SimpleNamespace
+    m = np.linspace(0, 0.6, 7)
+    up = np.column_stack([m, 0.1 * m + 0.01, 0.02 * m, 0.05 * m + 0.003])      # flexible side
+    dn = np.column_stack([-m, -0.02 * m + 0.01, -0.004 * m, -0.01 * m + 0.003])  # stiff (contact)
+    resp = SimpleNamespace(cases={"upstroke": SimpleNamespace(curve=up), "downstroke": SimpleNamespace(curve=dn)})
+    law = CurveLaw.from_response(resp, 5.0, 3.0)
+    z = np.zeros(3)
+    T, K, _ = law.torque(np.array([0.03, 0.0, 0.0]), z)
+    assert T[0] == pytest.approx(0.3, rel=1e-9) and K[0, 0] == pytest.approx(10.0)
+    assert T[1] == pytest.approx(-5.0 * 0.2 * 0.03) and T[2] == pytest.approx(-3.0 * 0.5 * 0.03)
+    T, K, _ = law.torque(np.array([-0.006, 0.0, 0.0]), z)
+    assert T[0] == pytest.approx(-0.3, rel=1e-9) and K[0, 0] == pytest.approx(50.0)  # 5× stiffer side

@@ -132,6 +132,28 @@ class CurveLaw:
         a = a[np.argsort(a[:, 1])]
         return cls(a[:, 1], a[:, 0], a[:, 2], a[:, 3], k_thetatheta, k_psipsi, beta_s)
 
+    @classmethod
+    def from_response(cls, response, k_thetatheta: float, k_psipsi: float, beta_s: float = 0.0) -> "CurveLaw":
+        """From a CCM FE response (solvers.fe CCMResponse: ``cases[name].curve`` rows
+        [moment_nm, φ, θ, ψ] in rad, row 0 = the state before the bending ramp).
+
+        Uses cases "bend_pos"/"bend_neg" or "upstroke"/"downstroke"; each path is
+        taken relative to its row 0 (removing the constant sweep preload's rotation)
+        and the moment sign follows φ (upstroke +Mx, downstroke −Mx).
+        """
+        cases = response.cases
+        pos = cases.get("bend_pos", cases.get("upstroke"))
+        neg = cases.get("bend_neg", cases.get("downstroke"))
+        if pos is None or neg is None:
+            raise ValueError(f"CurveLaw.from_response needs both bending cases; got {sorted(cases)}")
+        paths = []
+        for c, sign in ((pos, 1.0), (neg, -1.0)):
+            a = np.asarray(c.curve, float)
+            rel = a - a[0]
+            rel[:, 0] = sign * np.abs(a[:, 0] - a[0, 0])
+            paths.append(rel[1:])
+        return cls.from_curves(paths[0], paths[1], k_thetatheta, k_psipsi, beta_s)
+
     def _interp(self, y, phi):
         x = self.phi_rad
         if phi <= x[0]:
