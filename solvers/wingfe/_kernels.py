@@ -135,21 +135,6 @@ def _bmat(qe, X1, X2, E0, l0, h):
 
 
 @njit(cache=True)
-def forces_batch(qe, ve, X1, X2, E0, l0, Kl, beta, h):
-    ne = qe.shape[0]
-    fe = np.zeros((ne, 12)); fd = np.zeros((ne, 12)); C = np.zeros((ne, 12, 12)); D = np.zeros((ne, 7))
-    for e in range(ne):
-        d, B = _bmat(qe[e], X1[e], X2[e], E0[e], l0[e], h)
-        fl = _mv(Kl[e], d)
-        fe[e] = _mtv(B, fl)
-        Km = _mm(B.T.copy(), _mm(Kl[e], B))
-        C[e] = Km
-        fd[e] = beta[e] * _mv(Km, ve[e])
-        D[e] = d
-    return fe, fd, C, D  # C holds the material stiffness Bᵀ·K_l·B
-
-
-@njit(cache=True)
 def tangent_batch(qe, ve, X1, X2, E0, l0, Kl, beta, hb, ht):
     """∂(f_elastic + f_damping)/∂qe by central differences.
 

@@ -150,14 +150,12 @@ def build_wing(layout: WingLayout, options: WingFEOptions = WingFEOptions(),
     opt = options
     sp = layout.les
     E = sp.modulus_pa * opt.es_rel
-    nu = max(0.0, min(0.5, E / (2 * sp.shear_modulus_pa) - 1.0))
     rod = circular_section(sp.diameter_m, E, sp.density_kg_m3, beta_s=opt.beta_s)
     rod = BeamSection(rod.ea_n, sp.shear_modulus_pa * sp.polar_moment_m4, rod.ei2_nm2, rod.ei3_nm2,
                       rod.mass_per_m, rod.rot_inertia_per_m, opt.beta_s)
     brick = BeamSection(rod.ea_n * BRICK_STIFFNESS_SCALE, rod.gj_nm2 * BRICK_STIFFNESS_SCALE,
                         rod.ei2_nm2 * BRICK_STIFFNESS_SCALE, rod.ei3_nm2 * BRICK_STIFFNESS_SCALE,
                         0.0, 0.0, opt.beta_s)
-    del nu
     s = Structure(gravity=layout.gravity_m_s2, lumped=opt.lumped)
     wr = layout.wing_root
     d = layout.les_direction
