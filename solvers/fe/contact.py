@@ -1,0 +1,111 @@
+"""Frictionless penalty contact across the angled contact gap (dissertation §2.3).
+
+Node-to-surface: every node of the slave faces ("gap_tip_side") is kept out of
+the master surface ("gap_root_side"), whose quadratic triangles are split into
+four flat sub-triangles through their midside nodes (exact for the planar gap
+faces of the CCM). In the current configuration each slave node is projected
+onto its nearest master sub-triangle; the signed gap is g = n·(x_s − x_m(ξ)),
+with n the sub-triangle's outward normal (pointing toward the slave side). A
+penetrating node (g < 0) stores energy ½ k_N g²; k_N = penalty·E·A_s/h, with
+A_s the slave node's tributary area and h the mean slave-face size (so the
+penetration stays ≈ h/penalty·σ/E). The tangent keeps n and ξ fixed within an
+iteration (the usual linearisation; Newton still converges because the gap
+faces stay nearly flat). Pairing is refreshed every iteration.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+__all__ = ["PenaltyContact"]
+
+_SUB = ((0, 3, 5), (1, 4, 3), (2, 5, 4), (3, 4, 5))
+
+
+def _tri_area(x: np.ndarray) -> np.ndarray:
+    return 0.5 * np.linalg.norm(np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]), axis=1)
+
+
+@dataclass
+class ContactState:
+    n_active: int
+    max_penetration_m: float
+    energy_j: float
+
+
+class PenaltyContact:
+    """Penalty contact between slave faces (m,6) and master faces (k,6)."""
+
+    def __init__(self, X: np.ndarray, slave_faces: np.ndarray, master_faces: np.ndarray,
+                 E_pa: float, penalty: float = 10.0):
+        self.master = np.concatenate([master_faces[:, list(s)] for s in _SUB])   # (4k,3)
+        self.slave = np.unique(slave_faces)
+        sub_s = np.concatenate([slave_faces[:, list(s)] for s in _SUB])
+        area = _tri_area(X[sub_s])
+        trib = np.zeros(len(X))
+        np.add.at(trib, sub_s.ravel(), np.repeat(area / 3, 3))
+        h = np.sqrt(_tri_area(X[slave_faces[:, :3]]).mean())
+        self.k = penalty * E_pa * trib[self.slave] / h
+        self.h = h
+        # outward sense: the master normal must point from master toward the slave side
+        xs, xm = X[self.slave].mean(axis=0), X[self.master].mean(axis=(0, 1))
+        n = self._normals(X)
+        self.sign = np.where(np.einsum("ij,j->i", n, xs - xm) >= 0, 1.0, -1.0)
+
+    def _normals(self, x: np.ndarray) -> np.ndarray:
+        t = x[self.master]
+        n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    def evaluate(self, x: np.ndarray, n_near: int = 8):
+        """Current positions x (n,3) -> (f_idx, f_val, K_rows, K_cols, K_vals, state).
+
+        f is the contact force on nodes as an internal force (gradient of the
+        penalty energy); indices are full DOF numbers 3·node + i.
+        """
+        t = x[self.master]                                   # (m,3,3)
+        n = self._normals(x) * self.sign[:, None]
+        cent = t.mean(axis=1)
+        xs = x[self.slave]
+        tree = cKDTree(cent)
+        kq = min(n_near, len(cent))
+        _, cand = tree.query(xs, k=kq)
+        cand = np.atleast_2d(cand).reshape(len(xs), kq)
+        # project each slave onto each candidate plane; barycentric in-triangle test
+        a, b, c = t[cand, 0], t[cand, 1], t[cand, 2]           # (ns,kq,3)
+        nn = n[cand]
+        g = np.einsum("skj,skj->sk", xs[:, None] - a, nn)
+        p = xs[:, None] - g[..., None] * nn
+        v0, v1, v2 = b - a, c - a, p - a
+        d00 = (v0 * v0).sum(-1); d01 = (v0 * v1).sum(-1); d11 = (v1 * v1).sum(-1)
+        d20 = (v2 * v0).sum(-1); d21 = (v2 * v1).sum(-1)
+        den = d00 * d11 - d01 * d01
+        l1 = (d11 * d20 - d01 * d21) / den
+        l2 = (d00 * d21 - d01 * d20) / den
+        l0 = 1 - l1 - l2
+        lam = np.stack([l0, l1, l2], axis=-1)
+        outside = np.clip(-lam, 0, None).sum(-1)
+        # prefer inside candidates, then smallest |g|; clip barycentrics to the triangle
+        score = outside * 1e3 + np.abs(g) / max(self.h, 1e-30) * 1e-3
+        best = np.argmin(score, axis=1)
+        r = np.arange(len(xs))
+        gb, lb, tb = g[r, best], lam[r, best], cand[r, best]
+        ok = (outside[r, best] < 1e-6) & (gb < 0) & (gb > -1.0 * self.h)
+        lb = np.clip(lb, 0, 1)
+        lb /= lb.sum(axis=1, keepdims=True)
+        act = np.where(ok)[0]
+        ga, la, na = gb[act], lb[act], n[tb[act]]
+        ka = self.k[act]
+        nodes = np.column_stack([self.slave[act], self.master[tb[act]]])          # (na,4)
+        coef = np.column_stack([np.ones(len(act)), -la])                          # (na,4)
+        dg = coef[:, :, None] * na[:, None, :]                                     # (na,4,3)
+        dofs = (3 * nodes[:, :, None] + np.arange(3)).reshape(len(act), 12)
+        dgv = dg.reshape(len(act), 12)
+        fval = (ka * ga)[:, None] * dgv
+        Ke = ka[:, None, None] * dgv[:, :, None] * dgv[:, None, :]
+        rows = np.repeat(dofs, 12, axis=1).ravel()
+        cols = np.tile(dofs, (1, 12)).ravel()
+        st = ContactState(len(act), float(-ga.min()) if len(act) else 0.0, float(0.5 * (ka * ga ** 2).sum()))
+        return dofs.ravel(), fval.ravel(), rows, cols, Ke.ravel(), st

@@ -1,0 +1,527 @@
+"""Quasi-static nonlinear FE of a CCM with self-contact (SPEC §4; dissertation §2.3, §5.3).
+
+Total Lagrangian quadratic tetrahedra (C3D10 node order), a hyperelastic law
+from :mod:`solvers.fe.material`, clamped rigid root face, rigid tip face moved
+by a reference point at the tip-face centroid with 6 DOFs (translation u0 and
+rotation vector θ; tip node i sits at X0 + u0 + R(θ)(X_i − X0)), pure moments
+M work-conjugate to θ (as a CalculiX *RIGID BODY rotation node), frictionless
+penalty contact between the gap faces, Newton–Raphson with a backtracking
+line search and automatic load-step cutback. A step that will not converge
+ends its case with the last converged state and a status text; the caller
+never sees an exception from the physics.
+
+Tip rotations (φ, θ, ψ) are the components along x, y, z of the rotation
+vector of the tip face's rigid rotation (rad).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from geometry.validate import check_finite, check_positive, check_range
+from solvers.progress import Progress, report
+
+from .contact import PenaltyContact
+from .elements import QP, QW, geometry_at_qp, shape
+from .material import LinearElastic, MultilinearElastic, delrin
+from .mesh import FEMesh, as_femesh
+
+__all__ = ["LoadCase", "StepStatus", "CaseResult", "CCMResponse", "FESolver", "standard_cases",
+           "rotvec_to_matrix", "solve_ccm"]
+
+
+# --------------------------------------------------------------------------- values
+@dataclass(frozen=True)
+class LoadCase:
+    """A moment history on the tip reference point (N·m, CCM frame x, y, z).
+
+    ``preload_nm`` is applied first in ``preload_steps`` increments and held
+    constant; ``moment_nm`` is then ramped from 0 in ``n_steps`` increments.
+    ``curve_axis`` (0, 1, 2) says which ramped component the curve reports.
+    """
+
+    name: str
+    moment_nm: tuple[float, float, float]
+    preload_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    n_steps: int = 10
+    preload_steps: int = 2
+
+    def __post_init__(self) -> None:
+        m = tuple(check_finite(f"moment_nm[{i}]", v) for i, v in enumerate(self.moment_nm))
+        p = tuple(check_finite(f"preload_nm[{i}]", v) for i, v in enumerate(self.preload_nm))
+        if len(m) != 3 or len(p) != 3:
+            raise ValueError("moment_nm and preload_nm must have 3 components (Mx, My, Mz) N·m")
+        if not any(m):
+            raise ValueError(f"load case {self.name!r}: moment_nm is zero; a ramped moment is required")
+        check_range("n_steps", self.n_steps, 1, 1000)
+        check_range("preload_steps", self.preload_steps, 1, 100)
+        object.__setattr__(self, "moment_nm", m)
+        object.__setattr__(self, "preload_nm", p)
+
+    @property
+    def curve_axis(self) -> int:
+        return int(np.argmax(np.abs(self.moment_nm)))
+
+
+def standard_cases(bending_nm: float = 0.635, sweep_nm: float = 0.1, n_steps: int = 10,
+                   which: str = "both") -> list[LoadCase]:
+    """SPEC §4 / App. A.2 cases: upstroke +Mx and downstroke −Mx, each with constant +Mz.
+
+    which: "upstroke", "downstroke", "both", or "all" (both plus independent
+    moments about each axis: bend_pos, bend_neg, twist (+My), sweep (+Mz)).
+    """
+    check_positive("bending_nm", bending_nm, "N·m")
+    check_positive("sweep_nm", sweep_nm, "N·m", allow_zero=True)
+    up = LoadCase("upstroke", (bending_nm, 0, 0), (0, 0, sweep_nm), n_steps)
+    down = LoadCase("downstroke", (-bending_nm, 0, 0), (0, 0, sweep_nm), n_steps)
+    if which == "upstroke":
+        return [up]
+    if which == "downstroke":
+        return [down]
+    if which == "both":
+        return [up, down]
+    if which == "all":
+        return [up, down,
+                LoadCase("bend_pos", (bending_nm, 0, 0), n_steps=n_steps),
+                LoadCase("bend_neg", (-bending_nm, 0, 0), n_steps=n_steps),
+                LoadCase("twist", (0, bending_nm, 0), n_steps=n_steps),
+                LoadCase("sweep", (0, 0, bending_nm), n_steps=n_steps)]
+    raise ValueError(f"which = {which!r} is not allowed; choose one of ['all', 'both', 'downstroke', 'upstroke']")
+
+
+@dataclass(frozen=True)
+class StepStatus:
+    """One load increment: load fraction reached, Newton iterations, converged flag, note."""
+
+    load_fraction: float
+    iterations: int
+    converged: bool
+    residual: float
+    contact_nodes: int
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """Result of one load case (SI units; angles rad).
+
+    moments_nm (n,3): applied tip moment at each converged state (row 0 = unloaded);
+    rotations_rad (n,3): tip rotation vector (φ, θ, ψ) at those states;
+    curve: (n,4) [ramped moment component, φ, θ, ψ] over the ramp (rad);
+    tip_rad: final (φ, θ, ψ); peak_von_mises_pa: max Cauchy von Mises at the
+    quadrature points of the final state; element_von_mises_pa (ne,) element
+    maxima and nodal_von_mises_pa (n,) nodal averages for display;
+    displacement_m (n,3) final; converged: every step converged; status text.
+    """
+
+    name: str
+    moments_nm: np.ndarray
+    rotations_rad: np.ndarray
+    curve: np.ndarray
+    tip_rad: np.ndarray
+    peak_von_mises_pa: float
+    element_von_mises_pa: np.ndarray
+    nodal_von_mises_pa: np.ndarray
+    displacement_m: np.ndarray
+    converged: bool
+    status: str
+    steps: tuple[StepStatus, ...]
+    contact_nodes: int
+
+
+@dataclass(frozen=True)
+class CCMResponse:
+    """FE response of a CCM: cases by name, mass (kg), volume (m³), inertia about the
+    centroid (kg·m², CCM axes), centroid_m, dofs, seconds, backend, the mesh's points and tets."""
+
+    cases: dict
+    mass_kg: float
+    volume_m3: float
+    centroid_m: np.ndarray
+    inertia_kg_m2: np.ndarray
+    dofs: int
+    seconds: float
+    backend: str
+    points_m: np.ndarray
+    tets: np.ndarray
+
+    def to_json(self) -> dict:
+        """The SPEC §9 `workbench fe` object (degrees, grams at this edge)."""
+        out = {}
+        for name, c in self.cases.items():
+            out[name] = {
+                "tip_deg": dict(zip(("phi", "theta", "psi"), np.degrees(c.tip_rad).tolist())),
+                "peak_von_mises_pa": c.peak_von_mises_pa,
+                "converged": c.converged,
+                "status": c.status,
+                "curve": [[r[0], *np.degrees(r[1:]).tolist()] for r in c.curve.tolist()],
+            }
+        return {"cases": out, "mass_g": 1000 * self.mass_kg, "dofs": self.dofs,
+                "seconds": self.seconds, "backend": self.backend}
+
+
+# --------------------------------------------------------------------------- rotations
+def _skew(v):
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def rotvec_to_matrix(th: np.ndarray) -> np.ndarray:
+    """Rodrigues: rotation vector (rad) -> 3×3 rotation matrix."""
+    th = np.asarray(th, dtype=float)
+    t = math.sqrt(float(th @ th))
+    K = _skew(th)
+    if t < 1e-6:
+        return np.eye(3) + K * (1 - t * t / 6) + K @ K * (0.5 - t * t / 24)
+    return np.eye(3) + math.sin(t) / t * K + (1 - math.cos(t)) / t ** 2 * K @ K
+
+
+def _rot_derivs(th: np.ndarray, h1: float = 1e-5, h: float = 1e-4):
+    """dR/dθ_j (3,3,3) and d²R/dθ_j dθ_k (3,3,3,3) by central differences (error ~1e-10, ~1e-8)."""
+    E1 = np.eye(3) * h1
+    dR = np.stack([(rotvec_to_matrix(th + E1[j]) - rotvec_to_matrix(th - E1[j])) / (2 * h1) for j in range(3)])
+    E = np.eye(3) * h
+    d2 = np.empty((3, 3, 3, 3))
+    for j in range(3):
+        for k in range(3):
+            d2[j, k] = (rotvec_to_matrix(th + E[j] + E[k]) - rotvec_to_matrix(th + E[j] - E[k])
+                        - rotvec_to_matrix(th - E[j] + E[k]) + rotvec_to_matrix(th - E[j] - E[k])) / (4 * h * h)
+    return dR, d2
+
+
+# --------------------------------------------------------------------------- solver
+class _Diverged(Exception):
+    pass
+
+
+class FESolver:
+    """Prepared FE model of one mesh: call :meth:`run` with load cases.
+
+    mesh: TetMesh-like (see :func:`solvers.fe.mesh.as_femesh`); material: a law
+    of :mod:`solvers.fe.material`; contact_penalty: dimensionless penalty
+    factor (k_N = factor·E·A/h); contact: None = automatic (on when the mesh
+    has both gap groups), True requires them, False turns it off.
+    """
+
+    def __init__(self, mesh, material: LinearElastic | MultilinearElastic | None = None,
+                 contact: bool | None = None, contact_penalty: float = 10.0,
+                 max_iter: int = 25, tol: float = 1e-7, linear_solver: str = "auto"):
+        self.material = material or delrin()
+        has_gap = hasattr(mesh, "face_groups") and {"gap_root_side", "gap_tip_side"} <= set(dict(mesh.face_groups))
+        if contact is None:
+            contact = has_gap
+        req = ("root", "tip") + (("gap_root_side", "gap_tip_side") if contact else ())
+        self.mesh: FEMesh = as_femesh(mesh, required=req)
+        check_positive("contact_penalty", contact_penalty)
+        self.max_iter = int(check_range("max_iter", max_iter, 2, 500))
+        self.tol = check_positive("tol", tol)
+        if linear_solver not in ("auto", "direct", "amg"):
+            raise ValueError(f"linear_solver = {linear_solver!r} is not allowed; choose one of ['amg', 'auto', 'direct']")
+        self.linear_solver = linear_solver
+        m = self.mesh
+        X, T = m.points_m, m.tets
+        self.X = X
+        self.nn = len(X)
+        self.dN, self.wdet, _ = geometry_at_qp(X, T)
+        self.edofs = (3 * T[:, :, None] + np.arange(3)).reshape(len(T), 30)
+        # CSR pattern for element matrices (scatter index into data array)
+        r = np.repeat(self.edofs, 30, axis=1).ravel()
+        c = np.tile(self.edofs, (1, 30)).ravel()
+        A = sp.coo_matrix((np.arange(1, len(r) + 1, dtype=float), (r, c)), shape=(3 * self.nn,) * 2).tocsr()
+        A.sum_duplicates()
+        lin = r * (3 * self.nn) + c
+        order = np.unique(lin, return_inverse=True)[1].ravel()
+        self._pattern = A
+        self._scatter = order
+        self._ndata = A.nnz
+        # mass properties
+        N = shape(QP)
+        xq = np.einsum("qa,eai->eqi", N, X[T])
+        V = self.wdet.sum()
+        self.volume_m3 = float(V)
+        self.mass_kg = float(self.material.rho_kg_m3 * V)
+        self.centroid_m = (xq * self.wdet[..., None]).sum(axis=(0, 1)) / V
+        d = xq - self.centroid_m
+        r2 = (d ** 2).sum(-1)
+        self.inertia_kg_m2 = self.material.rho_kg_m3 * np.einsum(
+            "eq,eqij->ij", self.wdet, r2[..., None, None] * np.eye(3) - d[..., :, None] * d[..., None, :])
+        # boundary sets
+        root, tip = m.nodes["root"], m.nodes["tip"]
+        self.tip_nodes = tip
+        self.X0 = X[tip].mean(axis=0)
+        self.dtip = X[tip] - self.X0
+        fixed = np.zeros(self.nn, bool)
+        fixed[root] = True
+        fixed[tip] = True
+        self.free_nodes = np.where(~fixed)[0]
+        self.free_dofs = (3 * self.free_nodes[:, None] + np.arange(3)).ravel()
+        self.nfree = len(self.free_dofs)
+        self.ndof = self.nfree + 6
+        self.contact = None
+        if contact:
+            self.contact = PenaltyContact(X, m.faces["gap_tip_side"], m.faces["gap_root_side"],
+                                          self.material.E_pa, contact_penalty)
+        self.E_scale = self.material.E_pa
+
+    # ---- kinematics of the reduced unknowns
+    def _full_u(self, q: np.ndarray) -> np.ndarray:
+        u = np.zeros((self.nn, 3))
+        u.reshape(-1)[self.free_dofs] = q[:self.nfree]
+        u0, th = q[self.nfree:self.nfree + 3], q[self.nfree + 3:]
+        R = rotvec_to_matrix(th)
+        u[self.tip_nodes] = u0 + self.dtip @ (R - np.eye(3)).T
+        return u
+
+    def _P(self, th: np.ndarray, dR: np.ndarray) -> sp.csr_matrix:
+        """Map δq -> δu_full (3N × ndof)."""
+        nt = len(self.tip_nodes)
+        rows = [self.free_dofs]
+        cols = [np.arange(self.nfree)]
+        vals = [np.ones(self.nfree)]
+        tdofs = 3 * self.tip_nodes[:, None] + np.arange(3)                   # (nt,3)
+        # translation
+        rows.append(tdofs.ravel()); cols.append(np.tile(self.nfree + np.arange(3), nt)); vals.append(np.ones(3 * nt))
+        # rotation: d(R d)/dθ_j = dR[j] @ d
+        Jt = np.einsum("jik,nk->nij", dR, self.dtip)                          # (nt,3 comp,3 θ)
+        rows.append(np.repeat(tdofs.ravel(), 3))
+        cols.append(np.tile(self.nfree + 3 + np.arange(3), 3 * nt))
+        vals.append(Jt.ravel())
+        return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                             shape=(3 * self.nn, self.ndof))
+
+    # ---- element physics
+    def _internal(self, u: np.ndarray, want_K: bool = True):
+        ue = u[self.mesh.tets]                                                 # (ne,10,3)
+        H = np.einsum("eai,eqaj->eqij", ue, self.dN)                           # du_i/dX_j
+        F = H + np.eye(3)
+        detF = np.linalg.det(F)
+        if not np.all(detF > 0):
+            raise _Diverged("an element inverted (det F <= 0)")
+        Eg = 0.5 * (np.einsum("eqki,eqkj->eqij", F, F) - np.eye(3))
+        ne, nq = Eg.shape[:2]
+        S6, D = self.material.stress_tangent(Eg.reshape(-1, 3, 3))
+        S6 = S6.reshape(ne, nq, 6)
+        # B (ne,nq,6,10,3): B[...,I, a, i]
+        dN = self.dN
+        B = np.empty((ne, nq, 6, 10, 3))
+        for r_, (I, J) in enumerate(((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))):
+            if I == J:
+                B[:, :, r_] = dN[..., I, None] * F[:, :, None, :, I]
+            else:
+                B[:, :, r_] = dN[..., I, None] * F[:, :, None, :, J] + dN[..., J, None] * F[:, :, None, :, I]
+        B = B.reshape(ne, nq, 6, 30)
+        w = self.wdet
+        fe = np.einsum("eq,eqsk,eqs->ek", w, B, S6)
+        f = np.bincount(self.edofs.ravel(), fe.ravel(), minlength=3 * self.nn)
+        K = None
+        if want_K:
+            D = D.reshape(ne, nq, 6, 6)
+            DB = np.einsum("eqst,eqtk->eqsk", D, B)
+            Ke = np.einsum("eq,eqsk,eqsl->ekl", w, B, DB)
+            # geometric stiffness: (dN_a S dN_b) δ_ik
+            S = np.empty((ne, nq, 3, 3))
+            S[..., 0, 0], S[..., 1, 1], S[..., 2, 2] = S6[..., 0], S6[..., 1], S6[..., 2]
+            S[..., 1, 2] = S[..., 2, 1] = S6[..., 3]
+            S[..., 0, 2] = S[..., 2, 0] = S6[..., 4]
+            S[..., 0, 1] = S[..., 1, 0] = S6[..., 5]
+            G = np.einsum("eq,eqaI,eqIJ,eqbJ->eab", w, dN, S, dN)
+            Ke = Ke.reshape(ne, 10, 3, 10, 3)
+            Ke += G[:, :, None, :, None] * np.eye(3)[None, None, :, None, :]
+            data = np.bincount(self._scatter, Ke.ravel(), minlength=self._ndata)
+            K = sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr), shape=self._pattern.shape)
+        return f, K
+
+    def _stress(self, u: np.ndarray):
+        """Cauchy von Mises at quadrature points (ne,nq) Pa."""
+        ue = u[self.mesh.tets]
+        F = np.einsum("eai,eqaj->eqij", ue, self.dN) + np.eye(3)
+        Eg = 0.5 * (np.einsum("eqki,eqkj->eqij", F, F) - np.eye(3))
+        ne, nq = Eg.shape[:2]
+        S6, _ = self.material.stress_tangent(Eg.reshape(-1, 3, 3))
+        S6 = S6.reshape(ne, nq, 6)
+        S = np.empty((ne, nq, 3, 3))
+        S[..., 0, 0], S[..., 1, 1], S[..., 2, 2] = S6[..., 0], S6[..., 1], S6[..., 2]
+        S[..., 1, 2] = S[..., 2, 1] = S6[..., 3]
+        S[..., 0, 2] = S[..., 2, 0] = S6[..., 4]
+        S[..., 0, 1] = S[..., 1, 0] = S6[..., 5]
+        J = np.linalg.det(F)
+        sig = np.einsum("eqiI,eqIJ,eqjJ->eqij", F, S, F) / J[..., None, None]
+        dev = sig - np.trace(sig, axis1=2, axis2=3)[..., None, None] * np.eye(3) / 3
+        return np.sqrt(1.5 * np.einsum("eqij,eqij->eq", dev, dev))
+
+    # ---- residual and tangent in reduced unknowns
+    def _system(self, q: np.ndarray, M: np.ndarray, want_K: bool = True):
+        th = q[self.nfree + 3:]
+        u = self._full_u(q)
+        f, K = self._internal(u, want_K)
+        nc = 0
+        if self.contact is not None:
+            fi, fv, rr, cc, kv, st = self.contact.evaluate(self.X + u)
+            nc = st.n_active
+            f = f + np.bincount(fi, fv, minlength=3 * self.nn)
+            if want_K and len(kv):
+                K = K + sp.csr_matrix((kv, (rr, cc)), shape=K.shape)
+        dR, d2R = _rot_derivs(th)
+        P = self._P(th, dR)
+        r = P.T @ f
+        r[self.nfree + 3:] -= M
+        Kr = None
+        if want_K:
+            Kr = (P.T @ (K @ P)).tocsr()
+            ft = f.reshape(-1, 3)[self.tip_nodes]                             # (nt,3)
+            Gth = np.einsum("ni,jkil,nl->jk", ft, d2R, self.dtip)
+            Kr = Kr + sp.csr_matrix((Gth.ravel(), (np.repeat(self.nfree + 3 + np.arange(3), 3),
+                                                   np.tile(self.nfree + 3 + np.arange(3), 3))), shape=Kr.shape)
+        return r, Kr, nc
+
+    def _solve(self, K: sp.csr_matrix, r: np.ndarray) -> np.ndarray:
+        use_amg = self.linear_solver == "amg" or (self.linear_solver == "auto" and self.ndof > 40000)
+        if use_amg:
+            import pyamg
+            Bm = self._rigid_modes()
+            ml = pyamg.smoothed_aggregation_solver(K, B=Bm, symmetry="symmetric", strength="symmetric",
+                                                   max_coarse=500)
+            x = ml.solve(r, tol=1e-10, accel="cg", maxiter=500)
+            return x
+        return spla.spsolve(K.tocsc(), r, permc_spec="MMD_AT_PLUS_A")
+
+    def _rigid_modes(self) -> np.ndarray:
+        Xf = self.X[self.free_nodes] - self.X0
+        B = np.zeros((self.ndof, 6))
+        for i in range(3):
+            B[np.arange(i, self.nfree, 3), i] = 1.0
+            B[self.nfree + i, i] = 1.0
+        for j, (a, b) in enumerate(((1, 2), (2, 0), (0, 1))):
+            B[np.arange(a, self.nfree, 3), 3 + j] = -Xf[:, b]
+            B[np.arange(b, self.nfree, 3), 3 + j] = Xf[:, a]
+            B[self.nfree + 3 + (3 - a - b), 3 + j] = 1.0
+        return B
+
+    def _newton(self, q: np.ndarray, M: np.ndarray, ref: float):
+        """Newton with backtracking line search. Returns (q, iterations, residual, converged, contact)."""
+        r, K, nc = self._system(q, M)
+        rn0 = np.linalg.norm(r)
+        for it in range(1, self.max_iter + 1):
+            dq = self._solve(K, -r)
+            if not np.all(np.isfinite(dq)):
+                return q, it, np.inf, False, nc
+            # line search on the energy slope G(α) = δq·r(q + α δq) (Crisfield): accept when
+            # |G(α)| ≤ 0.8 |G(0)|, else secant update of α; halve α when an element inverts
+            G0 = float(dq @ r)
+            alpha, rnt = 1.0, np.inf
+            for _ in range(6):
+                qt = q + alpha * dq
+                try:
+                    rt, Kt, nct = self._system(qt, M)
+                except _Diverged:
+                    alpha *= 0.5
+                    continue
+                rnt = float(np.linalg.norm(rt))
+                G1 = float(dq @ rt)
+                if abs(G1) <= 0.8 * abs(G0) or G0 >= 0:
+                    break
+                a_new = alpha * G0 / (G0 - G1) if G1 != G0 else alpha
+                if a_new <= 0 or not np.isfinite(a_new):
+                    a_new = alpha * 0.5
+                alpha = float(np.clip(a_new, 0.1 * alpha, 2.0 if alpha >= 1 else alpha * 4))
+                alpha = min(alpha, 1.5)
+            if not np.isfinite(rnt):
+                return q, it, np.inf, False, nc
+            q, r, K, nc = qt, rt, Kt, nct
+            if rnt <= self.tol * ref:
+                return q, it, rnt, True, nc
+        return q, self.max_iter, float(np.linalg.norm(r)), False, nc
+
+    def run_case(self, case: LoadCase, progress: Progress | None = None, frac0: float = 0.0,
+                 frac1: float = 1.0) -> CaseResult:
+        """Solve one load case; never raises for non-convergence (see CaseResult.status)."""
+        q = np.zeros(self.ndof)
+        pre = np.asarray(case.preload_nm, float)
+        ramp = np.asarray(case.moment_nm, float)
+        # reference force for convergence: internal-force scale of the load
+        Lc = max(np.abs(self.dtip).max(), 1e-6)
+        ref = max(np.linalg.norm(pre) + np.linalg.norm(ramp), 1e-9) / Lc
+        moments = [np.zeros(3)]
+        rots = [np.zeros(3)]
+        steps: list[StepStatus] = []
+        status = "converged"
+        ok_all = True
+        phases = []
+        if np.any(pre):
+            phases.append(("preload", pre, np.zeros(3), case.preload_steps))
+        phases.append(("ramp", ramp, pre, case.n_steps))
+        curve = []
+        ramp_start = 0
+        ncon = 0
+        total_steps = sum(p[3] for p in phases)
+        done_steps = 0
+        for pname, target, base, nsteps in phases:
+            if pname == "ramp":
+                curve.append([0.0, *q[self.nfree + 3:]])
+            lam, dlam = 0.0, 1.0 / nsteps
+            min_dlam = 1.0 / nsteps / 64
+            while lam < 1.0 - 1e-12:
+                dl = min(dlam, 1.0 - lam)
+                M = base + (lam + dl) * target
+                qn, its, res, ok, nc = self._newton(q.copy(), M, ref)
+                if ok:
+                    lam += dl
+                    q = qn
+                    ncon = nc
+                    moments.append(M.copy())
+                    rots.append(q[self.nfree + 3:].copy())
+                    if pname == "ramp":
+                        curve.append([lam * target[case.curve_axis], *q[self.nfree + 3:]])
+                    steps.append(StepStatus(float(lam), its, True, float(res), int(nc)))
+                    done_steps = done_steps + dl * nsteps
+                    report(progress, frac0 + (frac1 - frac0) * done_steps / total_steps,
+                           f"{case.name}: {pname} {100 * lam:.0f}%")
+                    if its <= 4:
+                        dlam = min(dlam * 1.5, 1.0 / nsteps)
+                else:
+                    steps.append(StepStatus(float(lam + dl), its, False, float(res), int(nc), "cut back"))
+                    dlam = dl / 2
+                    if dlam < min_dlam:
+                        status = (f"{pname} step did not converge at {100 * (lam + dl):.1f}% of the load "
+                                  f"(increment cut back to {100 * dl:.2g}%); kept the last converged state "
+                                  f"at {100 * lam:.1f}%")
+                        ok_all = False
+                        break
+            if not ok_all:
+                break
+        u = self._full_u(q)
+        vm = self._stress(u)
+        nodal = np.zeros(self.nn)
+        cnt = np.zeros(self.nn)
+        np.add.at(nodal, self.mesh.tets.ravel(), np.repeat(vm.mean(axis=1), 10))
+        np.add.at(cnt, self.mesh.tets.ravel(), 1)
+        curve_a = np.array(curve) if curve else np.zeros((0, 4))
+        return CaseResult(case.name, np.array(moments), np.array(rots), curve_a, q[self.nfree + 3:].copy(),
+                          float(vm.max()), vm.max(axis=1), nodal / np.maximum(cnt, 1), u, ok_all, status,
+                          tuple(steps), ncon)
+
+    def run(self, cases: list[LoadCase], progress: Progress | None = None) -> CCMResponse:
+        """Run the cases in order; a case that does not converge keeps its last state."""
+        t0 = time.perf_counter()
+        out = {}
+        for i, c in enumerate(cases):
+            out[c.name] = self.run_case(c, progress, i / len(cases), (i + 1) / len(cases))
+        report(progress, 1.0, "FE done")
+        return CCMResponse(out, self.mass_kg, self.volume_m3, self.centroid_m, self.inertia_kg_m2,
+                           self.ndof, time.perf_counter() - t0, "skfem-tl", self.X, self.mesh.tets)
+
+
+def solve_ccm(mesh, cases: list[LoadCase] | None = None, material=None, backend: str = "native",
+              progress: Progress | None = None, **kw) -> CCMResponse:
+    """Convenience: FE response of a meshed CCM (backend "native" or "calculix")."""
+    cases = standard_cases() if cases is None else cases
+    if backend == "native":
+        return FESolver(mesh, material, **kw).run(cases, progress)
+    if backend == "calculix":
+        from .calculix import run_calculix
+        return run_calculix(mesh, cases, material, progress=progress, **kw)
+    raise ValueError(f"backend = {backend!r} is not allowed; choose one of ['calculix', 'native']")
