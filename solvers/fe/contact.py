@@ -8,7 +8,13 @@ onto its nearest master sub-triangle; the signed gap is g = n·(x_s − x_m(ξ))
 with n the sub-triangle's outward normal (pointing toward the slave side). A
 penetrating node (g < 0) stores energy ½ k_N g²; k_N = penalty·E·A_s/h, with
 A_s the slave node's tributary area and h the mean slave-face size (so the
-penetration stays ≈ h/penalty·σ/E). The tangent keeps n and ξ fixed within an
+penetration stays ≈ h/penalty·σ/E). The penalty is C1-regularised over a
+band δ = 2e-4·h: pressure k·s(−g) with s(x) = 0 for x ≤ −δ, (x + δ)²/(4δ) for
+|x| < δ, x for x ≥ δ (a contact force of at most kδ/4 acts just before touch;
+this removes the active-set chatter of a plain penalty). The Newton step is
+limited so that a separated slave node moves at most onto the master surface
+(:meth:`step_limit`); next iteration it is in the band and its stiffness is in
+the tangent (event-limited steps instead of overshoot and bounce). The tangent keeps n and ξ fixed within an
 iteration (the usual linearisation; Newton still converges because the gap
 faces stay nearly flat). Pairing is refreshed every iteration.
 """
@@ -49,6 +55,11 @@ class PenaltyContact:
         h = np.sqrt(_tri_area(X[slave_faces[:, :3]]).mean())
         self.k = penalty * E_pa * trib[self.slave] / h
         self.h = h
+        self.delta = 2e-4 * h
+        # a slave node may project up to this (barycentric) distance beyond a master
+        # triangle's edge and still meet it (the master surface is extended at its
+        # border, so a corner sliding over the edge of the gap keeps its contact)
+        self.edge_tol = 0.25
         # outward sense: the master normal must point from master toward the slave side
         xs, xm = X[self.slave].mean(axis=0), X[self.master].mean(axis=(0, 1))
         n = self._normals(X)
@@ -67,6 +78,7 @@ class PenaltyContact:
         """
         t = x[self.master]                                   # (m,3,3)
         n = self._normals(x) * self.sign[:, None]
+        self._cur_normals = n
         cent = t.mean(axis=1)
         xs = x[self.slave]
         tree = cKDTree(cent)
@@ -92,9 +104,13 @@ class PenaltyContact:
         best = np.argmin(score, axis=1)
         r = np.arange(len(xs))
         gb, lb, tb = g[r, best], lam[r, best], cand[r, best]
-        ok = (outside[r, best] < 1e-6) & (gb < 0) & (gb > -1.0 * self.h)
+        d = self.delta
+        ok = (outside[r, best] < self.edge_tol) & (gb < d) & (gb > -1.0 * self.h)
         lb = np.clip(lb, 0, 1)
         lb /= lb.sum(axis=1, keepdims=True)
+        self.last_pairing = (gb, lb, tb, outside[r, best] < self.edge_tol)
+        near = np.where((outside[r, best] < self.edge_tol) & (gb >= d) & (gb < self.h))[0]
+        self.candidates = self._linear_terms(near, gb, lb, tb, n)
         act = np.where(ok)[0]
         ga, la, na = gb[act], lb[act], n[tb[act]]
         ka = self.k[act]
@@ -103,9 +119,39 @@ class PenaltyContact:
         dg = coef[:, :, None] * na[:, None, :]                                     # (na,4,3)
         dofs = (3 * nodes[:, :, None] + np.arange(3)).reshape(len(act), 12)
         dgv = dg.reshape(len(act), 12)
-        fval = (ka * ga)[:, None] * dgv
-        Ke = ka[:, None, None] * dgv[:, :, None] * dgv[:, None, :]
+        x = -ga
+        smooth = x < d
+        sv = np.where(smooth, (x + d) ** 2 / (4 * d), x)         # s(−g)
+        sp_ = np.where(smooth, (x + d) / (2 * d), 1.0)            # s'(−g)
+        en = np.where(smooth, (x + d) ** 3 / (12 * d), 0.5 * x ** 2 + d * d / 6)
+        fval = (-ka * sv)[:, None] * dgv
+        Ke = (ka * sp_)[:, None, None] * dgv[:, :, None] * dgv[:, None, :]
         rows = np.repeat(dofs, 12, axis=1).ravel()
         cols = np.tile(dofs, (1, 12)).ravel()
-        st = ContactState(len(act), float(-ga.min()) if len(act) else 0.0, float(0.5 * (ka * ga ** 2).sum()))
+        st = ContactState(len(act), float(max(0.0, -ga.min())) if len(act) else 0.0,
+                          float((ka * en).sum()))
         return dofs.ravel(), fval.ravel(), rows, cols, Ke.ravel(), st
+
+    def _linear_terms(self, idx, gb, lb, tb, n):
+        """(dofs (m,12), dg (m,12), g (m,), k (m,)) of separated slave nodes near the master."""
+        nodes = np.column_stack([self.slave[idx], self.master[tb[idx]]])
+        coef = np.column_stack([np.ones(len(idx)), -lb[idx]])
+        dg = (coef[:, :, None] * n[tb[idx]][:, None, :]).reshape(len(idx), 12)
+        dofs = (3 * nodes[:, :, None] + np.arange(3)).reshape(len(idx), 12)
+        return dofs, dg, gb[idx], self.k[idx]
+
+    def step_limit(self, du: np.ndarray) -> float:
+        """Largest α ≤ 1 such that no separated slave node (g ≥ δ) passes g = 0 along α·du
+        (du (n,3) nodal increment), using the pairing of the last :meth:`evaluate`."""
+        if getattr(self, "last_pairing", None) is None:
+            return 1.0
+        g, lam, tri, inside = self.last_pairing
+        tn = self.master[tri]                                    # (ns,3) node ids
+        x_m = (lam[:, :, None] * du[tn]).sum(axis=1)
+        n = self._cur_normals[tri]
+        dg = np.einsum("ij,ij->i", du[self.slave] - x_m, n)
+        sel = inside & (g >= self.delta) & (g < 2 * self.h) & (dg < 0)
+        if not sel.any():
+            return 1.0
+        a = (g[sel] / -dg[sel]).min()
+        return float(min(1.0, a))

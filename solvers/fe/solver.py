@@ -194,6 +194,10 @@ def _rot_derivs(th: np.ndarray, h1: float = 1e-5, h: float = 1e-4):
 
 
 # --------------------------------------------------------------------------- solver
+import os as _os
+_DEBUG = bool(_os.environ.get("FE_DEBUG"))
+
+
 class _Diverged(Exception):
     pass
 
@@ -266,6 +270,9 @@ class FESolver:
             self.contact = PenaltyContact(X, m.faces["gap_tip_side"], m.faces["gap_root_side"],
                                           self.material.E_pa, contact_penalty)
         self.E_scale = self.material.E_pa
+        self._lu = None
+        self.n_factor = 0
+        self.n_iterative = 0
 
     # ---- kinematics of the reduced unknowns
     def _full_u(self, q: np.ndarray) -> np.ndarray:
@@ -369,6 +376,7 @@ class FESolver:
         P = self._P(th, dR)
         r = P.T @ f
         r[self.nfree + 3:] -= M
+        self._P_last = P
         Kr = None
         if want_K:
             Kr = (P.T @ (K @ P)).tocsr()
@@ -379,15 +387,55 @@ class FESolver:
         return r, Kr, nc
 
     def _solve(self, K: sp.csr_matrix, r: np.ndarray) -> np.ndarray:
-        use_amg = self.linear_solver == "amg" or (self.linear_solver == "auto" and self.ndof > 40000)
+        """Solve K x = r: GMRES preconditioned by the last sparse LU factor of a
+        (recent) tangent, refactorising when that takes more than 20 iterations."""
+        use_amg = self.linear_solver == "amg" or (self.linear_solver == "auto" and self.ndof > 60000)
         if use_amg:
             import pyamg
-            Bm = self._rigid_modes()
-            ml = pyamg.smoothed_aggregation_solver(K, B=Bm, symmetry="symmetric", strength="symmetric",
+            ml = pyamg.smoothed_aggregation_solver(K, B=self._rigid_modes(), symmetry="symmetric",
                                                    max_coarse=500)
-            x = ml.solve(r, tol=1e-10, accel="cg", maxiter=500)
-            return x
-        return spla.spsolve(K.tocsc(), r, permc_spec="MMD_AT_PLUS_A")
+            return ml.solve(r, tol=1e-10, accel="cg", maxiter=500)
+        if self._lu is not None:
+            it = [0]
+            def cb(_):
+                it[0] += 1
+            Mop = spla.LinearOperator(K.shape, self._lu.solve)
+            x, info = spla.gmres(K, r, M=Mop, rtol=1e-9, atol=0.0, restart=30, maxiter=1,
+                                 callback=cb, callback_type="pr_norm")
+            if info == 0 and np.all(np.isfinite(x)):
+                self.n_iterative += 1
+                return x
+        self._lu = spla.splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A")
+        self.n_factor += 1
+        return self._lu.solve(r)
+
+    def _contact_step(self, K, r):
+        """Newton correction with a predictive active set for contact (semi-smooth Newton):
+        separated slave nodes that the linearised step would push through the master
+        surface get their penalty term (linearised about the current gap) added, and the
+        step is re-solved until the set stops growing (≤ 6 passes)."""
+        dq = self._solve(K, -r)
+        if self.contact is None or len(self.contact.candidates[2]) == 0:
+            return dq
+        dofs, dg, g0, k = self.contact.candidates
+        P = self._P_last
+        extra = np.zeros(len(g0), bool)
+        for _ in range(6):
+            du = P @ dq
+            glin = g0 + np.einsum("ij,ij->i", dg, du[dofs])
+            new = (glin < 0) & ~extra
+            if not new.any():
+                break
+            extra |= new
+            e = np.where(extra)[0]
+            rows = np.repeat(dofs[e], 12, axis=1).ravel()
+            cols = np.tile(dofs[e], (1, 12)).ravel()
+            vals = (k[e, None, None] * dg[e, :, None] * dg[e, None, :]).ravel()
+            C = sp.csr_matrix((vals, (rows, cols)), shape=(3 * self.nn,) * 2)
+            fc = np.bincount(dofs[e].ravel(), (k[e] * g0[e])[:, None].repeat(12, 1).ravel() * dg[e].ravel(),
+                             minlength=3 * self.nn)
+            dq = self._solve((K + P.T @ C @ P).tocsr(), -(r + P.T @ fc))
+        return dq
 
     def _rigid_modes(self) -> np.ndarray:
         Xf = self.X[self.free_nodes] - self.X0
@@ -406,14 +454,14 @@ class FESolver:
         r, K, nc = self._system(q, M)
         rn0 = np.linalg.norm(r)
         for it in range(1, self.max_iter + 1):
-            dq = self._solve(K, -r)
+            dq = self._contact_step(K, r)
             if not np.all(np.isfinite(dq)):
                 return q, it, np.inf, False, nc
-            # line search on the energy slope G(α) = δq·r(q + α δq) (Crisfield): accept when
-            # |G(α)| ≤ 0.8 |G(0)|, else secant update of α; halve α when an element inverts
+            # full Newton steps; halve when an element inverts; a backtracking guard on the
+            # energy slope G(α) = δq·r(q + α δq) when the full step makes it worse by 10×
             G0 = float(dq @ r)
             alpha, rnt = 1.0, np.inf
-            for _ in range(6):
+            for trial in range(6):
                 qt = q + alpha * dq
                 try:
                     rt, Kt, nct = self._system(qt, M)
@@ -422,16 +470,14 @@ class FESolver:
                     continue
                 rnt = float(np.linalg.norm(rt))
                 G1 = float(dq @ rt)
-                if abs(G1) <= 0.8 * abs(G0) or G0 >= 0:
+                if abs(G1) <= 10 * abs(G0) or G0 >= 0 or trial >= 3:
                     break
-                a_new = alpha * G0 / (G0 - G1) if G1 != G0 else alpha
-                if a_new <= 0 or not np.isfinite(a_new):
-                    a_new = alpha * 0.5
-                alpha = float(np.clip(a_new, 0.1 * alpha, 2.0 if alpha >= 1 else alpha * 4))
-                alpha = min(alpha, 1.5)
+                alpha *= 0.5
             if not np.isfinite(rnt):
                 return q, it, np.inf, False, nc
             q, r, K, nc = qt, rt, Kt, nct
+            if _DEBUG:
+                print(f"  it {it} alpha {alpha:.3g} |r| {rnt:.3e} ref {ref:.3e} contact {nc}", flush=True)
             if rnt <= self.tol * ref:
                 return q, it, rnt, True, nc
         return q, self.max_iter, float(np.linalg.norm(r)), False, nc
@@ -463,13 +509,20 @@ class FESolver:
             if pname == "ramp":
                 curve.append([0.0, *q[self.nfree + 3:]])
             lam, dlam = 0.0, 1.0 / nsteps
+            dq_prev, dl_prev = np.zeros_like(q), 0.0
             min_dlam = 1.0 / nsteps / 64
             while lam < 1.0 - 1e-12:
                 dl = min(dlam, 1.0 - lam)
                 M = base + (lam + dl) * target
-                qn, its, res, ok, nc = self._newton(q.copy(), M, ref)
+                q_start = q + dq_prev * (dl / dl_prev) if dl_prev > 0 else q.copy()
+                try:
+                    self._internal(self._full_u(q_start), want_K=False)
+                except _Diverged:
+                    q_start = q.copy()
+                qn, its, res, ok, nc = self._newton(q_start, M, ref)
                 if ok:
                     lam += dl
+                    dq_prev, dl_prev = qn - q, dl
                     q = qn
                     ncon = nc
                     moments.append(M.copy())
