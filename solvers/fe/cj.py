@@ -60,7 +60,7 @@ def fit_bilinear(phi_rad, moment_nm) -> BilinearFit:
         raise ValueError(f"fit_bilinear needs >= 4 (angle, moment) pairs of equal length, got {len(phi)}, {len(m)}")
     if not (np.all(np.isfinite(phi)) and np.all(np.isfinite(m))):
         raise ValueError("fit_bilinear: angles and moments must be finite")
-    keep = np.abs(phi) > 0
+    keep = np.abs(phi) > 1e-12 * np.abs(phi).max()
     phi, m = phi[keep], m[keep]
     sst = float(((m - m.mean()) ** 2).sum()) if len(m) > 1 else 0.0
     best = None
@@ -74,6 +74,8 @@ def fit_bilinear(phi_rad, moment_nm) -> BilinearFit:
                 continue
             f = lambda s: _lsq(phi, m, side * s)[1]
             lo, hi = max(a, 1e-12 * p[-1]), b
+            if hi <= lo:
+                continue
             r = minimize_scalar(f, bounds=(lo, hi), method="bounded", options={"xatol": 1e-14 * max(p[-1], 1e-30)})
             for s in (r.x, lo, hi):
                 coef, sse = _lsq(phi, m, side * s)

@@ -1,0 +1,170 @@
+"""Physics checks of the native CCM FE solver (solvers.fe.solver).
+
+Analytic: pure end moment on a prismatic bar, ML/EI at small load and the
+elastica (a circular arc, rotation still ML/EI) at large load. Contact: a
+notch hinge whose slot closes under negative bending gives a bilinear
+moment-angle curve with the kink where the slot width over the lever arm says.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from solvers.fe.cj import fit_bilinear
+from solvers.fe.material import LinearElastic, delrin
+from solvers.fe.solver import FESolver, LoadCase, standard_cases
+from tests.fe_meshes import bar_mesh, hinge_mesh
+
+E, NU = 1.4e9, 0.3
+L, B, H = 0.05, 0.004, 0.004
+EI = E * B * H ** 3 / 12
+
+
+@pytest.fixture(scope="module")
+def bar():
+    return bar_mesh(L, B, H, 0.002)
+
+
+def test_small_moment_rotation_is_ML_over_EI(bar):
+    M = 0.005
+    r = FESolver(bar, LinearElastic(E, NU)).run([LoadCase("b", (M, 0, 0), n_steps=1)])
+    c = r.cases["b"]
+    assert c.converged
+    expected = M * L / EI
+    assert c.tip_rad[0] == pytest.approx(expected, rel=0.02)
+    assert abs(c.tip_rad[1]) < 1e-3 * expected and abs(c.tip_rad[2]) < 1e-3 * expected
+    # and the moment about z bends the other way, same stiffness (square section)
+    r2 = FESolver(bar, LinearElastic(E, NU)).run([LoadCase("s", (0, 0, -M), n_steps=1)])
+    assert r2.cases["s"].tip_rad[2] == pytest.approx(-expected, rel=0.02)
+
+
+def test_elastica_large_rotation_is_still_ML_over_EI(bar):
+    """Pure moment bends the bar into a circular arc: rotation ML/EI exactly (to 3 %) at 60°."""
+    target = math.radians(60)
+    M = EI * target / L
+    r = FESolver(bar, LinearElastic(E, NU)).run([LoadCase("b", (M, 0, 0), n_steps=4)])
+    c = r.cases["b"]
+    assert c.converged, c.status
+    assert c.tip_rad[0] == pytest.approx(target, rel=0.03)
+    assert math.degrees(c.tip_rad[0]) >= 45
+    # circular arc: tip displacement of the centroid follows R(1-cos), R sin
+    Rc = L / c.tip_rad[0]
+    s = FESolver(bar, LinearElastic(E, NU))
+    tipn = s.tip_nodes
+    u_tip = c.displacement_m[tipn].mean(axis=0)
+    assert u_tip[1] == pytest.approx(Rc * math.sin(c.tip_rad[0]) - L, rel=0.05)
+    assert abs(u_tip[2]) == pytest.approx(Rc * (1 - math.cos(c.tip_rad[0])), rel=0.05)
+    # curve is linear in the moment (geometrically exact pure bending)
+    curve = c.curve
+    assert np.allclose(curve[:, 1], curve[:, 0] * L / EI, rtol=0.03, atol=1e-6)
+
+
+def test_mass_and_inertia_of_the_bar(bar):
+    s = FESolver(bar, delrin())
+    m = 1420 * L * B * H
+    assert s.mass_kg == pytest.approx(m, rel=1e-9)
+    assert s.inertia_kg_m2[0, 0] == pytest.approx(m * (L ** 2 + H ** 2) / 12, rel=1e-6)
+    assert s.inertia_kg_m2[1, 1] == pytest.approx(m * (B ** 2 + H ** 2) / 12, rel=1e-6)
+
+
+def test_delrin_uniaxial_curve_is_reproduced():
+    """A homogeneous uniaxial stress state follows the App. C curve at its points."""
+    from scipy.optimize import brentq
+    mat = delrin()
+    for eps, sig in ((0.01, 14e6), (0.04, 31e6), (0.10, 41e6)):
+        def lateral_stress(e_lat):
+            Eg = np.diag([eps, e_lat, e_lat])[None]
+            S, _ = mat.stress_tangent(Eg)
+            return S[0, 1]
+        e_lat = brentq(lateral_stress, -eps, 0.0)
+        S, _ = mat.stress_tangent(np.diag([eps, e_lat, e_lat])[None])
+        assert S[0, 0] == pytest.approx(sig, rel=2e-3)
+
+
+def test_material_tangent_matches_finite_differences():
+    mat = delrin()
+    rng = np.random.default_rng(1)
+    A = rng.normal(size=(3, 3)) * 0.02
+    Eg = 0.5 * (A + A.T)
+    S, D = mat.stress_tangent(Eg[None])
+    h = 1e-7
+    idx = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)]
+    for col, (i, j) in enumerate(idx):
+        dE = np.zeros((3, 3))
+        if i == j:
+            dE[i, i] = h
+        else:
+            dE[i, j] = dE[j, i] = h / 2          # engineering shear increment h
+        Sp, _ = mat.stress_tangent((Eg + dE)[None])
+        Sm, _ = mat.stress_tangent((Eg - dE)[None])
+        assert np.allclose((Sp - Sm)[0] / (2 * h), D[0][:, col], rtol=1e-5, atol=1e-3 * mat.E_pa * 1e-3)
+
+
+@pytest.fixture(scope="module")
+def hinge_response():
+    m = hinge_mesh(size_m=0.002)
+    s = FESolver(m, LinearElastic(E, NU))
+    return m, s.run([LoadCase("neg", (-0.3, 0, 0), n_steps=6), LoadCase("pos", (0.3, 0, 0), n_steps=3)])
+
+
+def test_contact_makes_the_curve_bilinear_with_the_kink_at_gap_over_lever_arm(hinge_response):
+    m, r = hinge_response
+    neg, pos = r.cases["neg"], r.cases["pos"]
+    assert neg.converged and pos.converged, (neg.status, pos.status)
+    assert neg.contact_nodes > 0 and pos.contact_nodes == 0
+    phi = np.concatenate([neg.curve[1:, 1], pos.curve[1:, 1]])
+    mom = np.concatenate([neg.curve[1:, 0], pos.curve[1:, 0]])
+    fit = fit_bilinear(phi, mom)
+    assert fit.r2 > 0.99
+    assert fit.phi_sc_rad < 0
+    assert 1 + fit.ka_rel > 2.0                        # post/pre-contact stiffness ratio
+    # slot 0.75 mm wide, closing at the top face (z = -4 mm) about the ligament centre
+    # (z = +3.25 mm): lever arm 7.25 mm -> 5.9 deg of relative rotation, plus the bulk's share
+    lever = 0.008 / 2 + 0.008 / 2 - 0.0015 / 2
+    kink = 0.00075 / lever
+    assert -fit.phi_sc_rad == pytest.approx(kink, rel=0.2)
+    # only the contact side is stiff: the flexible side is linear in the moment
+    assert np.allclose(pos.curve[:, 1] / pos.curve[-1, 1], pos.curve[:, 0] / pos.curve[-1, 0], atol=0.02)
+
+
+def test_stress_field_and_peak_von_mises(hinge_response):
+    m, r = hinge_response
+    c = r.cases["pos"]
+    assert c.element_von_mises_pa.shape == (len(m.tets),)
+    assert c.nodal_von_mises_pa.shape == (len(m.points_m),)
+    assert c.peak_von_mises_pa == pytest.approx(c.element_von_mises_pa.max())
+    # beam estimate in the ligament: sigma = 6M/(b t^2), the peak stands at or above it
+    sig = 6 * 0.3 / (0.006 * 0.0015 ** 2)
+    assert 0.7 * sig < c.peak_von_mises_pa < 3 * sig
+
+
+def test_non_converging_step_keeps_last_state_and_reports(bar, monkeypatch):
+    s = FESolver(bar, LinearElastic(E, NU))
+    orig = s._newton
+    calls = {"n": 0}
+
+    def flaky(q, M, ref):
+        calls["n"] += 1
+        if calls["n"] > 2:          # the third and later increments never converge
+            q2, its, res, ok, nc = orig(q, M, ref)
+            return q2 * 0 + np.nan, its, np.inf, False, nc
+        return orig(q, M, ref)
+    monkeypatch.setattr(s, "_newton", flaky)
+    c = s.run_case(LoadCase("b", (0.01, 0, 0), n_steps=4))
+    assert not c.converged
+    assert "did not converge" in c.status and "50.0%" in c.status
+    assert np.all(np.isfinite(c.tip_rad))
+    assert c.tip_rad[0] == pytest.approx(0.005 * L / EI, rel=0.02)   # the state at 50 % load
+    assert len(c.curve) == 3 and any(not st.converged for st in c.steps)
+
+
+def test_bad_inputs_are_refused(bar):
+    with pytest.raises(ValueError, match="moment_nm"):
+        LoadCase("x", (float("nan"), 0, 0))
+    with pytest.raises(ValueError, match="zero"):
+        LoadCase("x", (0, 0, 0))
+    with pytest.raises(ValueError, match="which"):
+        standard_cases(which="sideways")
+    assert [c.name for c in standard_cases()] == ["upstroke", "downstroke"]
+    up, down = standard_cases()
+    assert up.moment_nm[0] > 0 > down.moment_nm[0] and up.preload_nm[2] == down.preload_nm[2] > 0
