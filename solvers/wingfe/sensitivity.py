@@ -137,22 +137,33 @@ def fscm_maker(cj_for: Callable[[Mapping], CompliantJoint] | None = None) -> Cal
     return make
 
 
-def fe_cj_for(prm: Mapping, progress: Progress | None = None) -> CompliantJoint:
-    """CJ of an FSCM from the CCM FE (geometry.ccm → geometry.mesh → solvers.fe → CJ).
+def fe_cj_for(prm: Mapping, progress: Progress | None = None, mesh_sizes_m: tuple | None = None,
+              n_steps: int = 10) -> CompliantJoint:
+    """CJ of an FSCM from the CCM FE: geometry.ccm → geometry.mesh.mesh_ccm →
+    solvers.fe FESolver (cases bend_pos, bend_neg, twist, sweep) → solvers.fe.cj.cj_from_response
+    (the same route as `workbench cj`).
 
-    prm holds the FSCM474A_DESIGN keys (missing ones take FSCM474A's values). Needs the
-    CCM FE room's public route (``solvers.fe.solve_ccm`` and ``solvers.fe.cj.cj_from_response``);
-    raises NotImplementedError naming what is missing when that room has not landed it.
+    prm holds FSCM474A_DESIGN keys (missing ones take FSCM474A's values); mesh_sizes_m =
+    (size, hinge, gap) in m or None for the FE room's converged defaults. Raises
+    NotImplementedError naming what is missing when the FE route is not in this build.
     """
     d = {**FSCM474A_DESIGN, **{k: v for k, v in prm.items() if k in FSCM474A_DESIGN}}
     try:
         from geometry.ccm import CCMDesign
         from geometry.mesh import mesh_ccm
-        from solvers.fe import solve_ccm
         from solvers.fe.cj import cj_from_response
+        from solvers.fe.material import delrin
+        from solvers.fe.solver import FESolver, standard_cases
     except ImportError as e:  # the FE room's route is not in this build
         raise NotImplementedError(f"CCM FE → CJ route unavailable ({e}); pass cj_for=... with a CompliantJoint") from None
     design = CCMDesign.from_deg_mm("fscm", d["phi_c_deg"], d["phi_j_deg"], d["rc_mm"], d["rt_mm"],
                                    theta_a_deg=d["theta_a_deg"])
-    resp = solve_ccm(mesh_ccm(design), progress=progress)
-    return cj_from_response(resp, length_m=design.length_m, name=f"FSCM Rt {d['rt_mm']} phi_j {d['phi_j_deg']}").joint
+    kw = {}
+    if mesh_sizes_m is not None:
+        kw = dict(zip(("size_m", "hinge_size_m", "gap_size_m"), mesh_sizes_m))
+    mesh = mesh_ccm(design, **kw)
+    cases = [c for c in standard_cases(n_steps=n_steps, which="all") if c.name in ("bend_pos", "bend_neg", "twist", "sweep")]
+    resp = FESolver(mesh, delrin()).run(cases, progress)
+    cj = cj_from_response(resp, length_m=design.length_m,
+                          name=f"FSCM Rt {d['rt_mm']} mm, phi_j {d['phi_j_deg']} deg").joint
+    return cj
