@@ -39,3 +39,20 @@ def test_energy_exchange_balances_with_gravity_and_contact():
     assert np.ptp(G) > 0.1 * swing and np.ptp(V) > 0.1 * swing      # real exchange between all three
     assert np.any(tr.q_rad[:, :, 0] < np.radians(-2.0))              # contact was reached
     assert np.max(np.abs(E - E[0])) < 1e-5 * swing
+
+
+def test_free_body_symmetric_flight_conserves_momentum():
+    """Free body in symmetric flight, no gravity: the wing's flapping moves the body, yet the
+    total linear momentum in x and z (no external force there) stays constant."""
+    from dataclasses import replace
+    from geometry.wing import layout_preset
+    lay = replace(layout_preset("solid"), body_mode="free", gravity_m_s2=(0.0, 0.0, 0.0))
+    m = build_model(lay, spar_flex=False)
+    assert m.n_links == 3 and m.links[0].name == "body"
+    tr = simulate(m, cycles=2, rtol=1e-8, atol=1e-10)
+    P = np.einsum("n,tni->ti", tr.link_mass_kg, tr.v_m_s)
+    moved = np.ptp(tr.r_m[:, 0, 2])
+    assert moved > 0.01                                    # the body heaves by centimetres
+    scale = tr.link_mass_kg.sum() * moved * tr.frequency_hz
+    assert np.ptp(P[:, 0]) < 1e-9 * scale and np.ptp(P[:, 2]) < 1e-9 * scale
+    assert np.all(np.abs(tr.r_m[:, 0, 1]) < 1e-8)           # the body stays in the x–z plane

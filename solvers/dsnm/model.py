@@ -379,9 +379,6 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
     phi0, dphi0, _ = (float(x) for x in drv(0.0))
     for nm, x in (("phi_dr(0)", phi0), ("dphi_dr(0)", dphi0)):
         check_finite(nm, x)
-    if layout.body_mode == "free":
-        raise ValueError("body_mode = 'free' (symmetric flight) is not built by this version of the DSNM; "
-                         "use body_mode = 'clamped'")
 
     links: list[LinkInfo] = []
     rot0: list[np.ndarray] = []
@@ -391,6 +388,20 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
     cons = []      # (type, i, j, data12, name, nrows)
     wr = layout.wing_root
     R_les = _rx(phi0)                      # LES link frame at t=0 (body x, rotated y, z)
+    free = layout.body_mode == "free"
+    B = -1                                 # the body: ground when clamped, link 0 when free
+    if free:
+        # symmetric flight (§3.3.1): one wing of a mirrored pair carries half the body and tail
+        mb = 0.5 * (layout.body_mass_kg + layout.tail_mass_kg)
+        Ib = tuple(0.5 * x for x in layout.body_inertia_kg_m2)
+        links.append(LinkInfo("body", "body", 0.0, 0.0, mb, Ib, 0.0))
+        rot0.append(np.eye(3))
+        pos0.append(np.zeros(3))
+        B = 0
+        ex_, ey_, ez_ = np.eye(3)
+        cons.append((4, B, -1, np.r_[ey_, np.zeros(3), 0.0, np.zeros(5)], "symmetric flight (body y = 0)", 1))
+        cons.append((1, -1, B, np.r_[ey_, ex_, np.zeros(6)], "symmetric flight (g_I·f_body)", 1))
+        cons.append((1, -1, B, np.r_[ey_, ez_, np.zeros(6)], "symmetric flight (g_I·h_body)", 1))
 
     spar_links: dict[str, list[int]] = {}
     for spar in (["les"] + (["ds"] if layout.kind == "full" else [])):
@@ -447,14 +458,14 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
         r0 = idx[0]
         if spar == "les":
             s_root = np.array([0, -links[r0].cm_station_m, 0.0])
-            cons.append((0, -1, r0, np.r_[wr, s_root, np.zeros(6)], "driver spherical (wing root)", 3))
+            cons.append((0, B, r0, np.r_[wr, s_root, np.zeros(6)], "driver spherical (wing root)", 3))
             ex, ey, ez = np.eye(3)
-            cons.append((1, -1, r0, np.r_[ex, ey, np.zeros(6)], "driver parallel-1 (f_body·g_root)", 1))
-            cons.append((1, -1, r0, np.r_[ex, ez, np.zeros(6)], "driver parallel-1 (f_body·h_root)", 1))
-            cons.append((3, -1, r0, np.r_[np.zeros(3), ey, ey, ez], "driver angle (phi - phi_Dr)", 1))
+            cons.append((1, B, r0, np.r_[ex, ey, np.zeros(6)], "driver parallel-1 (f_body·g_root)", 1))
+            cons.append((1, B, r0, np.r_[ex, ez, np.zeros(6)], "driver parallel-1 (f_body·h_root)", 1))
+            cons.append((3, B, r0, np.r_[np.zeros(3), ey, ey, ez], "driver angle (phi - phi_Dr)", 1))
         else:
             s_root = np.array([0, -links[r0].cm_station_m, 0.0])
-            cons.append((0, -1, r0, np.r_[layout.ds_root, s_root, np.zeros(6)], "DS root spherical", 3))
+            cons.append((0, B, r0, np.r_[layout.ds_root, s_root, np.zeros(6)], "DS root spherical", 3))
 
     if layout.kind == "full":
         # collar (eq. 3.6–3.7): DS tip link z ⟂ two LES-link vectors; intersection point in DS link plane
@@ -471,7 +482,9 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
         cons.append((1, dtip, lk, np.r_[n_loc, a1, np.zeros(6)], "collar dot-1 (h_DS·a1_LES)", 1))
         cons.append((1, dtip, lk, np.r_[n_loc, a2, np.zeros(6)], "collar dot-1 (h_DS·a2_LES)", 1))
         s_int = np.array([0, layout.interface_station_m - links[lk].cm_station_m, 0.0])
-        cons.append((2, dtip, lk, np.r_[n_loc, np.zeros(3), s_int, np.zeros(3)], "collar dot-2 (h_DS·d_ij)", 1))
+        if len(spar_links["ds"]) > 1:
+            # (a single rigid DS link is already fixed by its root, the dot-1s and the in-plane row)
+            cons.append((2, dtip, lk, np.r_[n_loc, np.zeros(3), s_int, np.zeros(3)], "collar dot-2 (h_DS·d_ij)", 1))
         # in-plane: the interface point stays on the DS tip link's axis (f_DS·d_ij = 0); without it the
         # whole DS swings freely about its root in the wing plane (a zero-stiffness mode; decisions.md)
         cons.append((2, dtip, lk, np.r_[np.array([1.0, 0, 0]), np.zeros(3), s_int, np.zeros(3)],
@@ -509,7 +522,7 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
                   cnames=[c[4] for c in cons], nrows=nrows, sint=sint, sK=sK, sKa=sKa, sphisc=sphisc,
                   sqsc=sqsc, sbeta=sbeta, sR0=sR0, y0=y0, driver=drv, frequency_hz=freq,
                   root_link=spar_links["les"][0], tip_link=spar_links["les"][-1], wing_root=wr,
-                  body_constraints=6, body_clamped=True, row_names=row_names)
+                  body_constraints=0 if free else 6, body_clamped=not free, row_names=row_names)
     model.y0 = project_velocities(model, model.y0, 0.0)
     return model
 

@@ -317,7 +317,8 @@ def _check_bounded(model: Model, t: np.ndarray, Y: np.ndarray) -> None:
     nb = model.nb
     R = Y[:, :3 * nb].reshape(-1, nb, 3)
     lim = 10.0 * max(model.layout.les_reach_m, model.layout.ds_reach_m, 0.1)
-    bad = np.nonzero(np.max(np.abs(R - model.wing_root), axis=(1, 2)) > lim)[0]
+    ref = model.wing_root if model.body_clamped else R[:, :1, :] + model.wing_root
+    bad = np.nonzero(np.max(np.abs(R - ref), axis=(1, 2)) > lim)[0]
     if len(bad):
         k = int(bad[0])
         raise DivergenceError(_divergence_message(model, float(t[k]), Y[k]))
