@@ -148,8 +148,12 @@ class Driver:
     def __call__(self, t):
         """Return (φ, φ̇, φ̈) at time(s) t (s); rad, rad/s, rad/s²."""
         w = 2 * math.pi * self.frequency_hz
-        arg = w * np.asarray(t, dtype=float) + self.phase0_rad
-        s, c = np.sin(arg), np.cos(arg)
+        if isinstance(t, (float, int)):          # scalar fast path (the integrator's inner loop)
+            arg = w * t + self.phase0_rad
+            s, c = math.sin(arg), math.cos(arg)
+        else:
+            arg = w * np.asarray(t, dtype=float) + self.phase0_rad
+            s, c = np.sin(arg), np.cos(arg)
         return (self.center_rad - self.amplitude_rad * s, -self.amplitude_rad * w * c,
                 self.amplitude_rad * w * w * s)
 
