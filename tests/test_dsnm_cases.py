@@ -197,3 +197,14 @@ def test_registered_term_dissipates_and_params_by_name():
     m = build_model(layout_preset("csa-40"), params={"Es_rel": 0.8, "beta_s": 1e-3, "cj0.phi_sc": math.radians(-10)})
     assert abs(m.sphisc[m.spring_index("CSA")] - math.radians(-10)) < 1e-15
     assert m.layout.les.modulus_pa == pytest.approx(0.8 * 134e9)
+
+
+@pytest.mark.slow
+def test_table_4_8_pattern_solid_vs_ga10_41():
+    """Table 4.8: the solid wing barely sweeps (0.14 % of R forward in downstroke); GA10-41 reaches
+    the ≥ 2 % forward downstroke sweep it was chosen for, with more tip bending and upstroke sweep."""
+    solid = simulate(layout_preset("solid"), cycles=None).objectives()
+    ga = simulate(layout_preset("ga10-41"), cycles=None).objectives()
+    assert solid["x_tip_ds_pct"] < 0.5 and ga["x_tip_ds_pct"] > 2.0
+    assert ga["phi_tip_deg"] > solid["phi_tip_deg"] and ga["x_tip_us_pct"] > solid["x_tip_us_pct"]
+    assert 1.0 < solid["phi_tip_deg"] < 4.0                     # dissertation 2.1°

@@ -174,8 +174,8 @@ class Trajectory:
         m4 = (t >= tB - 1e-12) & (t <= tC + 1e-12)
         f4 = float(np.max(x[m4]))
         R = self.half_span_m
-        return {"phi_tip_deg": math.degrees(f1), "theta_tip_deg": math.degrees(f2),
-                "x_tip_us_pct": 100 * f3 / R, "x_tip_ds_pct": 100 * f4 / R}
+        return {"phi_tip_deg": float(math.degrees(f1)), "theta_tip_deg": float(math.degrees(f2)),
+                "x_tip_us_pct": float(100 * f3 / R), "x_tip_ds_pct": float(100 * f4 / R)}
 
     def kinetic_energy(self) -> np.ndarray:
         """Total kinetic energy (nt,) J: Σ ½ m v² + ½ ω′ᵀ J′ ω′."""
