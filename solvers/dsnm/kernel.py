@@ -354,59 +354,8 @@ def _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T):
 
 
 @njit(cache=True)
-def rhs(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-        Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
-    """ẏ for the DSNM state y (see module docstring). Fext, Text: inertial extra loads (nb×3)."""
-    C, gam, Phi, dPhi, r, A, v, wl, w = _constraints(y, nb, cint, cdat, nrows, phi_dr, dphi_dr, ddphi_dr)
-    T = np.zeros((nb + 1, 3))
-    for i in range(nb):
-        for k in range(3):
-            T[i, k] = Text[i, k]
-    _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T)
-    n = 6 * nb
-    f = np.empty(n)
-    minv = np.empty(n)
-    for i in range(nb):
-        Tl = mtvA(A, i, (T[i, 0], T[i, 1], T[i, 2]))
-        wi = (wl[i, 0], wl[i, 1], wl[i, 2])
-        gyro = cr(wi, (J[i, 0] * wi[0], J[i, 1] * wi[1], J[i, 2] * wi[2]))
-        for k in range(3):
-            f[6 * i + k] = mass[i] * grav[k] + Fext[i, k]
-            f[6 * i + 3 + k] = Tl[k] - gyro[k]
-            minv[6 * i + k] = 1.0 / mass[i]
-            minv[6 * i + 3 + k] = 1.0 / J[i, k]
-    m = nrows
-    # Schur complement S = C M⁻¹ Cᵀ and b = C M⁻¹ f − (γ − 2αΦ̇ − β²Φ), exploiting zeros of C
-    S = np.zeros((m, m))
-    b = np.empty(m)
-    CM = np.empty((m, n))
-    for a in range(m):
-        acc = 0.0
-        for k in range(n):
-            x = C[a, k] * minv[k]
-            CM[a, k] = x
-            acc += x * f[k]
-        b[a] = acc - (gam[a] - 2.0 * alpha * dPhi[a] - beta * beta * Phi[a])
-    for i in range(nb):
-        o = 6 * i
-        for a in range(m):
-            nz = False
-            for k in range(6):
-                if C[a, o + k] != 0.0:
-                    nz = True
-                    break
-            if not nz:
-                continue
-            for c in range(a, m):
-                acc = 0.0
-                for k in range(6):
-                    acc += CM[a, o + k] * C[c, o + k]
-                if acc != 0.0:
-                    S[a, c] += acc
-    for a in range(m):
-        for c in range(a):
-            S[a, c] = S[c, a]
-    lam = np.linalg.solve(S, b)
+def _finish(y, nb, m, C, f, minv, lam, wl, v):
+    """Accelerations from the multipliers and the Euler-parameter rates (eq. 3.5)."""
     yd = np.empty(13 * nb)
     o_p = 3 * nb
     o_v = 7 * nb
@@ -432,6 +381,76 @@ def rhs(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc,
         yd[o_p + 4 * i + 3] = 0.5 * (e0 * wz + e1 * wy - e2 * wx) - kk * e3
         for k in range(3):
             yd[3 * i + k] = v[i, k]
+    return yd
+
+
+@njit(cache=True)
+def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+              Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, have_sinv):
+    """ẏ and the Schur matrix S; with ``have_sinv`` the given S⁻¹ is used (S depends on
+    positions and orientations only, so it is exact for velocity perturbations)."""
+    C, gam, Phi, dPhi, r, A, v, wl, w = _constraints(y, nb, cint, cdat, nrows, phi_dr, dphi_dr, ddphi_dr)
+    T = np.zeros((nb + 1, 3))
+    for i in range(nb):
+        for k in range(3):
+            T[i, k] = Text[i, k]
+    _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T)
+    n = 6 * nb
+    f = np.empty(n)
+    minv = np.empty(n)
+    for i in range(nb):
+        Tl = mtvA(A, i, (T[i, 0], T[i, 1], T[i, 2]))
+        wi = (wl[i, 0], wl[i, 1], wl[i, 2])
+        gyro = cr(wi, (J[i, 0] * wi[0], J[i, 1] * wi[1], J[i, 2] * wi[2]))
+        for k in range(3):
+            f[6 * i + k] = mass[i] * grav[k] + Fext[i, k]
+            f[6 * i + 3 + k] = Tl[k] - gyro[k]
+            minv[6 * i + k] = 1.0 / mass[i]
+            minv[6 * i + 3 + k] = 1.0 / J[i, k]
+    m = nrows
+    # Schur complement S = C M⁻¹ Cᵀ and b = C M⁻¹ f − (γ − 2αΦ̇ − β²Φ), exploiting zeros of C
+    b = np.empty(m)
+    CM = np.empty((m, n))
+    for a in range(m):
+        acc = 0.0
+        for k in range(n):
+            x = C[a, k] * minv[k]
+            CM[a, k] = x
+            acc += x * f[k]
+        b[a] = acc - (gam[a] - 2.0 * alpha * dPhi[a] - beta * beta * Phi[a])
+    S = np.zeros((m, m))
+    if have_sinv:
+        lam = Sinv @ b
+        return _finish(y, nb, m, C, f, minv, lam, wl, v), S
+    for i in range(nb):
+        o = 6 * i
+        for a in range(m):
+            nz = False
+            for k in range(6):
+                if C[a, o + k] != 0.0:
+                    nz = True
+                    break
+            if not nz:
+                continue
+            for c in range(a, m):
+                acc = 0.0
+                for k in range(6):
+                    acc += CM[a, o + k] * C[c, o + k]
+                if acc != 0.0:
+                    S[a, c] += acc
+    for a in range(m):
+        for c in range(a):
+            S[a, c] = S[c, a]
+    lam = np.linalg.solve(S, b)
+    return _finish(y, nb, m, C, f, minv, lam, wl, v), S
+
+
+@njit(cache=True)
+def rhs(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+        Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
+    """ẏ for the DSNM state y (see module docstring). Fext, Text: inertial extra loads (nb×3)."""
+    yd, S = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+                      Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
     return yd
 
 
@@ -465,16 +484,20 @@ def spring_state(y, nb, sint, sR0):
 @njit(cache=True)
 def fd_jacobian(t, y, f0, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
                 Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
-    """Forward-difference Jacobian ∂ẏ/∂y (n×n) of :func:`rhs` at (t, y) with ẏ(y) = f0, all compiled."""
+    """Forward-difference Jacobian ∂ẏ/∂y (n×n) of :func:`rhs` at (t, y), all compiled; velocity
+    columns reuse S⁻¹ of the base point (exact: S does not depend on velocities)."""
     n = y.shape[0]
     Jm = np.empty((n, n))
     yy = y.copy()
+    fb, S = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+                      Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
+    Sinv = np.linalg.inv(S)
     for c in range(n):
         h = 1.49e-8 * max(abs(y[c]), 1e-2)
         yy[c] = y[c] + h
-        fc = rhs(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-                 Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta)
+        fc, S2 = _rhs_impl(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta,
+                           sR0, Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, c >= 7 * nb)
         for r in range(n):
-            Jm[r, c] = (fc[r] - f0[r]) / h
+            Jm[r, c] = (fc[r] - fb[r]) / h
         yy[c] = y[c]
     return Jm
