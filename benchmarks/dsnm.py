@@ -57,7 +57,7 @@ def main(cycles: int = 10) -> None:
     lay = layout_preset("csa-40")
     reach = lay.les_reach_m
     T = 1 / lay.driver.frequency_hz
-    ref = simulate(lay, cycles=cycles, method="Radau", rtol=1e-8, atol=1e-10, samples_per_cycle=400)
+    ref = simulate(lay, cycles=cycles, method="BDF", rtol=1e-8, atol=1e-10, samples_per_cycle=400)
     ref_tip = _tip(ref, reach)
     ours, w_ours, c_ours, e_ours, rt = _ours_at_accuracy(lay, cycles, ref, ref_tip, reach)
     print(f"[benchtop csa-40, {ours.n_links} links / {ours.dof} DOF, {cycles} cycles]")
@@ -84,7 +84,7 @@ def main(cycles: int = 10) -> None:
     # ---- 2. Configuration 1 -----------------------------------------------------------
     lay = layout_preset("configuration-1")
     reach = lay.les_reach_m
-    ref = simulate(lay, cycles=cycles, method="Radau", rtol=1e-7, atol=1e-9)
+    ref = simulate(lay, cycles=cycles, method="BDF", rtol=1e-7, atol=1e-9)
     ref_tip = _tip(ref, reach)
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     ours, w_ours, c_ours, e_ours, rt = _ours_at_accuracy(lay, cycles, ref, ref_tip, reach)
