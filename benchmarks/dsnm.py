@@ -27,6 +27,11 @@ from geometry.wing import layout_preset  # noqa: E402
 from solvers.dsnm import build_model, simulate  # noqa: E402
 
 DISSERTATION_S = 60.0
+_print = print
+
+
+def print(*a, **k):  # noqa: A001 - flush each line (progress visible when redirected)
+    _print(*a, **k, flush=True)
 
 
 def _timed(fn):
