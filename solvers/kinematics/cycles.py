@@ -78,6 +78,14 @@ class FourierSeries:
         c, s, wk = self._basis(t)
         return (-c * wk**2) @ self.a[1:] + (-s * wk**2) @ self.b[1:]
 
+    def triple(self, t: float) -> tuple[float, float, float]:
+        """(φ, φ̇, φ̈) at one time t [s] — the DSNM driver-function signature."""
+        return float(self(t)), float(self.d1(t)), float(self.d2(t))
+
+    def as_driver(self):
+        """A callable ``t -> (φ, φ̇, φ̈)`` for ``solvers.dsnm`` (custom driver)."""
+        return self.triple
+
     def to_dict(self) -> dict:
         return {"frequency_hz": self.frequency_hz, "a": self.a.tolist(), "b": self.b.tolist(), "t0_s": self.t0_s}
 
@@ -307,6 +315,7 @@ class CycleAverage:
     sample_rate_hz: float
     n_cycles: int
     ccm_pairs: tuple | None = None
+    driver_pair: tuple | None = None
 
     @property
     def noise_floor_pct(self) -> float:
@@ -449,7 +458,8 @@ def cycle_average(rec: Recording, driver_pair: tuple[str, str] = ("WR", "S020"),
         driver_rate_rad_s=driver.d1(times), driver_acc_rad_s2=driver.d2(times), driver_avg_rad=drv_avg,
         ccm_angle_rad=ccm, phase_tau={"A": 0.0, "B": tauB, "C": tauC, "D": tauD}, scatter_m=scatter,
         noise_floor_m=noise, mean_uncertainty_m=noise / math.sqrt(nc), driver_scatter_rad=drv_scatter,
-        reference_length_m=float(reference_length_m), sample_rate_hz=n_grid / T, n_cycles=nc, ccm_pairs=pairs)
+        reference_length_m=float(reference_length_m), sample_rate_hz=n_grid / T, n_cycles=nc, ccm_pairs=pairs,
+        driver_pair=tuple(driver_pair))
 
 
 def cycle_average_for_rig(rec: Recording, rig, **kw) -> CycleAverage:
