@@ -1,0 +1,16 @@
+"""Model calibration against recordings (dissertation §3.6.4–3.7, eq. 3.32–3.34; SPEC §7).
+
+Public API (stable; the discrepancy room builds on it):
+
+* :class:`ParamSpec`, :class:`ModelCycle`, :class:`FitReport`
+* :func:`calibrate(ca, model, specs, ...)` — pymoo GA then bounded Powell polish
+* :func:`evaluate(ca, model, params)` — score one parameter set
+* :func:`rmse_eq334(diff, Y, mask)` — the error measure
+* :func:`dsnm_model(layout, ca, ...)`, :func:`simulate_cycle`, :func:`default_param_specs`
+* :mod:`solvers.calibrate.synthetic` — synthetic recordings with known truth
+"""
+from .fit import PHASE_SEGMENTS, FitReport, ModelCycle, ParamSpec, calibrate, evaluate, rmse_eq334
+from .dsnm_model import DSNM_TUNABLE, default_param_specs, dsnm_model, simulate_cycle
+
+__all__ = ["PHASE_SEGMENTS", "FitReport", "ModelCycle", "ParamSpec", "calibrate", "evaluate", "rmse_eq334",
+           "DSNM_TUNABLE", "default_param_specs", "dsnm_model", "simulate_cycle"]

@@ -1,0 +1,124 @@
+"""The DSNM as a calibration model (dissertation §3.6.4, Fig. 3.20).
+
+:func:`dsnm_model` turns a wing layout (usually ``geometry.wing.layout_from_rig``)
+and a :class:`CycleAverage` into ``model(params) -> ModelCycle``: the DSNM is
+driven by the recording's own Fourier driver function (§3.7.1), run to steady
+state, and its last cycle's markers are sampled on the recording's τ grid.
+
+Parameter names are the DSNM's (``solvers.dsnm.PARAMETER_NAMES``): ``Es`` (Pa)
+or ``Es_rel``, ``beta_s`` (s), ``ks`` (N·m/rad), ``ka`` (relative), ``phi_sc``
+(rad), ``beta_c`` (s); ``cj<i>.`` prefixes address one CJ.
+
+Extra physics (for synthetic recordings and the discrepancy room): each item
+of ``extra_terms`` is either a DSNM load term ``term(t, r, A, v, w, q, qd)`` or
+a factory ``f(model, params) -> term`` (marked by a ``factory = True``
+attribute) that is given the built model and the parameter dict.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from solvers.kinematics.cycles import CycleAverage, FourierSeries
+from .fit import ModelCycle, ParamSpec
+
+__all__ = ["dsnm_model", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE"]
+
+#: Parameters of eq. 3.32–3.33 (our names).
+DSNM_TUNABLE = ("Es", "beta_s", "ks", "ka", "phi_sc", "beta_c")
+
+
+def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Mapping | None = None,
+                   spar_flex: bool = True, extra_terms: Sequence = (), labels: Sequence[str] | None = None,
+                   max_cycles: int = 12, **simulate_kw) -> tuple[tuple[str, ...], np.ndarray, dict]:
+    """Run the DSNM of ``layout`` with ``driver`` to steady state; markers of the last cycle at ``tau``.
+
+    Returns (labels, positions (n, m, 3) [m], info). ``labels`` default to the
+    layout's markers.
+    """
+    from solvers.dsnm import build_model, simulate
+
+    p = dict(params or {})
+    beta_s = p.pop("beta_s", None)
+    kw = {} if beta_s is None else {"beta_s": float(beta_s)}
+    model = build_model(layout, params=p or None, spar_flex=spar_flex, driver=driver.as_driver(),
+                        frequency_hz=driver.frequency_hz, **kw)
+    for term in extra_terms:
+        model.add_term(term(model, dict(params or {})) if getattr(term, "factory", False) else term)
+    traj = simulate(model, max_cycles=max_cycles, **simulate_kw)
+    st = dict(layout.markers)
+    labs = tuple(labels) if labels is not None else tuple(st)
+    stations = np.array([st[s] for s in labs])
+    sl = traj.cycle_slice(-1)
+    t = traj.t_s[sl]
+    pos = traj.markers(stations)[sl]
+    T = 1.0 / driver.frequency_hz
+    tc = (t - t[0]) / T
+    out = np.empty((len(tau), len(labs), 3))
+    tau = np.asarray(tau, float) % 1.0
+    for j in range(len(labs)):
+        for a in range(3):
+            out[:, j, a] = np.interp(tau, tc, pos[:, j, a], period=1.0)
+    info = {"cycles_run": int(traj.cycles_run), "steady": bool(traj.steady), "seconds": float(traj.seconds),
+            "dof": int(traj.dof), "links": int(traj.n_links), "max_constraint_error": float(traj.max_constraint_error)}
+    return labs, out, info
+
+
+def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms: Sequence = (),
+               max_cycles: int = 12, **simulate_kw) -> Callable[[dict], ModelCycle]:
+    """``model(params) -> ModelCycle`` for :func:`solvers.calibrate.calibrate` (module docstring)."""
+    labels = tuple(s for s, _ in layout.markers if s in ca.labels)
+    if not labels:
+        raise ValueError(f"the layout's markers {[s for s, _ in layout.markers]} are not in the recording "
+                         f"({list(ca.labels)})")
+
+    def model(params: dict) -> ModelCycle:
+        labs, pos, info = simulate_cycle(layout, ca.driver, ca.tau, params=params, spar_flex=spar_flex,
+                                         extra_terms=extra_terms, labels=labels, max_cycles=max_cycles,
+                                         **simulate_kw)
+        return ModelCycle(labs, pos, info=info)
+
+    return model
+
+
+def default_param_specs(rig, names: Sequence[str] | None = None) -> list[ParamSpec]:
+    """Default bounds for eq. 3.33 around a rig's nominal values (see docs/decisions.md).
+
+    Es: 0.5–1.5 × nominal; beta_s: 1e-5–1e-2 s (log), nominal 1e-3 (Table 3.4);
+    ks: 0.3–3 × nominal (log); ka: 0.25–3 × nominal; phi_sc: nominal ± 10°,
+    never crossing 0; beta_c: 1e-5–1e-1 s (log). Default names: Es, beta_s for a
+    rig without a CCM (§3.7.2), ks, ka, phi_sc, beta_c with one (§3.7.3).
+    """
+    ccm = rig.ccm
+    if names is None:
+        names = ("Es", "beta_s") if ccm is None else ("ks", "ka", "phi_sc", "beta_c")
+    specs = []
+    for n in names:
+        if n == "Es":
+            E = rig.spar_modulus_pa
+            specs.append(ParamSpec("Es", 0.5 * E, 1.5 * E, E))
+        elif n == "beta_s":
+            b = rig.spar_beta_s if rig.spar_beta_s else 1.0e-3
+            specs.append(ParamSpec("beta_s", 1e-5, 1e-2, min(max(b, 1e-5), 1e-2), log=True))
+        elif n in ("ks", "ka", "phi_sc", "beta_c"):
+            if ccm is None:
+                raise ValueError(f"parameter {n!r} needs a CCM in the rig (rig.ccm is null)")
+            if n == "ks":
+                k = float(np.asarray(ccm.ks_nm_per_rad, float).reshape(-1)[0])
+                specs.append(ParamSpec("ks", 0.3 * k, 3.0 * k, k, log=True))
+            elif n == "ka":
+                a = float(np.asarray(ccm.ka_rel, float).reshape(-1)[0])
+                specs.append(ParamSpec("ka", 0.25 * a, 3.0 * a, a))
+            elif n == "phi_sc":
+                p = ccm.phi_sc_rad
+                d = math.radians(10)
+                lo, hi = (p - d, min(p + d, -math.radians(0.5))) if p < 0 else (max(p - d, math.radians(0.5)), p + d)
+                specs.append(ParamSpec("phi_sc", lo, hi, p))
+            else:
+                b = min(max(ccm.beta, 1e-5), 1e-1)
+                specs.append(ParamSpec("beta_c", 1e-5, 1e-1, b, log=True))
+        else:
+            raise ValueError(f"parameter {n!r} is not tunable; choose from {list(DSNM_TUNABLE)}")
+    return specs
