@@ -24,10 +24,15 @@ import numpy as np
 from solvers.kinematics.cycles import CycleAverage, FourierSeries
 from .fit import ModelCycle, ParamSpec
 
-__all__ = ["dsnm_model", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE"]
+__all__ = ["dsnm_model", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE", "CALIBRATION_SIM"]
 
 #: Parameters of eq. 3.32–3.33 (our names).
 DSNM_TUNABLE = ("Es", "beta_s", "ks", "ka", "phi_sc", "beta_c")
+
+
+#: DSNM integration settings used for calibration runs (looser than the DSNM defaults:
+#: rtol 1e-4 moves the tip by ~0.03 mm, 30× below the camera noise, at half the cost).
+CALIBRATION_SIM = {"rtol": 1e-4, "atol": 1e-6, "min_cycles": 4, "samples_per_cycle": 200}
 
 
 def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Mapping | None = None,
@@ -36,8 +41,9 @@ def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Ma
     """Run the DSNM of ``layout`` with ``driver`` to steady state; markers of the last cycle at ``tau``.
 
     Returns (labels, positions (n, m, 3) [m], info). ``labels`` default to the
-    layout's markers.
+    layout's markers. ``simulate_kw`` override :data:`CALIBRATION_SIM`.
     """
+    simulate_kw = {**CALIBRATION_SIM, **simulate_kw}
     from solvers.dsnm import build_model, simulate
 
     p = dict(params or {})

@@ -26,7 +26,8 @@ import numpy as np
 from geometry.validate import check_positive, check_range
 from solvers.kinematics.recording import Recording, write_c3d, write_long_csv, write_nexus_csv
 
-__all__ = ["SyntheticRecording", "synthesize", "rigid_spar_cycle", "write_recording_files", "periodic_interpolator"]
+__all__ = ["SyntheticRecording", "synthesize", "rigid_spar_cycle", "write_recording_files", "periodic_interpolator",
+           "default_driver", "synthetic_benchtop"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,3 +139,52 @@ def write_recording_files(rec: Recording, stem: str | Path, forms: Sequence[str]
         else:
             raise ValueError(f"forms contains {form!r}; choose from ['c3d', 'csv', 'nexus']")
     return out
+
+
+def default_driver(frequency_hz: float = 4.3, amplitude_deg: float = 28.0, center_deg: float = -10.0,
+                   second_harmonic_deg: float = 2.0):
+    """A driver φDr(t) [rad] as a :class:`FourierSeries` with phase A (φ = 0, decreasing) at t = 0.
+
+    ``center − amplitude·sin(ωt + ϕ0)`` (the DSNM default sinusoid, SPEC §6) plus a small second
+    harmonic (a real crank-rocker is not a pure sinusoid; §3.7.1 "a sinusoidal input ... was unable to
+    replicate the rich response"), re-phased so that t = 0 is the mid-upstroke crossing.
+    """
+    from scipy.optimize import brentq
+    from solvers.kinematics.cycles import FourierSeries, fourier_fit
+
+    c0, A, A2 = (math.radians(x) for x in (center_deg, amplitude_deg, second_harmonic_deg))
+    if abs(c0) >= A:
+        raise ValueError(f"center_deg = {center_deg:g} must be smaller in magnitude than amplitude_deg = {amplitude_deg:g}")
+    g = lambda s: c0 - A * np.sin(2 * np.pi * s) + A2 * np.sin(4 * np.pi * s)  # noqa: E731
+    ss = np.linspace(0, 1, 20001)
+    gv = g(ss)
+    i = np.flatnonzero((gv[:-1] >= 0) & (gv[1:] < 0))[0]
+    s0 = brentq(g, ss[i], ss[i + 1])
+    tau = np.arange(512) / 512
+    a, b, _ = fourier_fit(tau, g(tau + s0), harmonics=2)
+    return FourierSeries(float(frequency_hz), a, b)
+
+
+def synthetic_benchtop(layout, params: dict | None = None, *, driver=None, n_cycles: int = 10,
+                       rate_hz: float = 400.0, noise_m: float = 0.9e-3, dropout: float = 0.01,
+                       jitter: float = 0.005, seed: int = 0, spar_flex: bool = True, extra_terms=(),
+                       samples_per_cycle: int = 400, **simulate_kw) -> SyntheticRecording:
+    """A benchtop recording from the DSNM with known parameters (and optional extra physics terms).
+
+    ``layout``: a benchtop :class:`geometry.wing.WingLayout` (its markers are the recorded
+    markers); ``params``: the true DSNM parameters (names of ``solvers.dsnm.PARAMETER_NAMES``);
+    ``driver``: a :class:`FourierSeries` (default :func:`default_driver` at the layout's
+    frequency); ``extra_terms``: load terms (or factories) added to the DSNM — physics the
+    calibrated model may not have. Other arguments as :func:`synthesize`.
+    """
+    from .dsnm_model import simulate_cycle
+
+    drv = driver if driver is not None else default_driver(layout.driver.frequency_hz)
+    grid = np.arange(samples_per_cycle) / samples_per_cycle
+    labels, pos, info = simulate_cycle(layout, drv, grid, params=params, spar_flex=spar_flex,
+                                       extra_terms=extra_terms, **simulate_kw)
+    cyc = periodic_interpolator(grid, pos)
+    T = 1.0 / drv.frequency_hz
+    return synthesize(cyc, labels, lambda tau: drv(np.asarray(tau, float) * T), frequency_hz=drv.frequency_hz,
+                      n_cycles=n_cycles, rate_hz=rate_hz, noise_m=noise_m, dropout=dropout, jitter=jitter,
+                      seed=seed, source=f"synthetic DSNM {getattr(layout, 'name', '')} {dict(params or {})}")

@@ -34,7 +34,7 @@ from geometry.validate import check_positive, check_range
 from .recording import Recording
 
 __all__ = [
-    "FourierSeries", "CycleAverage", "driver_angle", "line_angle", "mid_upstroke_crossings",
+    "FourierSeries", "CycleAverage", "driver_angle", "line_angle", "mid_upstroke_crossings", "refine_crossings",
     "fourier_fit", "cycle_average", "ccm_angle", "ccm_marker_pairs", "PHASES",
 ]
 
@@ -79,8 +79,18 @@ class FourierSeries:
         return (-c * wk**2) @ self.a[1:] + (-s * wk**2) @ self.b[1:]
 
     def triple(self, t: float) -> tuple[float, float, float]:
-        """(φ, φ̇, φ̈) at one time t [s] — the DSNM driver-function signature."""
-        return float(self(t)), float(self.d1(t)), float(self.d2(t))
+        """(φ, φ̇, φ̈) at one time t [s] — the DSNM driver-function signature (scalar, fast path)."""
+        w = 2 * math.pi * self.frequency_hz
+        x = w * (float(t) - self.t0_s)
+        phi, d1, d2 = float(self.a[0]), 0.0, 0.0
+        for k in range(1, len(self.a)):
+            wk = w * k
+            c, s = math.cos(k * x), math.sin(k * x)
+            ak, bk = float(self.a[k]), float(self.b[k])
+            phi += ak * c + bk * s
+            d1 += wk * (bk * c - ak * s)
+            d2 -= wk * wk * (ak * c + bk * s)
+        return phi, d1, d2
 
     def as_driver(self):
         """A callable ``t -> (φ, φ̇, φ̈)`` for ``solvers.dsnm`` (custom driver)."""
@@ -177,6 +187,71 @@ def mid_upstroke_crossings(t: np.ndarray, phi: np.ndarray, min_period_s: float |
         raise ValueError(f"driver angle crosses the horizontal plane upward {len(out)} time(s); "
                          "at least 2 mid-upstroke crossings (one whole cycle) are needed")
     return np.asarray(out)
+
+
+def _pooled_tau(t: np.ndarray, starts: np.ndarray):
+    cyc = np.searchsorted(starts, t, side="right") - 1
+    inside = (cyc >= 0) & (cyc < starts.size - 1)
+    ci = cyc[inside]
+    periods = np.diff(starts)
+    return inside, (t[inside] - starts[ci]) / periods[ci]
+
+
+def refine_crossings(t: np.ndarray, phi: np.ndarray, starts: np.ndarray, max_harmonics: int = 30,
+                     iterations: int = 2) -> np.ndarray:
+    """Refine mid-upstroke times by template matching (our addition to §3.7.1's interpolation).
+
+    The cycle-averaged driver F(τ) (Fourier series, from the current starts) is
+    the template; each crossing c is shifted by the Gauss–Newton least-squares
+    δ minimising Σ (φ(t) − F((t − c − δ)/T))² over samples within ±T/4 of c,
+    where the template's own zero crossing sits at τ = 0. Uses ~2× the samples
+    of the local quadratic with one unknown instead of three, so the start
+    times (and frequency) are less noisy. Crossings without enough samples
+    around them are left as they are.
+    """
+    t = np.asarray(t, float)
+    phi = np.asarray(phi, float)
+    ok = np.isfinite(phi)
+    starts = np.array(starts, float)
+    for _ in range(iterations):
+        inside, tau = _pooled_tau(t, starts)
+        a, b, _K = fourier_fit(tau, phi[inside], max_harmonics=max_harmonics)
+        T = float((starts[-1] - starts[0]) / (starts.size - 1))
+        F = FourierSeries(1.0 / T, a, b)
+        # template zero crossing nearest τ = 0 (decreasing)
+        z = 0.0
+        for _n in range(20):
+            d = F.d1(z)
+            if d == 0:
+                break
+            step = float(F(z) / d)
+            z -= step
+            if abs(step) < 1e-12:
+                break
+        if not abs(z) < 0.1 * T:
+            z = 0.0
+        new = starts.copy()
+        for j, c in enumerate(starts):
+            sel = ok & (np.abs(t - c) <= T / 4)
+            if sel.sum() < 8:
+                continue
+            tt, yy = t[sel], phi[sel]
+            delta = 0.0
+            for _n in range(4):
+                x = tt - c - delta + z
+                r = yy - F(x)
+                g = F.d1(x)  # ∂r/∂δ
+                den = float(g @ g)
+                if den <= 0:
+                    break
+                step = -float(g @ r) / den
+                delta += step
+                if abs(step) < 1e-9:
+                    break
+            if abs(delta) < T / 8:
+                new[j] = c + delta
+        starts = new
+    return starts
 
 
 def fourier_fit(tau: np.ndarray, y: np.ndarray, max_harmonics: int = 30,
@@ -364,7 +439,7 @@ def cycle_average(rec: Recording, driver_pair: tuple[str, str] = ("WR", "S020"),
                   marker_distance_m: dict[str, float] | None = None, *,
                   reference_length_m: float = 0.5, rate_hz: float = 800.0, window: int = 107,
                   ccm_center_m: float | None = None, ccm_length_m: float | None = None,
-                  relative_to: str | None = None, max_harmonics: int = 30) -> CycleAverage:
+                  relative_to: str | None = None, max_harmonics: int = 30, refine: bool = True) -> CycleAverage:
     """Average the flapping cycle of ``rec`` (§3.7.1; module docstring).
 
     Args:
@@ -377,12 +452,16 @@ def cycle_average(rec: Recording, driver_pair: tuple[str, str] = ("WR", "S020"),
         ccm_center_m, ccm_length_m: the CCM along the spar, for the CCM angle.
         relative_to: subtract this marker (e.g. "WR") frame by frame first
             (§3.7: "all experimental data ... relative to the wing root marker").
+        refine: refine each crossing by fitting the cycle-average driver template
+            around it (:func:`refine_crossings`).
     """
     check_range("rate_hz", rate_hz, 10.0, 1e5, "Hz")
     check_range("window", window, 1, 1e6)
     t = rec.times_s
     phi = driver_angle(rec, driver_pair)
     starts = mid_upstroke_crossings(t, phi)
+    if refine:
+        starts = refine_crossings(t, phi, starts, max_harmonics=max_harmonics)
     periods = np.diff(starts)
     nc = periods.size
     T = float((starts[-1] - starts[0]) / nc)
