@@ -10,7 +10,7 @@ Public API (stable; the discrepancy room builds on it):
 * :mod:`solvers.calibrate.synthetic` — synthetic recordings with known truth
 """
 from .fit import PHASE_SEGMENTS, FitReport, ModelCycle, ParamSpec, calibrate, evaluate, rmse_eq334
-from .dsnm_model import DSNM_TUNABLE, default_param_specs, dsnm_model, simulate_cycle
+from .dsnm_model import DSNM_TUNABLE, corrected_driver, default_param_specs, dsnm_model, simulate_cycle
 
 __all__ = ["PHASE_SEGMENTS", "FitReport", "ModelCycle", "ParamSpec", "calibrate", "evaluate", "rmse_eq334",
-           "DSNM_TUNABLE", "default_param_specs", "dsnm_model", "simulate_cycle"]
+           "DSNM_TUNABLE", "corrected_driver", "default_param_specs", "dsnm_model", "simulate_cycle"]

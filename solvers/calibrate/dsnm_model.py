@@ -21,10 +21,10 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from solvers.kinematics.cycles import CycleAverage, FourierSeries
+from solvers.kinematics.cycles import CycleAverage, FourierSeries, line_angle
 from .fit import ModelCycle, ParamSpec
 
-__all__ = ["dsnm_model", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE", "CALIBRATION_SIM"]
+__all__ = ["dsnm_model", "corrected_driver", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE", "CALIBRATION_SIM"]
 
 #: Parameters of eq. 3.32–3.33 (our names).
 DSNM_TUNABLE = ("Es", "beta_s", "ks", "ka", "phi_sc", "beta_c")
@@ -72,16 +72,53 @@ def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Ma
     return labs, out, info
 
 
+def corrected_driver(layout, ca: CycleAverage, params: Mapping | None = None, *, spar_flex: bool = True,
+                     extra_terms: Sequence = (), iterations: int = 1, **simulate_kw) -> FourierSeries:
+    """The recording's driver corrected for spar bending between the wing root and the driver marker.
+
+    The recorded driver angle is the angle of the line WR → first spar marker; if
+    a 3R equivalent joint (or a CJ) lies between them, that line also turns by
+    the spar's bending there, which the DSNM would add a second time. One DSNM
+    run at ``params`` predicts that extra angle δ(τ) = (model line angle − model
+    driver); the corrected driver is the Fourier fit of (recorded − δ). With
+    ``iterations`` > 1 the run is repeated with the corrected driver.
+    """
+    from solvers.kinematics.cycles import fourier_fit
+
+    if ca.driver_pair is None:
+        return ca.driver
+    a_pair = tuple(ca.driver_pair)
+    drv = ca.driver
+    st = dict(layout.markers)
+    if not all(s in st for s in a_pair):
+        return drv
+    for _ in range(max(1, int(iterations))):
+        labs, pos, _info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
+                                          extra_terms=extra_terms, labels=a_pair, **simulate_kw)
+        line = line_angle(pos[:, 0], pos[:, 1])
+        delta = line - drv(ca.times_s)
+        a, b, _K = fourier_fit(ca.tau, ca.driver_rad - delta, harmonics=max(ca.driver.harmonics, 1) + 2)
+        drv = FourierSeries(ca.frequency_hz, a, b)
+    return drv
+
+
 def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms: Sequence = (),
-               max_cycles: int = 12, **simulate_kw) -> Callable[[dict], ModelCycle]:
-    """``model(params) -> ModelCycle`` for :func:`solvers.calibrate.calibrate` (module docstring)."""
+               max_cycles: int = 12, driver: FourierSeries | None = None, **simulate_kw
+               ) -> Callable[[dict], ModelCycle]:
+    """``model(params) -> ModelCycle`` for :func:`solvers.calibrate.calibrate` (module docstring).
+
+    ``driver``: the DSNM driver (default: the recording's Fourier driver
+    ``ca.driver``; pass :func:`corrected_driver` when the driver marker is not
+    on the DSNM's driving link).
+    """
     labels = tuple(s for s, _ in layout.markers if s in ca.labels)
     if not labels:
         raise ValueError(f"the layout's markers {[s for s, _ in layout.markers]} are not in the recording "
                          f"({list(ca.labels)})")
+    drv = driver if driver is not None else ca.driver
 
     def model(params: dict) -> ModelCycle:
-        labs, pos, info = simulate_cycle(layout, ca.driver, ca.tau, params=params, spar_flex=spar_flex,
+        labs, pos, info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
                                          extra_terms=extra_terms, labels=labels, max_cycles=max_cycles,
                                          **simulate_kw)
         return ModelCycle(labs, pos, info=info)

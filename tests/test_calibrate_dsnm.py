@@ -1,0 +1,49 @@
+"""Calibration of the DSNM against synthetic benchtop recordings (issue 7 acceptance).
+
+Truth comes from the DSNM itself with known parameters, laid out as a camera
+would record it (400 Hz, 0.9 mm noise, dropouts, frequency jitter); the
+calibration sees only the recording and the nominal rig values.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from geometry.wing import layout_preset
+from solvers.calibrate import ParamSpec, calibrate, corrected_driver, dsnm_model, evaluate
+from solvers.calibrate.synthetic import default_driver, synthetic_benchtop
+from solvers.kinematics.cycles import cycle_average
+
+pytestmark = pytest.mark.slow
+
+
+def _near(ca, phases, width=0.08):
+    m = np.zeros(ca.tau.size, bool)
+    for p in phases:
+        m |= np.abs(((ca.tau - ca.phase_tau[p]) + 0.5) % 1 - 0.5) < width
+    return m
+
+
+def test_table_3_4_story_on_a_flexible_spar():
+    """§3.7.2 / Table 3.4: rigid errs most at the transitions; nominal 3R joints reduce the RMSE;
+    tuning Es, βs reduces it further, to within 1.3× the recording's noise floor."""
+    lay = layout_preset("benchtop-solid")
+    E0 = lay.les.modulus_pa
+    truth = {"Es": 0.8 * E0, "beta_s": 6.8e-4}          # Table 3.4 GA: 80 % of nominal, 6.8e-4
+    syn = synthetic_benchtop(lay, truth, driver=default_driver(5.3), n_cycles=10, seed=2)
+    ca = cycle_average(syn.recording, ("WR", "S060"), dict(lay.markers), reference_length_m=0.5)
+
+    rigid = evaluate(ca, dsnm_model(lay, ca, spar_flex=False), {})
+    nominal = evaluate(ca, dsnm_model(lay, ca), {"Es": E0, "beta_s": 1.0e-3})
+    specs = [ParamSpec("Es", 0.5 * E0, 1.5 * E0, E0), ParamSpec("beta_s", 1e-5, 1e-2, 1e-3, log=True)]
+    tuned = calibrate(ca, dsnm_model(lay, ca), specs, pop_size=6, generations=3, polish_evals=16, seed=0)
+
+    assert rigid.rmse_pct_after > 1.5 * nominal.rmse_pct_after > 1.5 * tuned.rmse_pct_after
+    assert tuned.rmse_pct_after <= 1.3 * ca.noise_floor_pct
+    assert tuned.rmse_pct_before == pytest.approx(nominal.rmse_pct_after, rel=1e-2)
+    assert tuned.params["Es"] == pytest.approx(truth["Es"], rel=0.10)
+    # rigid spar: the tip error is largest at the stroke transitions B and D (the spar flexes by inertia)
+    d = np.linalg.norm(rigid.overlay["model_m"] - rigid.overlay["recorded_m"], axis=-1)[:, -1]
+    assert d[_near(ca, "BD")].mean() > 1.5 * d[_near(ca, "AC")].mean()
+    # the driver is reproduced within the camera's angular uncertainty (Table 3.4: 0.67°)
+    assert tuned.driver_rmse_deg < 1.0
