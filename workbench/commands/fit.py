@@ -29,12 +29,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--rigid", action="store_true", help="rigid spar (no 3R equivalent joints)")
     p.add_argument("--max-cycles", type=int, default=10, help="max DSNM cycles per run to reach steady state")
+    p.add_argument("--no-driver-correction", action="store_true",
+                   help="drive the model with the recorded driver as is (no spar-bending correction)")
     p.add_argument("--report", default=None, help="also write the full FitReport summary to this JSON file")
 
 
 def run(args: argparse.Namespace, progress) -> dict:
     from geometry.wing import layout_from_rig
-    from solvers.calibrate import calibrate, default_param_specs, dsnm_model
+    from solvers.calibrate import calibrate, corrected_driver, default_param_specs, dsnm_model
     from solvers.io import atomic_write_json
     from solvers.kinematics import cycle_average_for_rig, read_recording, read_rig
 
@@ -51,7 +53,10 @@ def run(args: argparse.Namespace, progress) -> dict:
     names = None if not args.params else [s.strip() for s in args.params.split(",") if s.strip()]
     specs = default_param_specs(rig, names)
     layout = layout_from_rig(rig.to_dict())
-    model = dsnm_model(layout, ca, spar_flex=not args.rigid, max_cycles=args.max_cycles)
+    nominal = {s.name: s.nominal for s in specs}
+    driver = None if args.no_driver_correction else corrected_driver(layout, ca, nominal, spar_flex=not args.rigid,
+                                                                      max_cycles=args.max_cycles)
+    model = dsnm_model(layout, ca, spar_flex=not args.rigid, max_cycles=args.max_cycles, driver=driver)
     rep = calibrate(ca, model, specs, pop_size=args.pop, generations=args.generations,
                     polish=args.polish > 0, polish_evals=args.polish, seed=args.seed, progress=progress)
     out = rep.summary()
