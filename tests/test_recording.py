@@ -195,3 +195,21 @@ def test_rig_file_syntax_error_names_line(tmp_path):
     p.write_text('{\n "schema": "rig/1",\n "kind": benchtop\n}\n')
     with pytest.raises(ValueError, match="line 3"):
         read_rig(p)
+
+
+def test_example_session_files_parse_and_average():
+    """sessions/benchtop-rig.json + benchtop-recording.c3d (made by scripts/make_example_recording.py)."""
+    from pathlib import Path
+
+    from solvers.kinematics.cycles import cycle_average_for_rig
+
+    root = Path(__file__).resolve().parents[1] / "sessions"
+    rig = read_rig(root / "benchtop-rig.json")
+    rec = read_recording(root / "benchtop-recording.c3d")
+    assert set(rig.markers) == set(rec.labels) and len(rec.labels) == 24
+    assert rec.sample_rate_hz == pytest.approx(400.0)
+    assert 0 < rec.dropout_fraction() < 0.05
+    ca = cycle_average_for_rig(rec, rig)
+    assert ca.n_cycles == 8 and ca.frequency_hz == pytest.approx(5.3, rel=0.01)
+    # the tip sweeps ±~28° about a −10° centre: 0.5 m · (sin 18° + sin 38°) ≈ 0.46 m peak to peak
+    assert np.ptp(ca.marker("S500")[:, 2]) == pytest.approx(0.46, rel=0.1)
