@@ -211,5 +211,5 @@ def test_example_session_files_parse_and_average():
     assert 0 < rec.dropout_fraction() < 0.05
     ca = cycle_average_for_rig(rec, rig)
     assert ca.n_cycles == 8 and ca.frequency_hz == pytest.approx(5.3, rel=0.01)
-    # the tip sweeps ±~28° about a −10° centre: 0.5 m · (sin 18° + sin 38°) ≈ 0.46 m peak to peak
-    assert np.ptp(ca.marker("S500")[:, 2]) == pytest.approx(0.46, rel=0.1)
+    # the tip follows the driver (plus a few % of inertial flex): z_tip ≈ 0.5 m · sin φDr
+    assert np.ptp(ca.marker("S500")[:, 2]) == pytest.approx(np.ptp(0.5 * np.sin(ca.driver_rad)), rel=0.05)
