@@ -211,5 +211,7 @@ def test_example_session_files_parse_and_average():
     assert 0 < rec.dropout_fraction() < 0.05
     ca = cycle_average_for_rig(rec, rig)
     assert ca.n_cycles == 8 and ca.frequency_hz == pytest.approx(5.3, rel=0.01)
-    # the tip follows the driver (plus a few % of inertial flex): z_tip ≈ 0.5 m · sin φDr
-    assert np.ptp(ca.marker("S500")[:, 2]) == pytest.approx(np.ptp(0.5 * np.sin(ca.driver_rad)), rel=0.05)
+    # the tip follows the driver, its stroke amplified by inertial flex at 5.3 Hz (first mode ~18 Hz):
+    # more than a rigid spar's 0.5 m · Δsin φDr, by less than 20 %
+    ratio = np.ptp(ca.marker("S500")[:, 2]) / np.ptp(0.5 * np.sin(ca.driver_rad))
+    assert 1.0 < ratio < 1.2
