@@ -187,3 +187,24 @@ def test_pitch_agility_terms_signs_and_ranges():
     r = ff.agility_ranges(c, t, np.array([0.0, 0.5, 1.0]))
     assert r.shape == (2, 2, 2)
     assert r[0, 0, 0] == pytest.approx(0.0) and r[0, 0, 1] == pytest.approx(math.sin(0.4))
+
+
+def test_apply_averaging_reproduces_the_recordings_smoothing():
+    """Noise-free recording of a sharp (high-harmonic) motion: the moving average low-passes it;
+    passing the true cycle through the same averaging matches the averaged recording far better."""
+    drv = _driver()
+    d = np.array(list(MARKERS.values()))
+
+    def cyc(tau):
+        phi = drv(tau) + math.radians(3) * np.sin(2 * np.pi * 12 * np.asarray(tau))  # a 12th harmonic wobble
+        out = np.zeros(np.shape(phi) + (d.size, 3))
+        out[..., 1] = np.cos(phi)[..., None] * d
+        out[..., 2] = np.sin(phi)[..., None] * d
+        return out
+
+    S = synthesize(cyc, list(MARKERS), drv, frequency_hz=4.3, n_cycles=12, noise_m=0.0, seed=5)
+    ca = cycle_average(S.recording, ("WR", "S060"), MARKERS, reference_length_m=0.5)
+    truth = cyc(ca.tau)
+    raw = np.sqrt(np.mean(np.sum((ca.positions_m - truth) ** 2, -1)))
+    same = np.sqrt(np.mean(np.sum((ca.positions_m - ca.apply_averaging(truth)) ** 2, -1)))
+    assert same < 0.5 * raw

@@ -140,12 +140,14 @@ def _relative(pos: np.ndarray, labels: Sequence[str], root: str | None) -> np.nd
     return pos - pos[:, list(labels).index(root), :][:, None, :]
 
 
-def _aligned(ca: CycleAverage, mc: ModelCycle, root: str | None):
+def _aligned(ca: CycleAverage, mc: ModelCycle, root: str | None, smooth: bool = True):
     """Recorded and model positions on common, distance-known markers, relative to the root marker."""
     rec_pos = _relative(ca.positions_m, ca.labels, root)
     mod_pos = _relative(np.asarray(mc.positions_m, float), mc.labels, root)
     if mod_pos.shape[0] != ca.tau.size:
         raise ValueError(f"model returned {mod_pos.shape[0]} samples; the recording grid has {ca.tau.size}")
+    if smooth:
+        mod_pos = ca.apply_averaging(mod_pos)
     common = [s for s in ca.labels if s in mc.labels and np.isfinite(ca.marker_distance_m[ca.labels.index(s)])]
     if not common:
         raise ValueError("model and recording share no marker with a known spar distance")
@@ -187,12 +189,16 @@ def _measures(ca: CycleAverage, mc: ModelCycle, root: str | None, driver_pair: t
         mdrv = line_angle(p[:, mc.labels.index(driver_pair[0])], p[:, mc.labels.index(driver_pair[1])])
     else:
         mdrv = None
+    if mdrv is not None:
+        mdrv = ca.apply_averaging(mdrv)
     drv_rmse = float("nan") if mdrv is None else math.degrees(float(np.sqrt(np.nanmean((mdrv - ca.driver_avg_rad) ** 2))))
     ccm_rmse = None
     mccm = mc.ccm_angle_rad
     if mccm is None and ca.ccm_pairs is not None and all(s in mc.labels for pr in ca.ccm_pairs for s in pr):
         from solvers.kinematics.cycles import ccm_angle
         mccm = ccm_angle(np.asarray(mc.positions_m, float), mc.labels, *ca.ccm_pairs)
+    if mccm is not None:
+        mccm = ca.apply_averaging(np.asarray(mccm, float))
     if ca.ccm_angle_rad is not None and mccm is not None:
         ccm_rmse = math.degrees(float(np.sqrt(np.nanmean((np.asarray(mccm) - ca.ccm_angle_rad) ** 2))))
     return {"rmse_m": total, "rmse_pct": 100 * total / L, "per_marker": per_marker, "per_phase": per_phase,

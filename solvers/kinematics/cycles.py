@@ -391,6 +391,29 @@ class CycleAverage:
     n_cycles: int
     ccm_pairs: tuple | None = None
     driver_pair: tuple | None = None
+    pooled_tau: np.ndarray | None = None
+    window_used: int = 1
+
+    def apply_averaging(self, values: np.ndarray) -> np.ndarray:
+        """Pass model values on the τ grid (n, ...) through this recording's averaging.
+
+        The model is sampled where the recording was (the pooled τ of every
+        sample), moving-averaged with the same window and put back on the grid,
+        so model and recording are compared after the same smoothing (the
+        moving average is a low-pass filter; comparing an unfiltered model with
+        a filtered recording biases stiffness and contact parameters).
+        """
+        v = np.asarray(values, float)
+        if self.pooled_tau is None or self.window_used <= 1:
+            return v
+        flat = v.reshape(v.shape[0], -1)
+        out = np.empty_like(flat)
+        x = np.concatenate([self.tau, [1.0]])
+        for j in range(flat.shape[1]):
+            col = np.concatenate([flat[:, j], flat[:1, j]])
+            at = np.interp(self.pooled_tau, x, col)
+            out[:, j] = _circular_moving_average(self.pooled_tau, at, self.window_used, self.tau)
+        return out.reshape(v.shape)
 
     @property
     def noise_floor_pct(self) -> float:
@@ -538,7 +561,7 @@ def cycle_average(rec: Recording, driver_pair: tuple[str, str] = ("WR", "S020"),
         ccm_angle_rad=ccm, phase_tau={"A": 0.0, "B": tauB, "C": tauC, "D": tauD}, scatter_m=scatter,
         noise_floor_m=noise, mean_uncertainty_m=noise / math.sqrt(nc), driver_scatter_rad=drv_scatter,
         reference_length_m=float(reference_length_m), sample_rate_hz=n_grid / T, n_cycles=nc, ccm_pairs=pairs,
-        driver_pair=tuple(driver_pair))
+        driver_pair=tuple(driver_pair), pooled_tau=tau_s, window_used=win)
 
 
 def cycle_average_for_rig(rec: Recording, rig, **kw) -> CycleAverage:
