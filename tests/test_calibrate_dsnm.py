@@ -47,3 +47,25 @@ def test_table_3_4_story_on_a_flexible_spar():
     assert d[_near(ca, "BD")].mean() > 1.5 * d[_near(ca, "AC")].mean()
     # the driver is reproduced within the camera's angular uncertainty (Table 3.4: 0.67°)
     assert tuned.driver_rmse_deg < 1.0
+
+
+def test_calibration_recovers_ccm_parameters():
+    """CSA-40 benchtop (§3.7.3) with known ks, ka, φsc (the FE-nominal values are off as Table 3.5
+    reports: ks under-, ka over-predicted, φsc too far by 3°): GA + polish recovers the stiffnesses
+    within 10 % and the contact angle within 1° from a noisy 20-cycle recording."""
+    lay = layout_preset("csa-40")
+    truth = {"ks": 2.3, "ka": 3.2, "phi_sc": math.radians(-2.0)}
+    nominal = {"ks": 1.7, "ka": 3.88, "phi_sc": math.radians(-5.0)}
+    syn = synthetic_benchtop(lay, truth, driver=default_driver(4.2), n_cycles=20, seed=4)
+    cj = lay.placements[0]
+    ca = cycle_average(syn.recording, ("WR", lay.markers[1][0]), dict(lay.markers), reference_length_m=0.5,
+                       ccm_center_m=cj.center_frac * lay.les_reach_m, ccm_length_m=cj.cj.length_m)
+    drv = corrected_driver(lay, ca, nominal)
+    specs = [ParamSpec("ks", 1.0, 3.5, nominal["ks"], log=True), ParamSpec("ka", 1.5, 6.0, nominal["ka"]),
+             ParamSpec("phi_sc", math.radians(-8), math.radians(-0.5), nominal["phi_sc"])]
+    rep = calibrate(ca, dsnm_model(lay, ca, driver=drv), specs, pop_size=6, generations=2, polish_evals=20, seed=0)
+    assert rep.params["ks"] == pytest.approx(truth["ks"], rel=0.10)
+    assert rep.params["ka"] == pytest.approx(truth["ka"], rel=0.10)
+    assert abs(math.degrees(rep.params["phi_sc"] - truth["phi_sc"])) < 1.0
+    assert rep.rmse_pct_after < 0.5 * rep.rmse_pct_before
+    assert rep.ccm_rmse_deg is not None and rep.ccm_rmse_deg < 2.0     # Table 3.5: 1.3–2.0° after tuning

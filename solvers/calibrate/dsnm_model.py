@@ -73,31 +73,49 @@ def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Ma
 
 
 def corrected_driver(layout, ca: CycleAverage, params: Mapping | None = None, *, spar_flex: bool = True,
-                     extra_terms: Sequence = (), iterations: int = 1, **simulate_kw) -> FourierSeries:
-    """The recording's driver corrected for spar bending between the wing root and the driver marker.
+                     extra_terms: Sequence = (), iterations: int = 1, max_distance_m: float = 0.07,
+                     **simulate_kw) -> FourierSeries:
+    """The recording's driver, corrected for spar bending inboard of the driver markers.
 
-    The recorded driver angle is the angle of the line WR → first spar marker; if
-    a 3R equivalent joint (or a CJ) lies between them, that line also turns by
-    the spar's bending there, which the DSNM would add a second time. One DSNM
-    run at ``params`` predicts that extra angle δ(τ) = (model line angle − model
-    driver); the corrected driver is the Fourier fit of (recorded − δ). With
-    ``iterations`` > 1 the run is repeated with the corrected driver.
+    The recorded driver angle is the angle of the line WR → a spar marker. If a
+    3R equivalent joint (or a CJ) lies between them, that line also turns by the
+    spar's bending there, which the DSNM would add a second time. One DSNM run
+    at ``params`` predicts, for every spar marker within ``max_distance_m`` of the
+    root, the extra angle δ_j(τ) = model line angle − model driver; the driver is
+    then the weighted mean over those markers of (recorded averaged line angle −
+    δ_j), weights ∝ distance² (the angle noise falls as 1/distance), and its
+    Fourier fit gives the twice-differentiable driver. Several markers make it
+    less noisy than the first marker alone; the bending correction is small
+    close to the root, so its dependence on ``params`` matters little.
+    ``iterations`` > 1 repeats the run with the corrected driver.
     """
     from solvers.kinematics.cycles import fourier_fit
 
     if ca.driver_pair is None:
         return ca.driver
-    a_pair = tuple(ca.driver_pair)
-    drv = ca.driver
+    root = ca.driver_pair[0]
     st = dict(layout.markers)
-    if not all(s in st for s in a_pair):
-        return drv
+    if root not in st or root not in ca.labels:
+        return ca.driver
+    near = [s for s in ca.labels if s in st and s != root and 0 < st[s] <= max_distance_m]
+    if not near:
+        near = [ca.driver_pair[1]] if ca.driver_pair[1] in st else []
+    if not near:
+        return ca.driver
+    d = np.array([st[s] for s in near])
+    w = d ** 2 / np.sum(d ** 2)
+    rec_root = ca.marker(root)
+    rec_angles = np.stack([line_angle(rec_root, ca.marker(s)) for s in near], axis=1)
+    drv = ca.driver
     for _ in range(max(1, int(iterations))):
         labs, pos, _info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
-                                          extra_terms=extra_terms, labels=a_pair, **simulate_kw)
-        line = line_angle(pos[:, 0], pos[:, 1])
-        delta = line - drv(ca.times_s)
-        a, b, _K = fourier_fit(ca.tau, ca.driver_rad - delta, harmonics=max(ca.driver.harmonics, 1) + 2)
+                                          extra_terms=extra_terms, labels=(root, *near), **simulate_kw)
+        model_angles = np.stack([line_angle(pos[:, 0], pos[:, 1 + j]) for j in range(len(near))], axis=1)
+        delta = model_angles - drv(ca.times_s)[:, None]
+        est = np.sum(w[None, :] * (rec_angles - delta), axis=1)
+        # keep the harmonics the pooled-sample BIC chose: the grid values are averages with
+        # correlated noise, on which BIC would admit spurious high harmonics (they excite the spar)
+        a, b, _K = fourier_fit(ca.tau, est, harmonics=max(1, ca.driver.harmonics))
         drv = FourierSeries(ca.frequency_hz, a, b)
     return drv
 
