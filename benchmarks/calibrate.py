@@ -26,7 +26,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from geometry.wing import layout_preset  # noqa: E402
-from solvers.calibrate import ParamSpec, calibrate, dsnm_model  # noqa: E402
+from solvers.calibrate import ParamSpec, calibrate, corrected_driver, dsnm_model  # noqa: E402
 from solvers.calibrate.synthetic import default_driver, synthetic_benchtop  # noqa: E402
 from solvers.dsnm import simulate  # noqa: E402
 from solvers.kinematics.cycles import cycle_average  # noqa: E402
@@ -44,6 +44,7 @@ def main(argv=None) -> int:
     truth = {"Es": 0.85 * E0, "beta_s": 8e-4, "ks": 2.3, "ka": 3.2, "phi_sc": math.radians(-3.0)}
     drv = default_driver(4.2)
     syn = synthetic_benchtop(lay, truth, driver=drv, n_cycles=10, seed=11)
+    t_syn = syn.recording.n_frames
     cj = lay.placements[0]
     ca = cycle_average(syn.recording, ("WR", lay.markers[1][0]), dict(lay.markers), reference_length_m=0.5,
                        ccm_center_m=cj.center_frac * lay.les_reach_m, ccm_length_m=cj.cj.length_m)
@@ -54,13 +55,15 @@ def main(argv=None) -> int:
     simulate(lay, params=truth, driver=drv.as_driver(), frequency_hz=drv.frequency_hz)
     t_one = time.perf_counter() - t0
     t0 = time.perf_counter()
-    rep = calibrate(ca, dsnm_model(lay, ca), specs, pop_size=a.pop, generations=a.generations,
+    cdrv = corrected_driver(lay, ca, {s.name: s.nominal for s in specs})
+    rep = calibrate(ca, dsnm_model(lay, ca, driver=cdrv), specs, pop_size=a.pop, generations=a.generations,
                     polish_evals=a.polish, seed=a.seed,
                     progress=lambda f, m: print(f"\r{100 * f:5.1f}% {m[:60]:<60}", end="", file=sys.stderr))
     wall = time.perf_counter() - t0
     print(file=sys.stderr)
     per = wall / rep.evaluations
-    print(f"evaluations: {rep.evaluations}")
+    print(f"recording: {ca.n_cycles} cycles, {t_syn} frames at 400 Hz, {len(ca.labels)} markers")
+    print(f"evaluations: {rep.evaluations} (+1 for the driver correction)")
     print(f"calibration wall time: {wall:.1f} s  (target <= 600 s)")
     print(f"time per evaluation: {per:.2f} s; one DSNM run at default settings: {t_one:.2f} s; "
           f"ratio per-evaluation / DSNM run = {per / t_one:.2f}")
