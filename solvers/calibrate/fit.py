@@ -157,6 +157,19 @@ def _aligned(ca: CycleAverage, mc: ModelCycle, root: str | None, smooth: bool = 
     return common, rec_pos[:, ir, :], mod_pos[:, im, :], Y
 
 
+class _Budget(Exception):
+    pass
+
+
+def _residual_vector(ca: CycleAverage, mc: ModelCycle, root: str | None) -> np.ndarray:
+    """The vector whose 2-norm is eq. 3.34's RMSE in % (trapezoid weights along the span, mean over time)."""
+    _common, re, rm, Y = _aligned(ca, mc, root)
+    w = trapezoid_weights(Y)
+    d = np.nan_to_num(rm - re)
+    v = d * np.sqrt(w)[None, :, None] / math.sqrt(d.shape[0])
+    return 100.0 * v.ravel() / ca.reference_length_m
+
+
 def rmse_eq334(diff: np.ndarray, Y: np.ndarray, time_mask: np.ndarray | None = None) -> float:
     """eq. 3.34 on a difference array (n, m, 3) [m]: sqrt(mean_t Σ_Y w_Y |Δr|²). NaN samples are skipped."""
     d2 = np.sum(diff ** 2, axis=-1)  # (n, m)
@@ -231,13 +244,17 @@ def evaluate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Mapp
 
 def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Sequence[ParamSpec], *,
               fixed: Mapping[str, float] | None = None, pop_size: int = 16, generations: int = 8,
-              polish: bool = True, polish_evals: int = 60, seed: int = 0, root: str | None = "WR",
+              polish: bool = True, polish_evals: int = 60, polish_method: str = "least_squares",
+              polish_step: float = 0.03, seed: int = 0, root: str | None = "WR",
               driver_pair: tuple[str, str] | None = None, progress: Progress | None = None) -> FitReport:
     """Tune ``params`` (any subset of the model's named parameters) to minimise eq. 3.34.
 
     GA: pymoo ``GA`` (pop ``pop_size``, ``generations``; the initial population is
-    the nominal point plus Latin-hypercube samples), then a bounded Powell polish
-    from the best point with at most ``polish_evals`` further model runs. ``fixed``
+    the nominal point plus Latin-hypercube samples), then a local polish from the
+    best point with at most ``polish_evals`` further model runs: ``"least_squares"``
+    (scipy trust-region reflective on the eq. 3.34 residual vector, forward
+    differences of ``polish_step`` in unit-cube coordinates — a few model runs per
+    iteration, since eq. 3.34 is a sum of squares) or ``"Powell"``. ``fixed``
     values are passed to every model call. Model failures (exceptions) score as
     a large RMSE so the search continues; the count is in the history.
     """
@@ -254,6 +271,8 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
     if len(set(names)) != len(names):
         raise ValueError(f"params names {names} repeat a parameter")
     pop_size = int(check_range("pop_size", pop_size, 4, 10000))
+    if polish_method not in ("least_squares", "Powell"):
+        raise ValueError(f"polish_method = {polish_method!r}; choose 'least_squares' or 'Powell'")
     generations = int(check_range("generations", generations, 1, 10000))
     fixed = dict(fixed or {})
     t0 = time.perf_counter()
@@ -265,25 +284,34 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
     def values(u) -> dict:
         return {**fixed, **{s.name: s.from_unit(x) for s, x in zip(specs, u)}}
 
-    def score(u) -> float:
+    resid_cache: dict[tuple, np.ndarray] = {}
+
+    def run(u) -> tuple[float, np.ndarray | None]:
         u = np.clip(np.asarray(u, float), 0.0, 1.0)
         key = tuple(np.round(u, 9))
         if key in cache:
-            return cache[key]
+            return cache[key], resid_cache.get(key)
         p = values(u)
+        vec = None
         try:
             mc = model(p)
             r = _measures(ca, mc, root, driver_pair)["rmse_pct"]
+            vec = _residual_vector(ca, mc, root)
             if not math.isfinite(r):
-                r = 1e3
+                r, vec = 1e3, None
         except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
             r = 1e3
             p = {**p, "_failed": f"{type(e).__name__}: {e}"}
         cache[key] = r
+        if vec is not None:
+            resid_cache[key] = vec
         history.append(({k: v for k, v in p.items()}, r))
         state["n"] += 1
         report(progress, state["n"] / budget, f"evaluation {state['n']}: RMSE {r:.3f} %")
-        return r
+        return r, vec
+
+    def score(u) -> float:
+        return run(u)[0]
 
     u0 = np.array([s.to_unit(s.nominal) for s in specs])
     before = score(u0)
@@ -307,11 +335,29 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
     if cache[kbest] < best:
         u_best, best = np.array(kbest), cache[kbest]
     if polish and polish_evals > 0:
-        n_before = state["n"]
-        r = sp_minimize(score, u_best, method="Powell", bounds=[(0.0, 1.0)] * len(specs),
+        if polish_method == "least_squares":
+            from scipy.optimize import least_squares
+
+            n_start = state["n"]
+            _, v0 = run(u_best)
+            big = None if v0 is None else np.full(v0.shape, 10.0)
+
+            def fun(u):
+                if state["n"] - n_start >= polish_evals:
+                    raise _Budget()
+                _, v = run(u)
+                return v if v is not None else big
+
+            if v0 is not None:
+                try:
+                    least_squares(fun, u_best, bounds=(0.0, 1.0), diff_step=polish_step, x_scale=1.0,
+                                  max_nfev=polish_evals, xtol=1e-4, ftol=1e-5)
+                except _Budget:
+                    pass
+        else:
+            sp_minimize(score, u_best, method="Powell", bounds=[(0.0, 1.0)] * len(specs),
                         options={"maxfev": polish_evals, "xtol": 1e-3, "ftol": 1e-4,
                                  "direc": np.eye(len(specs)) * 0.05})
-        del n_before
         kbest = min(cache, key=cache.get)
         u_best, best = np.array(kbest), cache[kbest]
     p_best = values(u_best)

@@ -53,11 +53,14 @@ def run(args: argparse.Namespace, progress) -> dict:
     names = None if not args.params else [s.strip() for s in args.params.split(",") if s.strip()]
     specs = default_param_specs(rig, names)
     layout = layout_from_rig(rig.to_dict())
-    nominal = {s.name: s.nominal for s in specs}
+    fixed = {}
+    if rig.spar_beta_s is not None and "beta_s" not in [s.name for s in specs]:
+        fixed["beta_s"] = rig.spar_beta_s          # the rig's spar damping, when it is not being tuned
+    nominal = {**fixed, **{s.name: s.nominal for s in specs}}
     driver = None if args.no_driver_correction else corrected_driver(layout, ca, nominal, spar_flex=not args.rigid,
                                                                       max_cycles=args.max_cycles)
     model = dsnm_model(layout, ca, spar_flex=not args.rigid, max_cycles=args.max_cycles, driver=driver)
-    rep = calibrate(ca, model, specs, pop_size=args.pop, generations=args.generations,
+    rep = calibrate(ca, model, specs, fixed=fixed, pop_size=args.pop, generations=args.generations,
                     polish=args.polish > 0, polish_evals=args.polish, seed=args.seed, progress=progress)
     out = rep.summary()
     out["params_display"] = {k: {"value": v * _UNITS.get(k, ("", 1.0))[1], "unit": _UNITS.get(k, ("", 1.0))[0]}
