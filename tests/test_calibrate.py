@@ -110,3 +110,12 @@ def test_param_spec_validation():
     s = ParamSpec("beta", 1e-4, 1e-2, 1e-3, log=True)
     assert s.from_unit(s.to_unit(1e-3)) == pytest.approx(1e-3)
     assert s.from_unit(0.5) == pytest.approx(1e-3)
+
+
+def test_residual_vector_norm_is_the_eq334_rmse(recorded):
+    from solvers.calibrate.fit import _measures, _residual_vector
+
+    ca = recorded
+    mc = _model(ca)({"k": 0.001, "offset": 0.01})
+    assert np.linalg.norm(_residual_vector(ca, mc, "WR")) == pytest.approx(
+        _measures(ca, mc, "WR", None)["rmse_pct"], rel=1e-9)
