@@ -1,6 +1,6 @@
 """Benchmark: five-parameter calibration on a 10-cycle benchtop recording (issue 7, "Speed").
 
-    python benchmarks/calibrate.py [--pop 10] [--generations 4] [--polish 30]
+    python benchmarks/calibrate.py [--pop 8] [--generations 3] [--polish 24]
 
 A synthetic CSA-40 benchtop recording (DSNM with known Es, βs, ks, ka, φsc; 0.9 mm
 noise, 400 Hz, dropouts, jitter) is calibrated over those five parameters by
@@ -34,9 +34,9 @@ from solvers.kinematics.cycles import cycle_average  # noqa: E402
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--pop", type=int, default=10)
-    ap.add_argument("--generations", type=int, default=4)
-    ap.add_argument("--polish", type=int, default=30)
+    ap.add_argument("--pop", type=int, default=8)
+    ap.add_argument("--generations", type=int, default=3)
+    ap.add_argument("--polish", type=int, default=24)
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args(argv)
     lay = layout_preset("csa-40")
