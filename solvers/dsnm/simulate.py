@@ -1,9 +1,9 @@
 """Time integration of the DSNM (§3.4): stiff adaptive integrator, fixed-step output, steady state.
 
 :func:`simulate` integrates eq. 3.30 with Baumgarte stabilisation (eq. 3.21)
-by an adaptive stiff integrator (scipy ``LSODA`` by default: variable-order
-BDF/Adams with automatic stiffness switching, the analogue of MATLAB's
-ode15s), resamples its dense output at a fixed step, and applies the
+by an adaptive stiff integrator (scipy ``BDF`` by default: variable-order
+(1–5) backward differentiation formulas, the analogue of MATLAB's ode15s,
+with a compiled finite-difference Jacobian), resamples its dense output at a fixed step, and applies the
 steady-state rule of eq. 3.31 (run 5 cycles, then 2 at a time, until the
 largest per-link RMS distance between consecutive cycles is below 0.5 mm).
 Diverging or NaN states stop the run with :class:`DivergenceError` naming the
@@ -26,7 +26,7 @@ from . import kernel
 from .model import DEFAULT_BETA_S, DriverFn, Model, build_model
 from .trajectory import Trajectory, rotation_matrices
 
-__all__ = ["simulate", "DivergenceError", "WallTimeExceeded", "make_rhs", "steady_state_error",
+__all__ = ["spring_energy", "simulate", "DivergenceError", "WallTimeExceeded", "make_rhs", "make_jac", "steady_state_error",
            "constraint_errors", "phase_times"]
 
 
@@ -81,6 +81,25 @@ def make_rhs(model: Model, alpha: float = 20.0, beta: float = 20.0):
     return f
 
 
+def make_jac(model: Model, alpha: float = 20.0, beta: float = 20.0):
+    """Compiled forward-difference Jacobian ``J(t, y)`` of :func:`make_rhs`; None when load terms
+    (Python callables) are registered — the integrator then differences itself."""
+    if model.terms:
+        return None
+    nb = model.nb
+    args = (nb, model.mass, model.inertia, model.grav, model.cint, model.cdat, model.nrows, model.sint,
+            model.sK, model.sKa, model.sphisc, model.sqsc, model.sbeta, model.sR0)
+    zeros = np.zeros((nb, 3))
+    drv = model.driver
+
+    def jac(t, y):
+        phi, dphi, ddphi = (float(x) for x in drv(t))
+        f0 = kernel.rhs(t, y, *args, zeros, zeros, phi, dphi, ddphi, alpha, beta)
+        return kernel.fd_jacobian(t, y, f0, *args, zeros, zeros, phi, dphi, ddphi, alpha, beta)
+
+    return jac
+
+
 def constraint_errors(model: Model, t: np.ndarray, Y: np.ndarray):
     """Per-sample max |Φ| and max |Φ̇| (eq. 3.19–3.20) and the index of the worst row."""
     pe = np.empty(len(t))
@@ -128,7 +147,7 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
              params: Mapping | None = None, driver: DriverFn | None = None,
              frequency_hz: float | None = None, spar_flex: bool = True, beta_s: float = DEFAULT_BETA_S,
              terms: Sequence = (), stabilize: bool = True, alpha: float = 20.0, beta: float = 20.0,
-             method: str = "LSODA", rtol: float = 1e-6, atol: float = 1e-8,
+             method: str = "BDF", rtol: float = 1e-4, atol: float = 1e-6,
              samples_per_cycle: int = 200, steady_tol_m: float = 5e-4, min_cycles: int = 5,
              max_cycles: int = 41, wall_time_s: float | None = None,
              progress: Progress | None = None) -> Trajectory:
@@ -166,19 +185,24 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         raise ValueError(f"wall_time_s = {wall_time_s!r} must be > 0")
     a, b = (alpha, beta) if stabilize else (0.0, 0.0)
     f = make_rhs(model, a, b)
+    jac = make_jac(model, a, b)
     T = 1.0 / model.frequency_hz
     nb = model.nb
     n = samples_per_cycle
     ncalls = [0]
+    last_report = [t_start]
     target_cycles = cycles if cycles is not None else min_cycles
     total_guess = float(target_cycles)
 
     def guarded(t, y):
         ncalls[0] += 1
         if ncalls[0] % 200 == 0:
-            if wall_time_s is not None and time.perf_counter() - t_start > wall_time_s:
+            now = time.perf_counter()
+            if wall_time_s is not None and now - t_start > wall_time_s:
                 raise WallTimeExceeded(f"DSNM run exceeded its wall-time cap of {wall_time_s:g} s at t = {t:.5g} s")
-            report(progress, t / (total_guess * T), f"t = {t:.3f} s")
+            if progress is not None and now - last_report[0] > 0.5:
+                last_report[0] = now
+                report(progress, t / (total_guess * T), f"t = {t:.3f} s")
         yd = f(t, y)
         if not np.all(np.isfinite(yd)) or not np.all(np.isfinite(y)):
             raise DivergenceError(_divergence_message(model, t, y))
@@ -196,7 +220,8 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         t_eval = t0 + T * np.arange(1, chunk * n + 1) / n
         t_eval[-1] = t1
         try:
-            sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+            kw = {} if jac is None or method in ("RK45", "RK23", "DOP853") else {"jac": jac}
+            sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
         except (np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError) as e:
             raise DivergenceError(f"{_divergence_message(model, t0, y)} ({e})") from None
         if not sol.success:
@@ -239,7 +264,9 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     lay = model.layout
     mk = [m for m in lay.markers]
     traj = Trajectory(
-        t_s=t, r_m=Y[:, :3 * nb].reshape(-1, nb, 3), p=Y[:, 3 * nb:7 * nb].reshape(-1, nb, 4), q_rad=qa,
+        t_s=t, r_m=Y[:, :3 * nb].reshape(-1, nb, 3), p=Y[:, 3 * nb:7 * nb].reshape(-1, nb, 4),
+        v_m_s=Y[:, 7 * nb:10 * nb].reshape(-1, nb, 3), wl_rad_s=Y[:, 10 * nb:].reshape(-1, nb, 3),
+        link_mass_kg=model.mass.copy(), link_inertia_kg_m2=model.inertia.copy(), q_rad=qa,
         qd_rad_s=qda, driver_rad=drv, phase_times_s=phases,
         link_spar=np.array([L.spar for L in model.links]), link_s0_m=np.array([L.s0_m for L in model.links]),
         link_s1_m=np.array([L.s1_m for L in model.links]),
@@ -253,6 +280,24 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         marker_stations_m=np.array([m[1] for m in mk], dtype=float))
     report(progress, 1.0, f"done: {done} cycles")
     return traj
+
+
+def spring_energy(model: Model, traj: Trajectory) -> np.ndarray:
+    """Elastic energy (nt,) J of all spring joints: ½ qᵀ K_s q (+ ½ (q−q_sc)ᵀ (Ka∘Ks) (q−q_sc) in contact).
+
+    Exact potential for symmetric Ks and Ka∘Ks (uncoupled joints); coupled joints are
+    not conservative by design (eq. 3.27) and have no potential.
+    """
+    q = traj.q_rad
+    e = 0.5 * np.einsum("tsi,sij,tsj->t", q, model.sK, q)
+    for s in range(len(model.springs)):
+        ph = model.sphisc[s]
+        if ph == 0.0:
+            continue
+        on = q[:, s, 0] / ph - 1.0 > 0
+        d = q[:, s, :] - model.sqsc[s]
+        e += np.where(on, 0.5 * np.einsum("ti,ij,tj->t", d, model.sKa[s], d), 0.0)
+    return e
 
 
 def _divergence_message(model: Model, t: float, y: np.ndarray) -> str:
@@ -272,7 +317,8 @@ def _check_bounded(model: Model, t: np.ndarray, Y: np.ndarray) -> None:
     nb = model.nb
     R = Y[:, :3 * nb].reshape(-1, nb, 3)
     lim = 10.0 * max(model.layout.les_reach_m, model.layout.ds_reach_m, 0.1)
-    bad = np.nonzero(np.max(np.abs(R - model.wing_root), axis=(1, 2)) > lim)[0]
+    ref = model.wing_root if model.body_clamped else R[:, :1, :] + model.wing_root
+    bad = np.nonzero(np.max(np.abs(R - ref), axis=(1, 2)) > lim)[0]
     if len(bad):
         k = int(bad[0])
         raise DivergenceError(_divergence_message(model, float(t[k]), Y[k]))
