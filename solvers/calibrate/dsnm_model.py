@@ -32,7 +32,7 @@ DSNM_TUNABLE = ("Es", "beta_s", "ks", "ka", "phi_sc", "beta_c")
 
 #: DSNM integration settings used for calibration runs (looser than the DSNM defaults:
 #: rtol 1e-4 moves the tip by ~0.03 mm, 30× below the camera noise, at half the cost).
-CALIBRATION_SIM = {"rtol": 1e-4, "atol": 1e-6, "min_cycles": 4, "samples_per_cycle": 200}
+CALIBRATION_SIM = {"method": "LSODA", "rtol": 1e-4, "atol": 1e-6, "min_cycles": 4, "samples_per_cycle": 200}
 
 
 def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Mapping | None = None,
