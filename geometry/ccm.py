@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -44,6 +43,7 @@ from typing import Optional
 
 import numpy as np
 
+from .fileio import atomic_write_bytes
 from .validate import check_choice, check_finite
 
 __all__ = ["CCMDesign", "Solid", "GapFace", "JointFrame", "DELRIN_DENSITY_KG_M3", "DESIGN_PRESETS",
@@ -455,18 +455,7 @@ class Solid:
         if not p.parent.is_dir():
             raise ValueError(f"export folder {str(p.parent)!r} does not exist")
         data = self.export_bytes(suffix)
-        # atomic write (geometry may not import solvers.io; same temp-and-rename scheme)
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, p)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        atomic_write_bytes(p, data)
         return p
 
 

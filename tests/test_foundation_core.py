@@ -1,6 +1,7 @@
 """Shared core: validation messages, the CompliantJoint value, safe I/O, CLI exit codes."""
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -41,6 +42,9 @@ def test_atomic_json_and_confinement(tmp_path):
     p = atomic_write_json(tmp_path / "a.json", {"x": 1})
     assert read_json(p) == {"x": 1}
     assert list(tmp_path.iterdir()) == [p]  # no temp files left behind
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (p.stat().st_mode & 0o777) == (0o666 & ~umask)  # not mkstemp's 0600
     with pytest.raises(ValueError, match="outside"):
         confined_path(tmp_path, "../etc/passwd")
     (tmp_path / "bad.json").write_text('{"x": 1,,}')
