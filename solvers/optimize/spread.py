@@ -3,7 +3,7 @@
 Clean forms implemented (the PDF text is garbled; decisions in docs/decisions.md):
 
 * B.10  d_avg = sqrt( Σ_finite (d_i − d_mean)² / n_finite ), d_i the crowding
-  distances of the rank-1 designs that are finite (extremes have d = ∞).
+  distances (eq. B.9: summed over objectives, ``crowding_distance``) of the rank-1 designs that are finite (extremes have d = ∞).
 * B.11  d_extreme = Σ_{n=1..n_obj} ‖ f_old^{min,n} − f_new^{min,n} ‖₂, with
   f^{min,n} the objective vector of the rank-1 design with the lowest objective n.
 * B.12  s_gen = (d_extreme + d_avg) / (d_extreme + n_obj·d_avg)  (0/0 → 0).
@@ -17,7 +17,7 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["front_spread", "spread_change", "spread_converged", "rank1_mask"]
+__all__ = ["crowding_distance", "front_spread", "spread_change", "spread_converged", "rank1_mask"]
 
 
 def rank1_mask(F: np.ndarray, cv: np.ndarray | None = None) -> np.ndarray:
@@ -46,16 +46,34 @@ def _extremes(F1: np.ndarray) -> np.ndarray:
     return np.array([F1[int(np.argmin(F1[:, n]))] for n in range(F1.shape[1])])
 
 
+def crowding_distance(F: np.ndarray) -> np.ndarray:
+    """Crowding distance (App. B eq. B.9, as MATLAB's gamultiobj): per objective the
+    range-normalised gap between a design's neighbours, summed over objectives;
+    the extreme designs of every objective get ∞."""
+    F = np.asarray(F, float)
+    n, m = F.shape
+    d = np.zeros(n)
+    if n <= 2:
+        return np.full(n, np.inf)
+    for j in range(m):
+        order = np.argsort(F[:, j], kind="stable")
+        f = F[order, j]
+        rng = f[-1] - f[0]
+        d[order[0]] = d[order[-1]] = np.inf
+        if rng > 0:
+            d[order[1:-1]] += (f[2:] - f[:-2]) / rng
+    return d
+
+
 def front_spread(F1: np.ndarray, prev_extremes: np.ndarray | None) -> tuple[float, np.ndarray]:
     """Spread s_gen of a rank-1 front F1 (eq. B.10–B.12); returns (s_gen, extremes).
 
     With no previous generation d_extreme = 0.
     """
-    from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
     F1 = np.asarray(F1, float)
     n_obj = F1.shape[1]
     ext = _extremes(F1)
-    d = calc_crowding_distance(F1) if len(F1) > 2 else np.full(len(F1), np.inf)
+    d = crowding_distance(F1)
     fin = d[np.isfinite(d)]
     d_avg = float(np.sqrt(np.mean((fin - fin.mean()) ** 2))) if fin.size else 0.0
     d_ext = 0.0 if prev_extremes is None else float(np.sum(np.linalg.norm(prev_extremes - ext, axis=1)))

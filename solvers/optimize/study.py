@@ -76,16 +76,25 @@ class StudyResult:
                 "spread_history": list(self.spread_history), "messages": list(self.messages)}
 
 
+def _enc(v):
+    if v is None:
+        return None
+    v = float(v)
+    return "inf" if v == math.inf else "-inf" if v == -math.inf else "nan" if v != v else v
+
+
 def _jnum(a) -> Any:
-    """inf/nan-safe JSON encoding of an array (inf → "inf")."""
-    return [[("inf" if v == math.inf else "-inf" if v == -math.inf else v) for v in row] if isinstance(row, list)
-            else ("inf" if row == math.inf else row) for row in np.asarray(a, float).tolist()]
+    """inf/nan/None-safe JSON encoding of a 1-D or 2-D sequence (inf → "inf", None → null)."""
+    return [[_enc(v) for v in row] if isinstance(row, (list, tuple, np.ndarray)) else _enc(row) for row in a]
+
+
+def _dec(v):
+    return None if v is None else {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}.get(v, v) \
+        if isinstance(v, str) else float(v)
 
 
 def _unjnum(a) -> np.ndarray:
-    def f(v):
-        return math.inf if v == "inf" else -math.inf if v == "-inf" else float(v)
-    return np.array([[f(v) for v in row] if isinstance(row, list) else f(row) for row in a], float)
+    return np.array([[_dec(v) for v in row] if isinstance(row, list) else _dec(row) for row in a], float)
 
 
 class Study:
@@ -276,7 +285,9 @@ class Study:
         from pymoo.core.population import Population
         pop = Population.new(X=np.asarray(X, float), F=np.asarray(F, float), G=np.asarray(G, float))
         if rank is not None:
-            pop.set("rank", np.asarray(rank), "crowding", np.asarray(crowding, float))
+            for ind, r, c in zip(pop, rank, crowding):
+                ind.set("rank", None if r is None else int(r))
+                ind.set("crowding", None if c is None else float(c))
         return pop
 
     def _survive(self, pop, n: int, gen: int):
@@ -310,8 +321,8 @@ class Study:
     def _save_checkpoint(self, gen, pop, spread_hist, extremes, stop) -> None:
         atomic_write_json(self.checkpoint_path, {
             "schema": "checkpoint/1", "generation": gen, "X": _jnum(pop.get("X")), "F": _jnum(pop.get("F")),
-            "G": _jnum(pop.get("G")), "rank": [int(v) for v in pop.get("rank")],
-            "crowding": _jnum(pop.get("crowding")), "spread_history": list(spread_hist),
+            "G": _jnum(pop.get("G")), "rank": [None if ind.get("rank") is None else int(ind.get("rank")) for ind in pop],
+            "crowding": [_enc(ind.get("crowding")) for ind in pop], "spread_history": list(spread_hist),
             "extremes": None if extremes is None else _jnum(extremes), "stop_reason": stop,
             "records": len(self.records)})
 
@@ -320,9 +331,11 @@ class Study:
         if not isinstance(c, dict) or c.get("schema") != "checkpoint/1":
             raise ValueError(f"checkpoint {str(self.checkpoint_path)!r} is not a checkpoint/1 file")
         try:
-            pop = self._pop(_unjnum(c["X"]), _unjnum(c["F"]), _unjnum(c["G"]), c["rank"], _unjnum(c["crowding"]))
+            pop = self._pop(_unjnum(c["X"]), _unjnum(c["F"]), _unjnum(c["G"]), c["rank"],
+                            [_dec(v) for v in c["crowding"]])
             ext = None if c["extremes"] is None else _unjnum(c["extremes"])
-            return int(c["generation"]), pop, [float(v) for v in c["spread_history"]], ext, c.get("stop_reason")
+            # the stop is re-decided with the (possibly enlarged) budget of the study file
+            return int(c["generation"]), pop, [float(v) for v in c["spread_history"]], ext, None
         except (KeyError, TypeError, ValueError) as e:
             raise ValueError(f"checkpoint {str(self.checkpoint_path)!r} is damaged ({e}); "
                              f"delete it to restart from the archive") from None
