@@ -95,12 +95,18 @@ def evaluate_design(family: str, params: Mapping[str, Any], inputs: Mapping[str,
 def _zdt1(inputs: Mapping[str, float], params: Mapping[str, Any]) -> dict[str, float]:
     """ZDT1 on x1..xn ∈ [0, 1]: f1 = x1, g = 1 + 9·mean(x2..xn), f2 = g(1 − √(f1/g)).
 
-    Test-only params: ``delay_s`` (sleep per evaluation), ``fail_x1_between`` [a, b]
+    Test-only params: ``delay_s`` (sleep per evaluation), ``busy_s`` (CPU time burnt per
+    evaluation), ``fail_x1_between`` [a, b]
     (raise for a ≤ x1 ≤ b, to exercise failure handling), ``noise_free``.
     """
     delay = float(params.get("delay_s", 0.0))
     if delay > 0:
         time.sleep(delay)
+    busy = float(params.get("busy_s", 0.0))
+    if busy > 0:                       # CPU-bound stand-in for an expensive model (benchmarks)
+        t_end = time.process_time() + busy
+        while time.process_time() < t_end:
+            pass
     xs = [float(inputs[k]) for k in sorted(inputs, key=lambda s: int(s[1:]))]
     fb = params.get("fail_x1_between")
     if fb is not None and fb[0] <= xs[0] <= fb[1]:
@@ -240,6 +246,7 @@ def dsnm_cj(inputs: Mapping[str, float], params: Mapping[str, Any]) -> dict[str,
     return dsnm_family.evaluate(inputs, params)
 
 
-register_family(Family("dsnm_cj", dsnm_cj, ("phi_tip_deg", "theta_tip_deg", "x_tip_us_pct", "x_tip_ds_pct"),
+register_family(Family("dsnm_cj", dsnm_cj, ("phi_tip_deg", "theta_tip_deg", "x_tip_us_pct", "x_tip_ds_pct",
+                                            "cycles_run", "steady", "max_constraint_error"),
                        None, {"coupling_theta": _coupling_theta, "coupling_psi": _coupling_psi},
                        description="CJ stiffness/placement in the wing on the DSNM (Configurations 1-3)"))
