@@ -41,7 +41,7 @@ def fit_models(X: np.ndarray, Y: np.ndarray, kind: str = "gp", seed: int = 0) ->
 
 
 def predict(models: list, X: np.ndarray, kind: str = "gp") -> np.ndarray:
-    """Predicted objectives (GP: lower confidence bound μ − σ)."""
+    """Predicted values (GP: lower confidence bound μ − σ, optimistic where unexplored)."""
     cols = []
     for m in models:
         if kind == "gp":
@@ -53,25 +53,46 @@ def predict(models: list, X: np.ndarray, kind: str = "gp") -> np.ndarray:
 
 
 def prescreen(study, candidates: np.ndarray, n: int, gen: int) -> np.ndarray:
-    """Pick ``n`` of ``candidates`` for expensive evaluation (never ones already evaluated)."""
-    from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
+    """Pick ``n`` of ``candidates`` for expensive evaluation (never ones already evaluated).
+
+    The models predict the model *outputs* that the objectives and penalties use; F is
+    composed from the predictions exactly as for real results (so the penalty cutoffs
+    act sharply). Candidates are ranked together with the evaluated unpenalised front
+    (real F): first those no evaluated design dominates, then by crowding distance in
+    their front — promising and spread out.
+    """
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+    from .objectives import compose
+    from .spread import crowding_distance
     spec = study.spec
     kind = spec.surrogate["model"]
-    # candidates not already in the archive (their results would be reused anyway)
     keep = [i for i, x in enumerate(candidates) if study._find_known(x) is None]
     cand = candidates[keep] if keep else candidates
+    feas = np.array([not np.any(study.constraint_values(x) > 0) for x in cand]) if len(cand) else np.zeros(0, bool)
+    if feas.any():
+        cand = cand[feas]
     if len(cand) <= n:
         return cand
-    ok = [r for r in study.records if r["status"] == "ok" and r.get("F") is not None]
+    ok = [r for r in study.records if r["status"] == "ok" and r.get("outputs")]
     ok = ok[-MAX_TRAIN:]
+    names = list(dict.fromkeys([o.output for o in spec.objectives] + [p.output for p in spec.penalties]))
     span = study.xu - study.xl
-    Xt = np.array([[r["inputs"][k] for k in study.names] for r in ok], float)
-    Xt = (Xt - study.xl) / span
-    Yt = np.array([r["F"] for r in ok], float)
+    Xt = (np.array([[r["inputs"][k] for k in study.names] for r in ok], float) - study.xl) / span
+    Yt = np.array([[r["outputs"][k] for k in names] for r in ok], float)
     models = fit_models(Xt, Yt, kind, spec.seed)
-    Fp = predict(models, (cand - study.xl) / span, kind)
-    G = np.array([np.concatenate([study.constraint_values(x), [0.0]]) for x in cand])
-    pop = study._pop(cand, Fp, G)
-    idx = RankAndCrowding().do(study.problem(), pop, n_survive=n, random_state=study._rng(gen, 3),
-                               return_indices=True)
-    return cand[np.sort(np.asarray(idx, int))]
+    Yp = predict(models, (cand - study.xl) / span, kind)
+    Fp = np.array([compose(dict(zip(names, y)), spec.objectives, spec.penalties)[0] for y in Yp])
+    front = np.array([r["F"] for r in ok if (r.get("penalty") or 0.0) <= 0.0], float).reshape(-1, Fp.shape[1])
+    U = np.vstack([front, Fp])
+    fronts = NonDominatedSorting().do(U)
+    order: list[int] = []
+    nf = len(front)
+    for fr in fronts:
+        fr = np.asarray(fr, int)
+        cd = crowding_distance(U[fr]) if len(fr) > 2 else np.full(len(fr), np.inf)
+        cands = [(-(cd[k]), int(i) - nf) for k, i in enumerate(fr) if i >= nf]
+        cands.sort()
+        order += [j for _, j in cands]
+        if len(order) >= n:
+            break
+    return cand[np.sort(np.asarray(order[:n], int))]
