@@ -1,0 +1,76 @@
+"""Family (c): CJ stiffness and placement on the DSNM (§4.3–4.4, Configuration 1).
+
+The acceptance archive ``tests/data/dsnm-config1-small.archive.jsonl`` was produced by
+``workbench study tests/data/dsnm-config1-small.study.json`` on the real DSNM (3 cycles
+per design, see docs/decisions.md); the slow test re-runs an archived design to prove it.
+"""
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from solvers.insight import apof, forests, unique_unpenalised
+from solvers.optimize import load_study, read_archive
+from solvers.optimize.families import get_family
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data"
+STUDY = DATA / "dsnm-config1-small.study.json"
+
+
+def test_config1_study_file_is_tables_4_1_and_4_3():
+    spec, _ = load_study(ROOT / "sessions" / "dsnm-config1.study.json")
+    b = {v.name: (v.lower, v.upper) for v in spec.variables}
+    assert b == {"l_L1_pct": (37.5, 60), "phi_sc_deg": (-15, 15), "k_phiphi": (1.5, 7), "k_thetatheta": (1.5, 7),
+                 "k_psipsi": (1.5, 7), "k_thetaphi": (-4, 4), "k_psiphi": (-4, 4), "ka_phiphi_pct": (0, 1000)}
+    assert [(o.duality, o.weight, o.cutoff) for o in spec.objectives] == \
+        [(1, 5, math.inf), (1, 2.5, math.inf), (1, 2, math.inf), (-1, 0, 3)]
+    assert spec.nonlinear == ("coupling_theta", "coupling_psi")
+
+
+def test_coupling_constraints_eq_4_3():
+    fam = get_family("dsnm_cj")
+    x = {"k_thetatheta": 3.0, "k_thetaphi": -3.5, "k_psipsi": 2.0, "k_psiphi": 1.0}
+    assert fam.constraints["coupling_theta"](x, {}) == pytest.approx(0.5)      # |−3.5| > 3 → violated
+    assert fam.constraints["coupling_psi"](x, {}) == pytest.approx(-1.0)
+    x2 = {**x, "k_thetatheta_2": 5.0, "k_thetaphi_2": 5.5}
+    assert fam.constraints["coupling_theta"](x2, {}) == pytest.approx(0.5)     # max over CJs
+
+
+def _records():
+    spec, archive = load_study(STUDY)
+    c = read_archive(archive)
+    assert not c.problems, c.message()
+    return spec, c.records
+
+
+def test_config1_apof_has_forward_sweep_designs_and_forests_rank_stiffness():
+    spec, recs = _records()
+    ok = [r for r in recs if r["status"] == "ok"]
+    assert len(ok) >= 30, "the acceptance archive must hold a real study"
+    assert all(r["outputs"]["cycles_run"] == 3 for r in ok)
+    lo = np.array([v.lower for v in spec.variables]); hi = np.array([v.upper for v in spec.variables])
+    front = apof(recs, spec.duplicate_tolerance, lo, hi)
+    good = [r for r in front if 2 < r["outputs"]["x_tip_ds_pct"] < 4 and abs(r["outputs"]["x_tip_us_pct"]) < 2]
+    assert good, "§4.4.1: the APOF holds designs with 2 % < x_tip,DS < 4 % and |x_tip,US| < 2 %"
+    # infeasible (eq. 4.3) designs were never run; every run design obeys eq. 4.3
+    for r in ok:
+        x = r["inputs"]
+        assert abs(x["k_thetaphi"]) <= x["k_thetatheta"] and abs(x["k_psiphi"]) <= x["k_psipsi"]
+    uniq = [recs[i] for i in unique_unpenalised(recs, spec.duplicate_tolerance, lo, hi, penalised_too=True)]
+    rep = forests(uniq, ["x_tip_ds_pct"], n_trees=100, seed=0)
+    assert rep.ranking("x_tip_ds_pct")[0] in ("k_psiphi", "k_phiphi"), rep.importance
+
+
+@pytest.mark.slow
+def test_archived_dsnm_design_reproduces():
+    """Re-run the best forward-sweep design of the archive through the DSNM."""
+    pytest.importorskip("solvers.dsnm")
+    spec, recs = _records()
+    ok = [r for r in recs if r["status"] == "ok"]
+    best = max(ok, key=lambda r: r["outputs"]["x_tip_ds_pct"] if r["outputs"]["x_tip_ds_pct"] < 4 else -1)
+    out = get_family("dsnm_cj").evaluate(best["inputs"], spec.family_params)
+    for k in ("phi_tip_deg", "theta_tip_deg", "x_tip_us_pct", "x_tip_ds_pct"):
+        assert out[k] == pytest.approx(best["outputs"][k], rel=1e-6, abs=1e-9)
