@@ -225,6 +225,24 @@ register_family(Family("fscm_standin", ccm_standin, _CCM_OUT,
                        description="FSCM (eq. 5.2-5.8) on a cheap analytic stand-in for the FE model"))
 
 
+def _btscm_fe(inputs, params):
+    from . import fe_family
+    return fe_family.evaluate(inputs, params, "btscm")
+
+
+def _fscm_fe(inputs, params):
+    from . import fe_family
+    return fe_family.evaluate(inputs, params, "fscm")
+
+
+register_family(Family("btscm_fe", _btscm_fe, _CCM_OUT, ("phi_c_deg", "phi_j_deg", "rc_mm", "rt_mm"),
+                       {"inner_radius_min": _ri_min, "outer_radius_max": _ro_max},
+                       description="BTSCM (eq. 2.4-2.9) on the FE model (solvers.fe)"))
+register_family(Family("fscm_fe", _fscm_fe, _CCM_OUT, ("phi_c_deg", "phi_j_deg", "theta_a_deg", "rc_mm", "rt_mm"),
+                       {"inner_radius_min": _ri_min, "outer_radius_max": _ro_max},
+                       description="FSCM (eq. 5.2-5.8) on the FE model (solvers.fe)"))
+
+
 # ----------------------------------------------------------------------- DSNM (c)
 def _coupling_theta(inputs, params) -> float:
     """Eq. 4.3: |kθφ| − kθθ ≤ 0 for every CJ (N·m/rad); max over CJs."""
