@@ -34,7 +34,20 @@ def test_round_trip_equality(tmp_path):
     assert json.loads(b1)["schema"] == "session/1"
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in EXAMPLES.glob("*.json")) or ["(none)"])
+def _example_sessions() -> list[str]:
+    """Files in sessions/ that declare the session schema (study and rig files live there too)."""
+    names = []
+    for p in sorted(EXAMPLES.glob("*.json")):
+        try:
+            schema = json.loads(p.read_text(encoding="utf-8")).get("schema", "")
+        except (ValueError, AttributeError):
+            schema = "session/?"  # unreadable: let the test below fail on it
+        if str(schema).startswith("session/"):
+            names.append(p.name)
+    return names
+
+
+@pytest.mark.parametrize("name", _example_sessions() or ["(none)"])
 def test_example_sessions_open_and_round_trip(name, tmp_path):
     if name == "(none)":
         pytest.fail("no example sessions found in sessions/")
@@ -48,7 +61,7 @@ def test_example_sessions_open_and_round_trip(name, tmp_path):
 
 
 def test_required_examples_exist():
-    names = {p.name for p in EXAMPLES.glob("*.json")}
+    names = set(_example_sessions())
     assert {"ga10-41-wing.json", "fscm474a-design.json", "benchtop-csa40.json"} <= names
 
 
