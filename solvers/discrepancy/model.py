@@ -43,7 +43,7 @@ except Exception:  # pragma: no cover
 
 from geometry.validate import check_finite, check_positive, check_range
 
-__all__ = ["BenchtopRig", "ModelParams", "ReducedModel", "Simulation", "NOMINAL_PARAM_NAMES"]
+__all__ = ["BenchtopRig", "Driver", "ModelParams", "ReducedModel", "Simulation", "NOMINAL_PARAM_NAMES"]
 
 #: the nominal parameters a calibration re-tunes (SPEC §7 eq. 3.32–3.33, CJ row)
 NOMINAL_PARAM_NAMES = ("ks_nm_per_rad", "ka_rel", "phi_sc_rad", "beta_c_s")
@@ -455,6 +455,31 @@ class Driver:
         # −A sin(ωt + s) = −A cos s sin ωt − A sin s cos ωt
         return cls(frequency_hz, centre_rad, (-amplitude_rad * math.sin(s),), (-amplitude_rad * math.cos(s),))
 
+    @classmethod
+    def from_fourier(cls, series, dc: float = 0.0, da1: float = 0.0, db1: float = 0.0) -> "Driver":
+        """From a kinematics ``FourierSeries`` (t0 = 0 at phase A), plus first-harmonic corrections (rad)."""
+        a = np.asarray(series.a, float)
+        b = np.asarray(series.b, float)
+        if abs(getattr(series, "t0_s", 0.0)) > 0:
+            raise ValueError("driver FourierSeries must have t0_s = 0 (time from phase A)")
+        aa = a[1:].copy()
+        bb = b[1:].copy()
+        if aa.size == 0:
+            aa, bb = np.zeros(1), np.zeros(1)
+        aa[0] += da1
+        bb[0] += db1
+        return cls(float(series.frequency_hz), float(a[0] + dc), tuple(aa.tolist()), tuple(bb.tolist()))
+
+    def corrected(self, dc: float = 0.0, da1: float = 0.0, db1: float = 0.0) -> "Driver":
+        """This driver with its centre and first harmonic shifted (rad)."""
+        if dc == 0 and da1 == 0 and db1 == 0:
+            return self
+        a = list(self.a_rad)
+        b = list(self.b_rad)
+        a[0] += da1
+        b[0] += db1
+        return Driver(self.frequency_hz, self.c_rad + dc, tuple(a), tuple(b))
+
     def __call__(self, t: np.ndarray) -> np.ndarray:
         w = 2 * math.pi * self.frequency_hz
         t = np.asarray(t, float)
@@ -488,7 +513,8 @@ class ReducedModel:
 
         λ of [[0, I], [−M⁻¹K, −M⁻¹C]] with post-contact CJ stiffness, C from the
         stiffness-proportional damping and the friction regularisation; dt = 2.2/max|λ|
-        (RK4's stability boundary is at |λ·dt| ≈ 2.8 on both axes).
+        (RK4's stability boundary is at |λ·dt| ≈ 2.8 on both axes), and ω·dt ≤ 0.25 for
+        the oscillating modes so results do not depend on the output sampling.
         """
         n = chain.length.shape[0]
         key = (bool(p.spar_flex > 0), p.ks_nm_per_rad, p.ka_rel, p.stiffness_cubic_1_rad2, p.spar_flex,
@@ -526,20 +552,25 @@ class ReducedModel:
         m = Mf.shape[0]
         Minv = np.linalg.inv(Mf)
         A = np.block([[np.zeros((m, m)), np.eye(m)], [-Minv @ Kf, -Minv @ Cf]])
-        lam = np.max(np.abs(np.linalg.eigvals(A)))
-        dt = 2.2 / max(lam, 1.0)
+        ev = np.linalg.eigvals(A)
+        lam = np.max(np.abs(ev))
+        osc = np.max(np.abs(ev.imag))
+        # stability (RK4: |λ dt| < 2.8) and accuracy of the oscillating modes (ω dt ≤ 0.25)
+        dt = min(2.2 / max(lam, 1.0), 0.25 / max(osc, 1.0))
         T = 1.0 / self.driver.frequency_hz
         steps = max(int(math.ceil(T / dt / samples)) * samples, samples)
         self._step_cache[key] = steps
         return steps
 
-    def simulate(self, params: ModelParams, samples_per_cycle: int = 64) -> Simulation:
+    def simulate(self, params: ModelParams, samples_per_cycle: int = 64, driver: "Driver | None" = None
+                 ) -> Simulation:
+        """The steady cycle for ``params`` (and ``driver``, default the model's)."""
         flexible = params.spar_flex > 0
         ch = self._chains[flexible]
         n = ch.length.shape[0]
         steps = self._steps(ch, params, samples_per_cycle)
         out_every = steps // samples_per_cycle
-        d = self.driver
+        d = self.driver if driver is None else driver
         omega = 2 * math.pi * d.frequency_hz
         pv = np.array([params.ks_nm_per_rad, params.ka_rel, params.phi_sc_rad, params.beta_c_s, params.beta_s_s,
                        params.drag_cd, params.mass_damping_1_s, params.stiffness_cubic_1_rad2,

@@ -1,0 +1,398 @@
+"""Selecting the missing physics (SPEC §11 (2)–(4); issue 8 item 3).
+
+1. Re-tune the nominal parameters (kφφ, ka, φsc, βc, and the driver's centre
+   and first harmonic as nuisance parameters with the prior the driver-marker
+   scatter gives) on the training cycles: the "calibrated model".
+2. Screen every registered effect by its predicted signature: the change of
+   the model's markers when the effect is switched on at a typical size
+   (``ParamSpec.probe``), with the part that re-tuning the nominal
+   parameters could absorb projected out (Jacobian of the nominal fit). The
+   score is the fraction of the residual χ² that signature explains
+   (linearised; sign limits respected) — a signature match.
+3. Refit the best few (and their declared rivals) with every nominal
+   parameter re-tuned together with the effect's own.
+4. Accept the best refit only on honest evidence, both reported: BIC on the
+   training cycles (χ² with the recording's own scatter as σ, plus k·ln n)
+   must drop by more than ``bic_margin`` AND the χ² on the held-out cycles
+   (never fitted) must drop by more than ``heldout_margin``.
+5. Repeat with the accepted effect in the model until no candidate passes;
+   then say what remains and whether it stands above the noise floor.
+
+Everything here sees only the recording and the rig — never a generator's settings.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.optimize import least_squares
+
+from solvers.progress import Progress, report
+from .data import CycleSamples
+from .effects import NOMINAL_SPECS, REGISTRY, Effect, ParamSpec
+from .localise import Localisation, localise
+from .model import BenchtopRig, Driver, ModelParams, ReducedModel
+
+__all__ = ["FitResult", "Problem", "fit", "screen", "Candidate", "search", "SearchResult", "DRIVER_SPECS"]
+
+_MODEL_FIELDS = set(ModelParams.__dataclass_fields__)
+
+#: nuisance corrections of the measured driver (centre, cos and sin of the first harmonic), rad
+DRIVER_SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("driver_dc", "δφD centre", "rad", -0.05, 0.05, 0.0, 1e-3),
+    ParamSpec("driver_da1", "δφD a1", "rad", -0.05, 0.05, 0.0, 1e-3),
+    ParamSpec("driver_db1", "δφD b1", "rad", -0.05, 0.05, 0.0, 1e-3),
+)
+
+
+def _scale(spec: ParamSpec) -> float:
+    """Typical size of a parameter for scaling the optimiser variables."""
+    s = abs(spec.probe) if spec.probe else 0.0
+    return s if s > 0 else 0.1 * (spec.upper - spec.lower)
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """One fit: which effects, fitted values (SI, by ModelParams/driver name), 95 % half widths,
+    χ² on the training cycles (data part; + prior), n, k, BIC, χ² and RMSE on held-out cycles,
+    predictions at every sample (n, M, 3)."""
+
+    effects: tuple[str, ...]
+    names: tuple[str, ...]
+    values: dict
+    half_width: dict
+    chi2_train: float
+    chi2_prior: float
+    n_train: int
+    k: int
+    bic: float
+    chi2_held: float
+    n_held: int
+    rmse_train_m: float
+    rmse_held_m: float
+    pred_m: np.ndarray
+    nfev: int
+    success: bool
+
+
+class Problem:
+    """The recording (as :class:`CycleSamples`), the reduced model and the rig's nominal values."""
+
+    def __init__(self, samples: CycleSamples, rig: BenchtopRig, nominal: ModelParams, *,
+                 sim_samples: int = 64, nominal_specs: Sequence[ParamSpec] = NOMINAL_SPECS):
+        self.samples = samples
+        if tuple(rig.marker_names) != tuple(samples.labels):
+            rig = BenchtopRig(**{**rig.__dict__, "markers": tuple(zip(samples.labels, samples.distance_m.tolist()))})
+        self.rig = rig
+        self.nominal = nominal
+        self.driver = Driver.from_fourier(samples.driver)
+        self.model = ReducedModel(rig, self.driver, steady_tol_m=1e-7, max_cycles=40)
+        self.sim_samples = int(sim_samples)
+        # nominal specs start at the rig's values (bounds from NOMINAL_SPECS)
+        self.nominal_specs = tuple(ParamSpec(s.name, s.label, s.unit, s.lower, s.upper,
+                                             float(np.clip(getattr(nominal, s.name), s.lower, s.upper)),
+                                             _scale(s), s.report_scale, s.report_unit) for s in nominal_specs)
+        self.train, self.held = samples.split()
+        self.w = 1.0 / samples.sigma_m  # (M, 3)
+        L = np.linalg.cholesky(samples.driver_cov + 1e-18 * np.eye(3))
+        self._prior_w = np.linalg.inv(L)
+        self._cache: dict = {}
+        self.n_evaluations = 0
+
+    # -- prediction ----------------------------------------------------------------------
+    def predict(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
+        """Model markers (n, M, 3) at every sample for ``values`` (ModelParams and driver names)."""
+        mp = {k: float(v) for k, v in values.items() if k in _MODEL_FIELDS}
+        out_effects = [REGISTRY[e] for e in effects if REGISTRY[e].output is not None]
+        for e in out_effects:  # measurement effects act on the output, not the dynamics
+            for p in e.params:
+                mp.pop(p.name, None)
+        mp.pop("camera_yaw_rad", None)
+        mp.pop("camera_pitch_rad", None)
+        drv = (float(values.get("driver_dc", 0.0)), float(values.get("driver_da1", 0.0)),
+               float(values.get("driver_db1", 0.0)))
+        key = (tuple(sorted(mp.items())), drv)
+        cyc = self._cache.get(key)
+        if cyc is None:
+            params = self.nominal.with_values(**mp)
+            sim = self.model.simulate(params, self.sim_samples, driver=self.driver.corrected(*drv))
+            self.n_evaluations += 1
+            x = np.append(sim.phase, 1.0)
+            y = np.concatenate([sim.markers_m, sim.markers_m[:1]], axis=0)
+            y[-1] = sim.markers_m[0]
+            cs = CubicSpline(x, y, axis=0, bc_type="periodic")
+            cyc = cs(self.samples.tau % 1.0)
+            if len(self._cache) > 4000:
+                self._cache.clear()
+            self._cache[key] = cyc
+        for e in out_effects:
+            cyc = e.output(cyc, values)
+        return cyc
+
+    def weighted(self, pred: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """Residuals (y − pred)/σ of the valid samples in ``mask``, flattened."""
+        r = (self.samples.y_m[mask] - pred[mask]) * self.w
+        return r[np.isfinite(r)]
+
+    def prior_residual(self, values: Mapping[str, float]) -> np.ndarray:
+        d = np.array([values.get("driver_dc", 0.0), values.get("driver_da1", 0.0), values.get("driver_db1", 0.0)])
+        return self._prior_w @ d
+
+    def specs_for(self, effects: Sequence[str]) -> tuple[ParamSpec, ...]:
+        specs = list(self.nominal_specs) + list(DRIVER_SPECS)
+        for e in effects:
+            specs += list(REGISTRY[e].params)
+        return tuple(specs)
+
+
+def fit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, float] | None = None,
+        *, max_nfev: int = 60) -> FitResult:
+    """Least-squares refit of every nominal parameter (+ driver nuisance) and the effects' parameters.
+
+    Minimises Σ((y − model)/σ)² over the training cycles plus the driver prior; scaled
+    variables, bounds from the ParamSpecs, trust-region reflective, finite differences.
+    The 95 % half widths come from the Jacobian at the optimum, inflated by √(χ²/dof) when > 1.
+    """
+    effects = tuple(effects)
+    specs = problem.specs_for(effects)
+    names = tuple(s.name for s in specs)
+    scale = np.array([_scale(s) for s in specs])
+    lo = np.array([s.lower for s in specs]) / scale
+    hi = np.array([s.upper for s in specs]) / scale
+    x0 = np.array([(start or {}).get(s.name, s.absent) for s in specs], float) / scale
+    x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
+
+    def values_of(z):
+        return dict(zip(names, (z * scale).tolist()))
+
+    def fun(z):
+        v = values_of(z)
+        pred = problem.predict(v, effects)
+        return np.concatenate([problem.weighted(pred, problem.train), problem.prior_residual(v)])
+
+    res = least_squares(fun, x0, bounds=(lo, hi), method="trf", diff_step=3e-3, x_scale=1.0,
+                        max_nfev=max_nfev, xtol=1e-6, ftol=1e-7)
+    v = values_of(res.x)
+    pred = problem.predict(v, effects)
+    rt = problem.weighted(pred, problem.train)
+    rh = problem.weighted(pred, problem.held)
+    chi2_prior = float(np.sum(problem.prior_residual(v) ** 2))
+    n = rt.size
+    k = len(specs)
+    chi2 = float(np.sum(rt ** 2))
+    J = res.jac
+    hw = {}
+    try:
+        cov = np.linalg.pinv(J.T @ J)
+        infl = max(1.0, (chi2 + chi2_prior) / max(n - k, 1))
+        sd = np.sqrt(np.clip(np.diag(cov), 0, None) * infl) * scale
+        hw = {nm: float(1.96 * s) for nm, s in zip(names, sd)}
+    except np.linalg.LinAlgError:  # pragma: no cover
+        hw = {nm: float("nan") for nm in names}
+    s = problem.samples
+    return FitResult(effects, names, v, hw, chi2, chi2_prior, n, k, chi2 + chi2_prior + k * math.log(n),
+                     float(np.sum(rh ** 2)), rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
+                     pred, int(res.nfev), bool(res.success))
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """Screening result: ``score`` = fraction of the residual χ² the effect's signature explains
+    after re-tuning is allowed for; ``predicted_dchi2`` = that χ²; ``start`` = linearised estimate."""
+
+    effect: str
+    score: float
+    predicted_dchi2: float
+    start: dict
+
+
+def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list[Candidate]:
+    """Signature screening of ``candidates`` against the base fit's residual (module docstring, 2)."""
+    tr = problem.train
+    r = problem.weighted(base.pred_m, tr)
+    rr = float(r @ r)
+    # nominal sensitivities (absorbable directions), from the base's own parameters
+    cols = []
+    for name in base.names:
+        spec = next(s for s in problem.specs_for(base.effects) if s.name == name)
+        h = 0.05 * _scale(spec)
+        v = dict(base.values)
+        v[name] = float(np.clip(v[name] + h, spec.lower, spec.upper))
+        if v[name] == base.values[name]:
+            v[name] = base.values[name] - h
+        d = problem.predict(v, base.effects) - base.pred_m
+        cols.append(_wcol(problem, d, tr))
+    Jn = np.array(cols).T if cols else np.zeros((r.size, 0))
+    Q, _ = np.linalg.qr(Jn) if Jn.shape[1] else (np.zeros((r.size, 0)), None)
+    r_perp = r - Q @ (Q.T @ r)
+    out = []
+    for name in candidates:
+        e = REGISTRY[name]
+        effs = tuple(base.effects) + (name,)
+        S = []
+        for p in e.params:
+            v = dict(base.values)
+            for q in e.params:
+                v[q.name] = q.absent
+            v[p.name] = p.absent + p.probe
+            d = problem.predict(v, effs) - base.pred_m
+            S.append(_wcol(problem, d, tr))
+        S = np.array(S).T
+        S_perp = S - Q @ (Q.T @ S)
+        # residual r = y − pred; switching the effect on changes pred by S·c: want S·c ≈ r
+        active = list(range(S.shape[1]))
+        coef = np.zeros(S.shape[1])
+        for _ in range(S.shape[1] + 1):
+            if not active:
+                break
+            A = S_perp[:, active]
+            c, *_ = np.linalg.lstsq(A, r_perp, rcond=None)
+            bad = []
+            for i, ci in zip(active, c):
+                p = e.params[i]
+                val = p.absent + ci * p.probe
+                if val < p.lower - 1e-12 or val > p.upper + 1e-12:
+                    if (p.absent == p.lower and ci < 0) or (p.absent == p.upper and ci > 0):
+                        bad.append(i)
+            if not bad:
+                coef[:] = 0
+                coef[active] = c
+                break
+            active = [i for i in active if i not in bad]
+        fitted = S_perp @ coef
+        dchi2 = float(2 * fitted @ r_perp - fitted @ fitted)
+        start = {p.name: float(np.clip(p.absent + coef[i] * p.probe, p.lower, p.upper))
+                 for i, p in enumerate(e.params)}
+        out.append(Candidate(name, max(dchi2, 0.0) / rr if rr > 0 else 0.0, max(dchi2, 0.0), start))
+    out.sort(key=lambda c: -c.predicted_dchi2)
+    return out
+
+
+def _wcol(problem: Problem, d: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Weighted change d/σ at the training samples, aligned with :meth:`Problem.weighted`."""
+    valid = np.isfinite(problem.samples.y_m[mask])
+    return (d[mask] * problem.w)[valid]
+
+
+@dataclass(frozen=True, eq=False)
+class Step:
+    """One round of the search: the base fit, the screening, the refits, the accepted one (or None)."""
+
+    base: FitResult
+    screening: list
+    refits: dict
+    accepted: str | None
+    localisation: Localisation
+
+
+@dataclass(frozen=True, eq=False)
+class SearchResult:
+    nominal_untuned: FitResult
+    retuned: FitResult
+    steps: list
+    final: FitResult
+    accepted: tuple[str, ...]
+    at_noise_floor: bool
+    localisation_final: Localisation
+
+
+def _localise(problem: Problem, fr: FitResult) -> Localisation:
+    s = problem.samples
+    bias = fr.pred_m - s.mean_m
+    bias[~np.isfinite(s.y_m)] = np.nan
+    return localise(bias, s.tau, s.sigma_m, s.phase_tau, s.labels, s.distance_m,
+                    mean_params=2 * s.mean_harmonics + 1)
+
+
+def at_noise_floor(fr: FitResult) -> bool:
+    """χ²/n of the training residual within 3 standard deviations of 1 (√(2/n))."""
+    return fr.chi2_train / fr.n_train - 1.0 < 3.0 * math.sqrt(2.0 / fr.n_train)
+
+
+def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit: int = 3,
+           bic_margin: float = 10.0, heldout_margin: float = 10.0, max_effects: int = 3,
+           progress: Progress | None = None) -> SearchResult:
+    """The whole selection loop (module docstring)."""
+    names = list(REGISTRY) if candidates is None else list(candidates)
+    for n in names:
+        if n not in REGISTRY:
+            raise ValueError(f"candidates: effect {n!r} is unknown; registered: {sorted(REGISTRY)}")
+    report(progress, 0.02, "nominal model")
+    start = {s.name: s.absent for s in problem.nominal_specs}
+    # the rig's values, untuned (only the driver nuisance fitted)
+    untuned = _fit_fixed(problem, start)
+    report(progress, 0.08, "re-tuning the nominal parameters")
+    base = fit(problem, (), start)
+    retuned = base
+    steps: list[Step] = []
+    accepted: list[str] = []
+    frac = 0.15
+    while len(accepted) < max_effects:
+        loc = _localise(problem, base)
+        remaining = [n for n in names if n not in accepted]
+        if not remaining:
+            steps.append(Step(base, [], {}, None, loc))
+            break
+        report(progress, frac, f"screening {len(remaining)} candidates")
+        scr = screen(problem, base, remaining)
+        thresh = bic_margin
+        picks = [c for c in scr[:n_refit] if c.predicted_dchi2 > thresh + math.log(base.n_train)]
+        pick_names = [c.effect for c in picks]
+        if picks:
+            for rv in REGISTRY[picks[0].effect].rivals:
+                if rv in remaining and rv not in pick_names:
+                    pick_names.append(rv)
+        refits: dict[str, FitResult] = {}
+        by_name = {c.effect: c for c in scr}
+        for i, n in enumerate(pick_names):
+            report(progress, frac + 0.1 * (i + 1) / max(len(pick_names), 1), f"refitting with {n}")
+            st = dict(base.values)
+            st.update(by_name[n].start)
+            refits[n] = fit(problem, tuple(base.effects) + (n,), st)
+        best, best_bic = None, None
+        for n, fr in refits.items():
+            dbic = fr.bic - base.bic
+            dheld = fr.chi2_held - base.chi2_held
+            if dbic < -bic_margin and dheld < -heldout_margin and (best_bic is None or fr.bic < best_bic):
+                best, best_bic = n, fr.bic
+        steps.append(Step(base, scr, refits, best, loc))
+        frac = min(frac + 0.25, 0.9)
+        if best is None:
+            break
+        accepted.append(best)
+        base = refits[best]
+    loc_final = _localise(problem, base)
+    if not steps or steps[-1].accepted is not None:
+        steps.append(Step(base, [], {}, None, loc_final))
+    report(progress, 1.0, "done")
+    return SearchResult(untuned, retuned, steps, base, tuple(accepted), at_noise_floor(base), loc_final)
+
+
+def _fit_fixed(problem: Problem, values: Mapping[str, float]) -> FitResult:
+    """The rig's nominal values with only the driver nuisance fitted (the model before calibration)."""
+    fixed = dict(values)
+    specs = DRIVER_SPECS
+    names = tuple(s.name for s in specs)
+    scale = np.array([_scale(s) for s in specs])
+
+    def fun(z):
+        v = {**fixed, **dict(zip(names, (z * scale).tolist()))}
+        pred = problem.predict(v)
+        return np.concatenate([problem.weighted(pred, problem.train), problem.prior_residual(v)])
+
+    lo = np.array([s.lower for s in specs]) / scale
+    hi = np.array([s.upper for s in specs]) / scale
+    res = least_squares(fun, np.zeros(len(specs)), bounds=(lo, hi), diff_step=3e-3, max_nfev=30)
+    v = {**fixed, **dict(zip(names, (res.x * scale).tolist()))}
+    pred = problem.predict(v)
+    rt = problem.weighted(pred, problem.train)
+    rh = problem.weighted(pred, problem.held)
+    cp = float(np.sum(problem.prior_residual(v) ** 2))
+    n = rt.size
+    s = problem.samples
+    return FitResult((), names, v, {}, float(rt @ rt), cp, n, len(specs), float(rt @ rt) + cp + len(specs) * math.log(n),
+                     float(rh @ rh), rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
+                     pred, int(res.nfev), bool(res.success))
