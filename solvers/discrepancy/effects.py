@@ -26,7 +26,10 @@ __all__ = ["ParamSpec", "Effect", "REGISTRY", "register_effect", "effect", "NOMI
 class ParamSpec:
     """One fitted parameter. ``name`` is a ``ModelParams`` field (SI units, ``unit``);
     ``lower``/``upper`` bound the fit; ``absent`` is its no-effect value; ``probe`` a
-    typical size used to compute the predicted signature; ``report_scale`` and
+    typical size used to compute the predicted signature (``absent + probe`` must lie in the
+    bounds). ``absent`` may lie just outside the bounds when the effect cannot be simulated
+    continuously down to "off" (a clamp compliance → 0 is an infinitely stiff spring: the fit
+    range then starts at a compliance too small to matter); ``report_scale`` and
     ``report_unit`` convert to the unit used in notes (e.g. rad → deg)."""
 
     name: str
@@ -42,8 +45,8 @@ class ParamSpec:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.lower) and math.isfinite(self.upper) and self.lower < self.upper):
             raise ValueError(f"ParamSpec {self.name}: bounds [{self.lower}, {self.upper}] must be finite, lower < upper")
-        if not (self.lower <= self.absent <= self.upper):
-            raise ValueError(f"ParamSpec {self.name}: absent value {self.absent} is outside [{self.lower}, {self.upper}]")
+        if not math.isfinite(self.absent):
+            raise ValueError(f"ParamSpec {self.name}: absent value {self.absent} must be finite")
 
     def fmt(self, value: float, half_width: float | None = None) -> str:
         u = self.report_unit or self.unit
@@ -136,8 +139,9 @@ register_effect(Effect(
     "The carbon spar bends between the root, the CCM and the tip; the model's rigid spar "
     "segments cannot lag or overshoot the driver.",
     "Pseudo-rigid-body 3R joints in each spar segment (eq. 3.28, Table 3.1: at 12.5/47.1/86.4 % of "
-    "the segment, k = 3.25/2.84/2.95·EsI/Ls, damping βs·k); fitted as the flexibility Enominal/Es.",
-    (ParamSpec("spar_flex", "Enominal/Es", "", 0.0, 6.0, 0.0, 1.0),),
+    "the segment, k = 3.25/2.84/2.95·EsI/Ls, damping βs·k); fitted as the flexibility Enominal/Es "
+    "in [0.3, 6] (Es from 22 to 450 GPa).",
+    (ParamSpec("spar_flex", "Enominal/Es", "", 0.3, 6.0, 0.0, 1.0),),
     "grows with span beyond each segment root, z, largest just after the stroke transitions "
     "(inertial loads), with a ~20 Hz ring-down",
     rivals=("clamp_compliance",)))
@@ -195,7 +199,7 @@ register_effect(Effect(
     "spar does not follow the driver arm exactly.",
     "Torsional spring-damper about x between the driver arm and the spar root: "
     "T = (θ0 − φD)/c + βs(θ̇0 − φ̇D)/c.",
-    (ParamSpec("clamp_compliance_rad_per_nm", "c", "rad/(N·m)", 0.0, 0.2, 0.0, 0.01),),
+    (ParamSpec("clamp_compliance_rad_per_nm", "c", "rad/(N·m)", 1e-3, 0.2, 0.0, 0.01),),
     "all markers in proportion to span, z, largest at the stroke transitions (root moment peaks)",
     rivals=("spar_flexibility", "driver_lag")))
 

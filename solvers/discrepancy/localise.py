@@ -152,7 +152,7 @@ def localise(bias_m: np.ndarray, tau: np.ndarray, sigma_m: np.ndarray, phase_tau
     summary = (f"{where} ({', '.join(mk)}), {_AXES[a_dom]}, {_phase_words(ph_sel)}, "
                f"{peak:.1f}× the noise floor")
     if not significant:
-        summary = f"nothing stands above the noise floor (largest: {summary})"
+        summary = f"no single phase window stands out from the noise (largest: {summary})"
     return Localisation(tuple(labels), dist, rms_w, ratio_w, z_w, rms_f, ratio_f,
                         np.linspace(0, 1, fine_bins + 1), overall, mk, _AXES[a_dom], ph_sel, peak,
                         significant, summary)

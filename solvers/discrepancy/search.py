@@ -103,8 +103,8 @@ class Problem:
         self.n_evaluations = 0
 
     # -- prediction ----------------------------------------------------------------------
-    def predict(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
-        """Model markers (n, M, 3) at every sample for ``values`` (ModelParams and driver names)."""
+    def _cycle(self, values: Mapping[str, float], effects: Sequence[str]):
+        """(spline of the steady cycle's markers in τ, output effects) for ``values``."""
         mp = {k: float(v) for k, v in values.items() if k in _MODEL_FIELDS}
         out_effects = [REGISTRY[e] for e in effects if REGISTRY[e].output is not None]
         for e in out_effects:  # measurement effects act on the output, not the dynamics
@@ -115,19 +115,31 @@ class Problem:
         drv = (float(values.get("driver_dc", 0.0)), float(values.get("driver_da1", 0.0)),
                float(values.get("driver_db1", 0.0)))
         key = (tuple(sorted(mp.items())), drv)
-        cyc = self._cache.get(key)
-        if cyc is None:
+        hit = self._cache.get(key)
+        if hit is None:
             params = self.nominal.with_values(**mp)
             sim = self.model.simulate(params, self.sim_samples, driver=self.driver.corrected(*drv))
             self.n_evaluations += 1
             x = np.append(sim.phase, 1.0)
             y = np.concatenate([sim.markers_m, sim.markers_m[:1]], axis=0)
-            y[-1] = sim.markers_m[0]
             cs = CubicSpline(x, y, axis=0, bc_type="periodic")
-            cyc = cs(self.samples.tau % 1.0)
+            hit = (cs, cs(self.samples.tau % 1.0))
             if len(self._cache) > 4000:
                 self._cache.clear()
-            self._cache[key] = cyc
+            self._cache[key] = hit
+        return hit, out_effects
+
+    def predict(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
+        """Model markers (n, M, 3) at every sample for ``values`` (ModelParams and driver names)."""
+        (cs, cyc), out_effects = self._cycle(values, effects)
+        for e in out_effects:
+            cyc = e.output(cyc, values)
+        return cyc
+
+    def predict_at(self, values: Mapping[str, float], effects: Sequence[str], tau: np.ndarray) -> np.ndarray:
+        """Model markers (len(tau), M, 3) at normalised times ``tau`` (for overlays)."""
+        (cs, _), out_effects = self._cycle(values, effects)
+        cyc = cs(np.asarray(tau, float) % 1.0)
         for e in out_effects:
             cyc = e.output(cyc, values)
         return cyc
@@ -255,7 +267,7 @@ def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list
                 p = e.params[i]
                 val = p.absent + ci * p.probe
                 if val < p.lower - 1e-12 or val > p.upper + 1e-12:
-                    if (p.absent == p.lower and ci < 0) or (p.absent == p.upper and ci > 0):
+                    if (p.absent <= p.lower and ci < 0) or (p.absent >= p.upper and ci > 0):
                         bad.append(i)
             if not bad:
                 coef[:] = 0

@@ -1,0 +1,263 @@
+"""The engineer's note: what is missing, the evidence, the fitted parameter, the improvement (issue 8 item 4).
+
+:func:`diagnose` takes a benchtop recording and its rig (SPEC §10) and returns
+a :class:`Diagnosis`. RMSE figures are eq. 3.34 (3-D distance, trapezoid
+along the spar, % of the half span) of the model against the raw samples of
+the held-out cycles; a perfect model scores the noise floor there (the
+recording's own single-cycle scatter), so "within 1.3× the noise floor" means
+the systematic part left is below ~0.83× the scatter.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solvers.progress import Progress, report
+from .data import AXES, CycleSamples, samples_from_recording
+from .effects import NOMINAL_SPECS, REGISTRY
+from .localise import Localisation, localise
+from .model import BenchtopRig, ModelParams
+from .search import DRIVER_SPECS, FitResult, Problem, SearchResult, search
+
+__all__ = ["Finding", "Diagnosis", "diagnose", "problem_for"]
+
+
+@dataclass(frozen=True, eq=False)
+class Finding:
+    """One accepted effect: name, title, evidence (words), where (localisation of what it explains),
+    params {name: {value, half_width_95, unit, si}}, rmse before/after (held-out, % half span),
+    delta_bic (training), heldout_delta_chi2, signature_share (screening), alternatives (other refits)."""
+
+    effect: str
+    title: str
+    mechanism: str
+    term: str
+    evidence: str
+    where: str
+    params: dict
+    rmse_pct_before: float
+    rmse_pct_after: float
+    delta_bic: float
+    heldout_delta_chi2: float
+    signature_share: float
+    alternatives: list
+
+    def to_dict(self) -> dict:
+        return {"effect": self.effect, "title": self.title, "mechanism": self.mechanism, "term": self.term,
+                "evidence": self.evidence, "where": self.where, "params": self.params,
+                "rmse_pct_before": self.rmse_pct_before, "rmse_pct_after": self.rmse_pct_after,
+                "delta_bic": self.delta_bic, "heldout_delta_chi2": self.heldout_delta_chi2,
+                "signature_share": self.signature_share, "alternatives": self.alternatives}
+
+
+@dataclass(frozen=True, eq=False)
+class Diagnosis:
+    """The diagnosis of one recording (module docstring). ``note()`` reads like an engineer's note;
+    ``to_dict()`` is the SPEC §9 JSON (plus detail); ``overlay`` holds plot data:
+    tau (K,), labels, recorded_mean_m, model_retuned_m, model_final_m (K, M, 3)."""
+
+    findings: list
+    noise_floor_pct: float
+    rmse_pct_untuned: float
+    rmse_pct_retuned: float
+    rmse_pct_final: float
+    at_noise_floor: bool
+    unexplained: str | None
+    residual_before: Localisation
+    residual_after: Localisation
+    retuned_params: dict
+    final_params: dict
+    overlay: dict
+    cycles: int
+    held_out_cycles: int
+    evaluations: int
+    seconds: float
+    screened: list
+
+    def note(self) -> str:
+        L = []
+        L.append(f"Recording: {self.cycles} whole cycles ({self.held_out_cycles} held out for checking). "
+                 f"Noise floor (cycle-to-cycle scatter): {self.noise_floor_pct:.2f} % of the half span.")
+        L.append(f"Rig's nominal model: RMSE {self.rmse_pct_untuned:.2f} %; with kφφ, ka, φsc, βc re-tuned: "
+                 f"{self.rmse_pct_retuned:.2f} %. Residual then: {self.residual_before.summary}.")
+        if not self.findings:
+            if self.at_noise_floor:
+                L.append("No omitted effect is needed: re-tuning the nominal parameters brings the model to the "
+                         "noise floor, and no candidate improves the held-out cycles and the BIC together.")
+        for i, f in enumerate(self.findings, 1):
+            L.append(f"{i}. Missing: {f.title}. {f.mechanism}")
+            L.append(f"   Evidence: {f.evidence}")
+            L.append("   Fitted: " + "; ".join(v["text"] for v in f.params.values()) + ".")
+            L.append(f"   RMSE (held-out cycles) {f.rmse_pct_before:.2f} % → {f.rmse_pct_after:.2f} % "
+                     f"(noise floor {self.noise_floor_pct:.2f} %).")
+        if self.unexplained:
+            L.append(f"Unexplained: {self.unexplained}")
+        elif self.findings:
+            L.append(f"After the fix the model is at the noise floor ({self.rmse_pct_final:.2f} % vs "
+                     f"{self.noise_floor_pct:.2f} %); nothing significant remains.")
+        return "\n".join(L)
+
+    def to_dict(self) -> dict:
+        return {
+            "findings": [f.to_dict() for f in self.findings],
+            "noise_floor_pct": self.noise_floor_pct,
+            "unexplained": self.unexplained,
+            "rmse_pct_untuned": self.rmse_pct_untuned,
+            "rmse_pct_retuned": self.rmse_pct_retuned,
+            "rmse_pct_final": self.rmse_pct_final,
+            "at_noise_floor": self.at_noise_floor,
+            "residual_before": self.residual_before.to_dict(),
+            "residual_after": self.residual_after.to_dict(),
+            "retuned_params": self.retuned_params,
+            "final_params": self.final_params,
+            "screened": self.screened,
+            "cycles": self.cycles,
+            "held_out_cycles": self.held_out_cycles,
+            "evaluations": self.evaluations,
+            "seconds": self.seconds,
+            "note": self.note(),
+        }
+
+
+def problem_for(recording, rig, *, sim_samples: int = 64) -> Problem:
+    """A :class:`Problem` from a kinematics ``Recording`` and a parsed ``rig/1`` :class:`Rig`."""
+    if rig.kind != "benchtop":
+        raise ValueError(f"rig kind = {rig.kind!r}; diagnose supports 'benchtop' rigs (clamped body, spar only)")
+    if rig.ccm is None:
+        raise ValueError("rig ccm = null; diagnose needs a rig with a CCM (its CJ is what the model re-tunes)")
+    if rig.label_map:
+        recording = recording.relabel(rig.label_map)
+    c = rig.ccm
+    ks = np.asarray(c.ks_nm_per_rad, float)
+    ka = np.asarray(c.ka_rel, float)
+    ks = float(ks if ks.ndim == 0 else ks[0, 0])
+    ka = float(ka if ka.ndim == 0 else ka[0, 0])
+    nominal = ModelParams(ks_nm_per_rad=ks, ka_rel=ka, phi_sc_rad=float(c.phi_sc_rad), beta_c_s=float(c.beta),
+                          beta_s_s=float(rig.spar_beta_s if rig.spar_beta_s is not None else 0.0014))
+    samples = samples_from_recording(recording, rig.driver_pair(), rig.markers,
+                                     reference_length_m=rig.reference_length_m)
+    g = float(np.linalg.norm(rig.gravity_m_s2))
+    brig = BenchtopRig(rig.spar_length_m, rig.spar_diameter_m, rig.spar_modulus_pa, rig.spar_density_kg_m3,
+                       c.center_frac, c.length_m, c.mass_kg,
+                       markers=tuple(zip(samples.labels, samples.distance_m.tolist())), gravity_m_s2=g)
+    return Problem(samples, brig, nominal, sim_samples=sim_samples)
+
+
+def _param_entries(values: dict, hw: dict, names) -> dict:
+    specs = {s.name: s for s in (*NOMINAL_SPECS, *DRIVER_SPECS)}
+    for e in REGISTRY.values():
+        for p in e.params:
+            specs[p.name] = p
+    out = {}
+    for n in names:
+        sp = specs[n]
+        v = float(values[n])
+        h = float(hw.get(n, float("nan")))
+        out[n] = {"value": v * sp.report_scale, "half_width_95": h * sp.report_scale if math.isfinite(h) else None,
+                  "unit": sp.report_unit or sp.unit, "si": v, "text": sp.fmt(v, h)}
+    return out
+
+
+def _explained_where(problem: Problem, before: FitResult, after: FitResult) -> Localisation:
+    s = problem.samples
+    d = after.pred_m - before.pred_m
+    d[~np.isfinite(s.y_m)] = np.nan
+    return localise(d, s.tau, s.sigma_m, s.phase_tau, s.labels, s.distance_m, mean_params=2 * s.mean_harmonics + 1)
+
+
+def _verdict(dbic: float, dheld: float, bic_margin: float, held_margin: float, winner: bool) -> str:
+    if winner:
+        return "accepted"
+    why = []
+    if not dbic < -bic_margin:
+        why.append(f"BIC not lowered by more than {bic_margin:g}")
+    if not dheld < -held_margin:
+        why.append(f"held-out χ² not lowered by more than {held_margin:g}")
+    return "rejected: " + ("; ".join(why) if why else "a better candidate won")
+
+
+def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_margin: float = 10.0,
+                    heldout_margin: float = 10.0) -> Diagnosis:
+    s = problem.samples
+    pct = s.pct
+    findings = []
+    for st in res.steps:
+        if st.accepted is None:
+            continue
+        e = REGISTRY[st.accepted]
+        fr = st.refits[st.accepted]
+        base = st.base
+        scr = {c.effect: c for c in st.screening}
+        dbic = fr.bic - base.bic
+        dheld = fr.chi2_held - base.chi2_held
+        alts = []
+        for n, ar in st.refits.items():
+            if n == st.accepted:
+                continue
+            ad, ah = ar.bic - base.bic, ar.chi2_held - base.chi2_held
+            alts.append({"effect": n, "title": REGISTRY[n].title, "delta_bic": ad, "heldout_delta_chi2": ah,
+                         "rmse_pct_after": pct(ar.rmse_held_m),
+                         "params": {k: v["text"] for k, v in _param_entries(ar.values, ar.half_width,
+                                                                              REGISTRY[n].param_names()).items()},
+                         "verdict": _verdict(ad, ah, bic_margin, heldout_margin, False)})
+        where = _explained_where(problem, base, fr)
+        ranked = [c.effect for c in st.screening]
+        rank_txt = ", ".join(f"{REGISTRY[c.effect].title} {c.predicted_dchi2:.0f}" for c in st.screening[:3])
+        alt_txt = "; ".join(f"{a['title']}: ΔBIC {a['delta_bic']:+.1f}, held-out Δχ² {a['heldout_delta_chi2']:+.1f} "
+                            f"({a['verdict']})" for a in alts)
+        retuned_txt = ", ".join(v["text"] for v in _param_entries(fr.values, fr.half_width,
+                                                                   [p.name for p in problem.nominal_specs]).values())
+        evidence = (f"residual after re-tuning: {st.localisation.summary}. The predicted signature of "
+                    f"{e.title} ({e.signature}) explains Δχ² ≈ {scr[st.accepted].predicted_dchi2:.0f} of it "
+                    f"(screening, best first: {rank_txt}). Refit with every nominal parameter re-tuned "
+                    f"({retuned_txt}): ΔBIC {dbic:+.1f} on the training cycles, Δχ² {dheld:+.1f} on the held-out "
+                    f"cycles. What it changes: {where.summary}."
+                    + (f" Rivals refitted the same way — {alt_txt}." if alts else ""))
+        findings.append(Finding(e.name, e.title, e.mechanism, e.term, evidence, where.summary,
+                                _param_entries(fr.values, fr.half_width, e.param_names()),
+                                pct(base.rmse_held_m), pct(fr.rmse_held_m), float(dbic), float(dheld),
+                                float(scr[st.accepted].score), alts))
+    final = res.final
+    last = res.steps[-1]
+    unexplained = None
+    if not res.at_noise_floor or res.localisation_final.significant:
+        best = ""
+        if last.refits:
+            n, fr = min(last.refits.items(), key=lambda kv: kv[1].bic)
+            best = (f" The best remaining candidate, {REGISTRY[n].title}, gives ΔBIC {fr.bic - last.base.bic:+.1f} "
+                    f"and held-out Δχ² {fr.chi2_held - last.base.chi2_held:+.1f} — not enough.")
+        elif last.screening:
+            c = last.screening[0]
+            best = (f" No candidate's signature explains enough of it to be worth a refit (best: "
+                    f"{REGISTRY[c.effect].title}, Δχ² ≈ {c.predicted_dchi2:.0f}).")
+        ratio = final.chi2_train / max(final.n_train, 1)
+        unexplained = (f"{res.localisation_final.summary} remains (χ²/n = {ratio:.2f}); nothing in the library "
+                       f"explains it.{best}")
+    tau = np.linspace(0, 1, 101)[:-1]
+    overlay = {"tau": tau, "labels": list(s.labels), "axes": list(AXES),
+               "recorded_mean_m": s.mean_at(tau),
+               "model_retuned_m": problem.predict_at(res.retuned.values, (), tau),
+               "model_final_m": problem.predict_at(final.values, final.effects, tau)}
+    nominal_names = [p.name for p in problem.nominal_specs]
+    screened = [{"effect": c.effect, "predicted_dchi2": c.predicted_dchi2, "share": c.score}
+                for c in (res.steps[0].screening if res.steps else [])]
+    return Diagnosis(findings, s.noise_floor_pct, pct(res.nominal_untuned.rmse_held_m), pct(res.retuned.rmse_held_m),
+                     pct(final.rmse_held_m), res.at_noise_floor, unexplained, res.steps[0].localisation,
+                     res.localisation_final,
+                     {k: v for k, v in _param_entries(res.retuned.values, res.retuned.half_width, nominal_names).items()},
+                     _param_entries(final.values, final.half_width, [n for n in final.names
+                                                                    if not n.startswith("driver_")]),
+                     overlay, s.n_cycles, int(np.unique(s.cycle[problem.held]).size), problem.n_evaluations,
+                     float(seconds), screened)
+
+
+def diagnose(recording, rig, *, candidates=None, progress: Progress | None = None, **kw) -> Diagnosis:
+    """Diagnose a benchtop ``recording`` (kinematics Recording) against its ``rig`` (parsed rig/1)."""
+    t0 = time.perf_counter()
+    report(progress, 0.0, "cycles and noise floor")
+    problem = problem_for(recording, rig)
+    res = search(problem, candidates=candidates, progress=progress, **kw)
+    return build_diagnosis(problem, res, time.perf_counter() - t0)

@@ -1,0 +1,46 @@
+"""`workbench diagnose RECORDING --rig RIG.json` (SPEC §9): find the physics a calibrated model misses.
+
+JSON: findings [{effect, evidence, where, params, rmse_pct_before, rmse_pct_after, delta_bic, ...}],
+noise_floor_pct, unexplained, plus the engineer's note and detail (see solvers.discrepancy.Diagnosis).
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from solvers.progress import Progress
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("recording", help="benchtop recording (.c3d, Nexus .csv or long .csv)")
+    parser.add_argument("--rig", required=True, help="rig description (JSON, schema rig/1)")
+    parser.add_argument("--candidates", default=None,
+                        help="comma-separated effect names to consider (default: every registered effect)")
+    parser.add_argument("--overlay", action="store_true", help="include overlay arrays (τ, recorded mean, models)")
+
+
+def run(args: argparse.Namespace, progress: Progress | None = None) -> dict:
+    from solvers.discrepancy import REGISTRY, diagnose
+    from solvers.kinematics import read_recording, read_rig
+
+    rec_path = Path(args.recording)
+    if not rec_path.is_file():
+        raise ValueError(f"RECORDING {str(rec_path)!r} is not a file")
+    rig_path = Path(args.rig)
+    if not rig_path.is_file():
+        raise ValueError(f"--rig {str(rig_path)!r} is not a file")
+    rig = read_rig(rig_path)
+    rec = read_recording(rec_path)
+    cands = None
+    if args.candidates:
+        cands = [c.strip() for c in args.candidates.split(",") if c.strip()]
+        bad = [c for c in cands if c not in REGISTRY]
+        if bad:
+            raise ValueError(f"--candidates: unknown effect(s) {bad}; registered: {sorted(REGISTRY)}")
+    d = diagnose(rec, rig, candidates=cands, progress=progress)
+    out = d.to_dict()
+    if args.overlay:
+        out["overlay"] = {k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in d.overlay.items()}
+    return out
