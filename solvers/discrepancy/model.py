@@ -22,7 +22,8 @@ Equations of motion: Lagrange in absolute link angles θ_i (and a root angle
 offset when the clamp is compliant), ``M(u)·ü = Q(u, u̇, t) − Σ m_k J_kᵀ J̇_k u̇``
 with M = Σ m_k J_kᵀJ_k + Σ I_k e_k e_kᵀ (k over links, J_k the Jacobian of link
 k's centre of mass), integrated by fixed-step RK4 (numba) with the step set
-from the highest natural frequency of the linearised chain. The periodic
+from the highest natural frequency of the linearised chain; with 3R joints by
+the IMEX scheme ARS(2,2,2), their stiff stiffness-proportional damping implicit. The periodic
 steady state is reached by integrating whole cycles from a warm start until
 the cycle-to-cycle change of every marker is below a tolerance (eq. 3.31 idea).
 """
@@ -283,7 +284,7 @@ def _driver(t, dc, da, db, omega, lag):
 
 @njit(cache=True)
 def _accel(t, x, p, chain_len, Cm, gm, chain_inertia, jkind, jk,
-           drag_link, drag_s, drag_w, dc, da, db, omega, g, rho):
+           drag_link, drag_s, drag_w, dc, da, db, omega, g, rho, skip_spar_damping=False):
     """ẍ of the free coordinates. x = [θ_0..θ_{n-1}, θ̇...]; θ_0 is free only with clamp compliance.
 
     p = [ks, ka, phi_sc, beta_c, beta_s, drag_cd, alpha, kappa, q0, friction, clamp_c, lag, spar_flex]
@@ -343,7 +344,9 @@ def _accel(t, x, p, chain_len, Cm, gm, chain_inertia, jkind, jk,
                 T += fric * math.tanh(qd / 0.2)
         else:
             k = jk[jn] / flex
-            T = k * q + betas * k * qd
+            T = k * q
+            if not skip_spar_damping:
+                T += betas * k * qd
         Q[jn] -= T
         Q[jn - 1] += T
     # blade-element drag on spar stations: f = −½ρ Cd w |vn| vn along the link normal
@@ -374,6 +377,110 @@ def _accel(t, x, p, chain_len, Cm, gm, chain_inertia, jkind, jk,
         acc[1:] = np.linalg.solve(M[1:, 1:], r)
         acc[0] = ddphd
     return acc, phd, dphd
+
+
+@njit(cache=True)
+def _spar_damping_matrix(n, p, jkind, jk):
+    """C (n×n) of the 3R joints' stiffness-proportional damping in absolute angles: Σ βs k_j d_j d_jᵀ."""
+    C = np.zeros((n, n))
+    for j in range(1, n):
+        if jkind[j] == 2:
+            c = p[4] * jk[j] / p[12]
+            C[j, j] += c
+            C[j - 1, j - 1] += c
+            C[j, j - 1] -= c
+            C[j - 1, j] -= c
+    return C
+
+
+@njit(cache=True)
+def _mass(th, Cm, inertia):
+    n = th.shape[0]
+    M = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            M[i, j] = Cm[i, j] * math.cos(th[i] - th[j])
+        M[i, i] += inertia[i]
+    return M
+
+
+@njit(cache=True)
+def _run_imex(x0, t0, n_cycles, steps_per_cycle, out_every, p, chain_len, Cm, gm, chain_inertia, jkind, jk,
+              drag_link, drag_s, drag_w, dc, da, db, omega, g, rho):
+    """IMEX ARS(2,2,2) for the 3R chain: the joints' stiffness-proportional damping (the stiff,
+    overdamped part: βs·k/I ~ 1e5 1/s for the short tip link) implicit, everything else explicit.
+    Second order, L-stable implicit part; Ascher, Ruuth & Spiteri (1997)."""
+    n = chain_len.shape[0]
+    period = 2.0 * math.pi / omega
+    dt = period / steps_per_cycle
+    gam = 1.0 - 1.0 / math.sqrt(2.0)
+    dlt = 1.0 - 1.0 / (2.0 * gam)
+    n_out = n_cycles * (steps_per_cycle // out_every)
+    hist = np.zeros((n_out, n))
+    x = x0.copy()
+    free0 = p[10] > 0.0
+    f0 = 0 if free0 else 1
+    C = _spar_damping_matrix(n, p, jkind, jk)
+    t = t0
+    io = 0
+    Y2 = np.zeros(2 * n)
+    Y3 = np.zeros(2 * n)
+    for c in range(n_cycles):
+        for s in range(steps_per_cycle):
+            if s % out_every == 0:
+                hist[io, :] = x[:n]
+                io += 1
+            # stage 1 (explicit)
+            a1, _, _ = _accel(t, x, p, chain_len, Cm, gm, chain_inertia, jkind, jk, drag_link, drag_s, drag_w,
+                              dc, da, db, omega, g, rho, True)
+            # stage 2: θ explicit, ω implicit in the damping
+            t2 = t + gam * dt
+            for i in range(n):
+                Y2[i] = x[i] + gam * dt * x[n + i]
+            R = np.empty(n)
+            for i in range(n):
+                R[i] = x[n + i] + gam * dt * a1[i]
+            ph2, dph2, _ = _driver(t2, dc, da, db, omega, p[11])
+            if not free0:
+                Y2[0] = ph2
+            M2 = _mass(Y2[:n], Cm, chain_inertia)
+            Af = M2[f0:, f0:] + gam * dt * C[f0:, f0:]
+            b = np.ascontiguousarray(M2[f0:, f0:]) @ np.ascontiguousarray(R[f0:])
+            if not free0:
+                b -= gam * dt * C[f0:, 0] * dph2
+            wf = np.linalg.solve(Af, b)
+            for i in range(f0, n):
+                Y2[n + i] = wf[i - f0]
+            if not free0:
+                Y2[n] = dph2
+            g2 = np.zeros(n)
+            for i in range(f0, n):
+                g2[i] = (Y2[n + i] - R[i]) / (gam * dt)
+            a2, _, _ = _accel(t2, Y2, p, chain_len, Cm, gm, chain_inertia, jkind, jk, drag_link, drag_s, drag_w,
+                              dc, da, db, omega, g, rho, True)
+            # stage 3
+            t3 = t + dt
+            for i in range(n):
+                Y3[i] = x[i] + dt * (dlt * x[n + i] + (1.0 - dlt) * Y2[n + i])
+            for i in range(n):
+                R[i] = x[n + i] + dt * (dlt * a1[i] + (1.0 - dlt) * a2[i]) + dt * (1.0 - gam) * g2[i]
+            ph3, dph3, _ = _driver(t3, dc, da, db, omega, p[11])
+            if not free0:
+                Y3[0] = ph3
+            M3 = _mass(Y3[:n], Cm, chain_inertia)
+            Af = M3[f0:, f0:] + gam * dt * C[f0:, f0:]
+            b = np.ascontiguousarray(M3[f0:, f0:]) @ np.ascontiguousarray(R[f0:])
+            if not free0:
+                b -= gam * dt * C[f0:, 0] * dph3
+            wf = np.linalg.solve(Af, b)
+            for i in range(f0, n):
+                Y3[n + i] = wf[i - f0]
+            if not free0:
+                Y3[n] = dph3
+            for i in range(2 * n):
+                x[i] = Y3[i]
+            t = t3
+    return hist, x
 
 
 @njit(cache=True)
@@ -517,6 +624,7 @@ class ReducedModel:
         the oscillating modes so results do not depend on the output sampling.
         """
         n = chain.length.shape[0]
+        imex = bool(np.any(chain.jkind == _J_SPAR))
         key = (bool(p.spar_flex > 0), p.ks_nm_per_rad, p.ka_rel, p.stiffness_cubic_1_rad2, p.spar_flex,
                p.clamp_compliance_rad_per_nm, p.beta_c_s, p.beta_s_s, p.friction_nm, samples)
         hit = self._step_cache.get(key)
@@ -540,7 +648,7 @@ class ReducedModel:
                 cj = p.beta_c_s * kj + p.friction_nm / 0.2
             else:
                 kj = chain.jk[j] / max(p.spar_flex, 1e-9)
-                cj = p.beta_s_s * kj
+                cj = 0.0 if imex else p.beta_s_s * kj  # implicit in the IMEX scheme
             idx = [j] if j == 0 else [j - 1, j]
             sgn = [1.0] if j == 0 else [-1.0, 1.0]
             for a_, sa in zip(idx, sgn):
@@ -555,10 +663,18 @@ class ReducedModel:
         ev = np.linalg.eigvals(A)
         lam = np.max(np.abs(ev))
         osc = np.max(np.abs(ev.imag))
-        # stability (RK4: |λ dt| < 2.8) and accuracy of the oscillating modes (ω dt ≤ 0.25)
-        dt = min(2.2 / max(lam, 1.0), 0.25 / max(osc, 1.0))
+        if imex:
+            # ARS(2,2,2) with the 3R damping implicit: ω_max·dt ≤ 1 keeps the markers within
+            # ~0.02 mm of an RK4 reference (tested at the nominal spar)
+            dt = 1.0 / max(lam, 1.0)
+        else:
+            # stability (RK4: |λ dt| < 2.8) and accuracy of the oscillating modes (ω dt ≤ 0.25)
+            dt = min(2.2 / max(lam, 1.0), 0.25 / max(osc, 1.0))
         T = 1.0 / self.driver.frequency_hz
-        steps = max(int(math.ceil(T / dt / samples)) * samples, samples)
+        # steps are a multiple of 256 so that runs at different output samplings (dividing
+        # 256) share the time step — the truth and the fitted model integrate alike
+        base = math.lcm(256, int(samples))
+        steps = max(int(math.ceil(T / dt / base)) * base, base)
         self._step_cache[key] = steps
         return steps
 
@@ -592,7 +708,7 @@ class ReducedModel:
         args = (pv, ch.length, ch.Cm, ch.gm, ch.inertia, ch.jkind, ch.jk, ch.drag_link, ch.drag_s,
                 ch.drag_w, d.c_rad, da, db, omega, self.rig.gravity_m_s2, self.rig.air_density_kg_m3)
         while cycles < self.max_cycles:
-            hist, x = _run(x, 0.0, 1, steps, out_every, *args)
+            hist, x = (_run_imex if flexible else _run)(x, 0.0, 1, steps, out_every, *args)
             cycles += 1
             mk = self._markers(ch, hist)
             if prev is not None and np.max(np.abs(mk - prev)) < self.steady_tol_m and cycles >= 3:

@@ -161,7 +161,7 @@ class Problem:
 
 
 def fit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, float] | None = None,
-        *, max_nfev: int = 60) -> FitResult:
+        *, max_nfev: int = 20) -> FitResult:
     """Least-squares refit of every nominal parameter (+ driver nuisance) and the effects' parameters.
 
     Minimises Σ((y − model)/σ)² over the training cycles plus the driver prior; scaled
@@ -186,7 +186,7 @@ def fit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, float
         return np.concatenate([problem.weighted(pred, problem.train), problem.prior_residual(v)])
 
     res = least_squares(fun, x0, bounds=(lo, hi), method="trf", diff_step=3e-3, x_scale=1.0,
-                        max_nfev=max_nfev, xtol=1e-6, ftol=1e-7)
+                        max_nfev=max_nfev, xtol=1e-5, ftol=1e-5)
     v = values_of(res.x)
     pred = problem.predict(v, effects)
     rt = problem.weighted(pred, problem.train)
