@@ -1,0 +1,137 @@
+"""End-to-end diagnosis on synthetic benchtop recordings with concealed effects (issue 8 acceptance).
+
+The truth (reduced benchtop model with a concealed effect and mis-set nominal values)
+goes through the kinematics room's recording generator (400 Hz, 0.9 mm noise,
+dropouts); the diagnosis sees only the recording and the rig a user would write.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from solvers.discrepancy import diagnose
+from solvers.discrepancy.synthetic import make_case
+from solvers.kinematics import Recording
+
+
+def _start_mid_cycle(rec: Recording, frac: float = 0.37) -> Recording:
+    """Cut the recording so it starts ``frac`` of a cycle after its first sample."""
+    t = rec.times_s
+    keep = t >= t[0] + frac / 4.3
+    return Recording(t[keep] - t[keep][0], rec.labels, rec.positions_m[keep], rec.source)
+
+
+@pytest.fixture(scope="module")
+def drag_case():
+    case = make_case("drag", {"drag_cd": 2.5}, {"ks_nm_per_rad": 1.9, "beta_c_s": 0.0035}, n_cycles=8,
+                     seed=11, dropout=0.05)
+    rec = _start_mid_cycle(case.recording)
+    return case, rec, diagnose(rec, case.rig)
+
+
+@pytest.fixture(scope="module")
+def control_case():
+    case = make_case("control", {}, {"ks_nm_per_rad": 2.05, "phi_sc_rad": math.radians(-3.3), "ka_rel": 3.2},
+                     n_cycles=6, seed=12, dropout=0.05)
+    return case, diagnose(case.recording, case.rig)
+
+
+def test_concealed_drag_is_the_top_finding(drag_case):
+    case, rec, d = drag_case
+    assert d.findings, d.note()
+    assert d.findings[0].effect == "aero_drag", d.note()
+    assert [f.effect for f in d.findings] == ["aero_drag"], d.note()
+
+
+def test_drag_parameter_recovered_within_25_percent(drag_case):
+    case, rec, d = drag_case
+    cd = d.findings[0].params["drag_cd"]["si"]
+    assert abs(cd / 2.5 - 1) < 0.25, d.note()
+    hw = d.findings[0].params["drag_cd"]["half_width_95"]
+    assert hw is not None and 0 < hw < 2.5
+
+
+def test_drag_not_absorbed_by_damping_and_report_says_why(drag_case):
+    case, rec, d = drag_case
+    f = d.findings[0]
+    alts = {a["effect"]: a for a in f.alternatives}
+    # the damping-only refits are shown: mass-proportional damping (and βc was re-tuned in every fit)
+    assert "mass_damping" in alts, f.alternatives
+    assert alts["mass_damping"]["verdict"].startswith("rejected")
+    assert f.delta_bic < alts["mass_damping"]["delta_bic"] - 10
+    assert f.heldout_delta_chi2 < alts["mass_damping"]["heldout_delta_chi2"]
+    note = d.note()
+    assert "mass-proportional damping" in note and "βc" in note and "ΔBIC" in note and "held-out" in note
+
+
+def test_after_the_fix_rmse_within_1_3_noise_floor(drag_case):
+    case, rec, d = drag_case
+    assert d.rmse_pct_final <= 1.3 * d.noise_floor_pct
+    assert d.findings[0].rmse_pct_after < d.findings[0].rmse_pct_before
+    assert d.at_noise_floor and d.unexplained is None
+
+
+def test_robust_to_dropouts_and_mid_cycle_start(drag_case):
+    case, rec, d = drag_case
+    assert 0.03 < rec.dropout_fraction() < 0.08
+    # the recording does not start at a cycle boundary, and partial cycles are dropped
+    assert d.cycles in (7, 8)
+    assert d.held_out_cycles >= 3
+
+
+def test_controls_with_only_mis_set_parameters_get_no_finding(control_case):
+    case, d = control_case
+    assert d.findings == [], d.note()
+    assert d.unexplained is None
+    assert d.rmse_pct_retuned <= 1.3 * d.noise_floor_pct
+    # the re-tuned stiffness moved toward the truth (2.05) from the rig's 1.7
+    ks = d.retuned_params["ks_nm_per_rad"]["si"]
+    assert abs(ks - 2.05) < 0.1
+    assert "No omitted effect is needed" in d.note()
+
+
+def test_two_concealed_effects_both_found():
+    case = make_case("two", {"drag_cd": 2.5, "camera_yaw_rad": math.radians(1.0)}, {}, n_cycles=8, seed=13,
+                     dropout=0.05)
+    d = diagnose(case.recording, case.rig)
+    assert {f.effect for f in d.findings} == {"aero_drag", "camera_misalignment"}, d.note()
+    cam = next(f for f in d.findings if f.effect == "camera_misalignment")
+    assert abs(cam.params["camera_yaw_rad"]["si"] / math.radians(1.0) - 1) < 0.25
+    assert d.rmse_pct_final <= 1.3 * d.noise_floor_pct
+
+
+def test_json_follows_spec_section_9(control_case):
+    case, d = control_case
+    out = d.to_dict()
+    for k in ("findings", "noise_floor_pct", "unexplained"):
+        assert k in out
+    json.dumps(out, allow_nan=False)
+
+
+def test_cli_diagnose(tmp_path, capsys):
+    from solvers.kinematics import write_c3d, write_rig
+    from workbench.cli import main
+
+    case = make_case("cli", {"camera_yaw_rad": math.radians(1.2)}, {}, n_cycles=6, seed=14, dropout=0.02)
+    write_c3d(case.recording, tmp_path / "rec.c3d")
+    write_rig(case.rig, tmp_path / "rig.json")
+    code = main(["diagnose", str(tmp_path / "rec.c3d"), "--rig", str(tmp_path / "rig.json"), "--json",
+                 "--candidates", "camera_misalignment,aero_drag,driver_lag"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0, out
+    assert out["findings"][0]["effect"] == "camera_misalignment"
+    f = out["findings"][0]
+    for k in ("effect", "evidence", "where", "params", "rmse_pct_before", "rmse_pct_after", "delta_bic"):
+        assert k in f
+    assert out["noise_floor_pct"] > 0
+    # bad input: exit 2 with the reason
+    code = main(["diagnose", str(tmp_path / "rec.c3d"), "--rig", str(tmp_path / "rig.json"), "--json",
+                 "--candidates", "gremlins"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 2 and "gremlins" in out["error"]
+    code = main(["diagnose", str(tmp_path / "missing.c3d"), "--rig", str(tmp_path / "rig.json"), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 2 and "missing.c3d" in out["error"]
