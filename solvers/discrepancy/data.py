@@ -223,7 +223,10 @@ def samples_from_recording(rec: Recording, driver_pair: tuple[str, str], markers
             r = v[okv] - X @ coef
             sigma[j, ax] = math.sqrt(float(np.sum(r ** 2) / (okv.sum() - X.shape[1])))
     # noise floor: eq. 3.34 RMSE of single samples vs the mean
-    d2 = np.nanmean(np.sum((y - mean) ** 2, axis=-1), axis=0)
+    # dof-corrected like σ: the mean was fitted with 2H+1 coefficients per marker and axis
+    r2 = np.sum((y - mean) ** 2, axis=-1)
+    n_ok = np.sum(np.isfinite(r2), axis=0)
+    d2 = np.nanmean(r2, axis=0) * n_ok / np.maximum(n_ok - (2 * Hm + 1), 1)
     dist = np.array([markers[s] for s in labels], float)
     w = trapezoid_weights(dist)
     noise = math.sqrt(float(np.sum(w * d2)))

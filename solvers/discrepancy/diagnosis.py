@@ -76,13 +76,17 @@ class Diagnosis:
     evaluations: int
     seconds: float
     screened: list
+    chi2_per_n_retuned: float = float("nan")
+    chi2_tolerance: float = float("nan")
 
     def note(self) -> str:
         L = []
         L.append(f"Recording: {self.cycles} whole cycles ({self.held_out_cycles} held out for checking). "
                  f"Noise floor (cycle-to-cycle scatter): {self.noise_floor_pct:.2f} % of the half span.")
-        L.append(f"Rig's nominal model: RMSE {self.rmse_pct_untuned:.2f} %; with kφφ, ka, φsc, βc re-tuned: "
-                 f"{self.rmse_pct_retuned:.2f} %. Residual then: {self.residual_before.summary}.")
+        L.append(f"Rig's nominal model: RMSE {self.rmse_pct_untuned:.3f} %; with kφφ, ka, φsc, βc re-tuned: "
+                 f"{self.rmse_pct_retuned:.3f} % ({', '.join(v['text'] for v in self.retuned_params.values())}). "
+                 f"Residual then: {self.residual_before.summary}; χ²/n = {self.chi2_per_n_retuned:.3f} "
+                 f"(a perfect model: 1 ± {self.chi2_tolerance:.3f}).")
         if not self.findings:
             if self.at_noise_floor:
                 L.append("No omitted effect is needed: re-tuning the nominal parameters brings the model to the "
@@ -91,8 +95,10 @@ class Diagnosis:
             L.append(f"{i}. Missing: {f.title}. {f.mechanism}")
             L.append(f"   Evidence: {f.evidence}")
             L.append("   Fitted: " + "; ".join(v["text"] for v in f.params.values()) + ".")
-            L.append(f"   RMSE (held-out cycles) {f.rmse_pct_before:.2f} % → {f.rmse_pct_after:.2f} % "
-                     f"(noise floor {self.noise_floor_pct:.2f} %).")
+            L.append(f"   RMSE (held-out cycles) {f.rmse_pct_before:.3f} % → {f.rmse_pct_after:.3f} % "
+                     f"(noise floor {self.noise_floor_pct:.3f} %); systematic part "
+                     f"{_systematic(f.rmse_pct_before, self.noise_floor_pct):.3f} % → "
+                     f"{_systematic(f.rmse_pct_after, self.noise_floor_pct):.3f} %.")
         if self.unexplained:
             L.append(f"Unexplained: {self.unexplained}")
         elif self.findings:
@@ -118,6 +124,7 @@ class Diagnosis:
             "held_out_cycles": self.held_out_cycles,
             "evaluations": self.evaluations,
             "seconds": self.seconds,
+            "chi2_per_n_retuned": self.chi2_per_n_retuned,
             "note": self.note(),
         }
 
@@ -146,6 +153,11 @@ def problem_for(recording, rig, *, sim_samples: int = 64) -> Problem:
     return Problem(samples, brig, nominal, sim_samples=sim_samples)
 
 
+def _systematic(rmse_pct: float, floor_pct: float) -> float:
+    """The part of an RMSE against raw samples that the noise floor does not account for."""
+    return math.sqrt(max(rmse_pct ** 2 - floor_pct ** 2, 0.0))
+
+
 def _param_entries(values: dict, hw: dict, names) -> dict:
     specs = {s.name: s for s in (*NOMINAL_SPECS, *DRIVER_SPECS)}
     for e in REGISTRY.values():
@@ -166,6 +178,22 @@ def _explained_where(problem: Problem, before: FitResult, after: FitResult) -> L
     d = after.pred_m - before.pred_m
     d[~np.isfinite(s.y_m)] = np.nan
     return localise(d, s.tau, s.sigma_m, s.phase_tau, s.labels, s.distance_m, mean_params=2 * s.mean_harmonics + 1)
+
+
+def _why_wins(e, dbic: float, dheld: float, alts: list, base: FitResult, problem: Problem) -> str:
+    """One sentence on why the accepted effect beats its rivals (and the damping already re-tuned)."""
+    if not alts:
+        return ""
+    best = min(alts, key=lambda a: a["delta_bic"])
+    damping = [a for a in alts if a["effect"] in ("mass_damping", "joint_friction")]
+    txt = (f" {e.title[0].upper() + e.title[1:]} wins: ΔBIC {dbic:+.1f} against {best['delta_bic']:+.1f} for the best "
+           f"rival ({best['title']}), held-out Δχ² {dheld:+.1f} against {best['heldout_delta_chi2']:+.1f}.")
+    if damping and e.name == "aero_drag":
+        bc = base.values.get("beta_c_s")
+        txt += (f" The damping-only explanation was tried: βc re-tuned (to {bc:.3g} s) in the base fit and "
+                f"mass-proportional damping on top; damping is linear in velocity and cannot take the "
+                f"|vn|·vn shape (largest at the outboard markers at mid-stroke) that drag has.")
+    return txt
 
 
 def _verdict(dbic: float, dheld: float, bic_margin: float, held_margin: float, winner: bool) -> str:
@@ -215,7 +243,8 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                     f"(screening, best first: {rank_txt}). Refit with every nominal parameter re-tuned "
                     f"({retuned_txt}): ΔBIC {dbic:+.1f} on the training cycles, Δχ² {dheld:+.1f} on the held-out "
                     f"cycles. What it changes: {where.summary}."
-                    + (f" Rivals refitted the same way — {alt_txt}." if alts else ""))
+                    + (f" Rivals refitted the same way — {alt_txt}." if alts else "")
+                    + _why_wins(e, dbic, dheld, alts, st.base, problem))
         findings.append(Finding(e.name, e.title, e.mechanism, e.term, evidence, where.summary,
                                 _param_entries(fr.values, fr.half_width, e.param_names()),
                                 pct(base.rmse_held_m), pct(fr.rmse_held_m), float(dbic), float(dheld),
@@ -251,7 +280,8 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                      _param_entries(final.values, final.half_width, [n for n in final.names
                                                                     if not n.startswith("driver_")]),
                      overlay, s.n_cycles, int(np.unique(s.cycle[problem.held]).size), problem.n_evaluations,
-                     float(seconds), screened)
+                     float(seconds), screened, res.retuned.chi2_train / res.retuned.n_train,
+                     3.0 * math.sqrt(2.0 / res.retuned.n_train))
 
 
 def diagnose(recording, rig, *, candidates=None, progress: Progress | None = None, **kw) -> Diagnosis:

@@ -50,10 +50,11 @@ class ParamSpec:
 
     def fmt(self, value: float, half_width: float | None = None) -> str:
         u = self.report_unit or self.unit
+        u = f" {u}" if u and u != "%" else u
         v = value * self.report_scale
         if half_width is None or not math.isfinite(half_width):
-            return f"{self.label} = {v:.3g} {u}".rstrip()
-        return f"{self.label} = {v:.3g} ± {abs(half_width * self.report_scale):.2g} {u} (95 %)".rstrip()
+            return f"{self.label} = {v:.3g}{u}"
+        return f"{self.label} = {v:.3g} ± {abs(half_width * self.report_scale):.2g}{u} (95 %)"
 
 
 @dataclass(frozen=True)
@@ -67,7 +68,9 @@ class Effect:
     report can say why this one wins, e.g. drag vs damping);
     output: optional transform ``(markers (K,M,3), values) -> markers`` applied
     to simulated markers (measurement effects); needs_simulation: False when
-    the effect only transforms the output (screening is then free).
+    the effect only transforms the output (screening is then free); expensive:
+    its simulations cost far more (3R chain), so it is refitted as a rival only when
+    its own signature already predicts a significant gain.
     """
 
     name: str
@@ -79,6 +82,7 @@ class Effect:
     rivals: tuple[str, ...] = ()
     output: Callable[[np.ndarray, Mapping[str, float]], np.ndarray] | None = None
     needs_simulation: bool = True
+    expensive: bool = False
 
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
@@ -144,7 +148,7 @@ register_effect(Effect(
     (ParamSpec("spar_flex", "Enominal/Es", "", 0.3, 6.0, 0.0, 1.0),),
     "grows with span beyond each segment root, z, largest just after the stroke transitions "
     "(inertial loads), with a ~20 Hz ring-down",
-    rivals=("clamp_compliance",)))
+    rivals=("clamp_compliance",), expensive=True))
 
 register_effect(Effect(
     "aero_drag", "aerodynamic drag on the spar",

@@ -353,12 +353,14 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
         thresh = bic_margin
         picks = [c for c in scr[:n_refit] if c.predicted_dchi2 > thresh + math.log(base.n_train)]
         pick_names = [c.effect for c in picks]
+        by_name = {c.effect: c for c in scr}
         if picks:
             for rv in REGISTRY[picks[0].effect].rivals:
                 if rv in remaining and rv not in pick_names:
+                    if REGISTRY[rv].expensive and by_name[rv].predicted_dchi2 <= thresh + math.log(base.n_train):
+                        continue
                     pick_names.append(rv)
         refits: dict[str, FitResult] = {}
-        by_name = {c.effect: c for c in scr}
         for i, n in enumerate(pick_names):
             report(progress, frac + 0.1 * (i + 1) / max(len(pick_names), 1), f"refitting with {n}")
             st = dict(base.values)
