@@ -103,3 +103,33 @@ def test_bad_parameters_are_named():
         ModelParams(drag_cd=float("nan"))
     with pytest.raises(ValueError, match="ccm_center_frac"):
         BenchtopRig(ccm_center_frac=0.99)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("flexible, tol_m", [(False, 5e-5), (True, 1e-3)])
+def test_reduced_model_matches_the_dsnm_on_the_csa40_benchtop(flexible, tol_m):
+    """Independent engine: the 3-D absolute-coordinate DSNM (solvers.dsnm, LSODA) on the CSA-40
+    benchtop layout, rigid spars and 3R spars; the reduced planar chain must give the same markers
+    (0.05 mm rigid; 1 mm with 3R joints, ~3 % of what the flexibility itself moves the tip)."""
+    from geometry.wing import layout_preset
+    from solvers.dsnm import DEFAULT_BETA_S, simulate
+
+    lay = layout_preset("csa-40")
+    cj = lay.placements[0].cj
+    n = 128
+    tr = simulate(lay, cycles=6, spar_flex=flexible, samples_per_cycle=n)
+    st = [0.25, 0.42, 0.5]
+    ref = tr.markers(st)[-n - 1:-1] - tr.markers([0.0])[-n - 1:-1]
+    rig = BenchtopRig(spar_length_m=lay.les.length_m, spar_diameter_m=lay.les.diameter_m,
+                      spar_density_kg_m3=lay.les.density_kg_m3, ccm_center_frac=lay.placements[0].center_frac,
+                      ccm_length_m=cj.length_m, ccm_mass_kg=cj.mass_kg,
+                      markers=tuple((f"S{int(s * 1000)}", s) for s in st))
+    d = lay.driver
+    m = ReducedModel(rig, Driver.sinusoid(d.frequency_hz, d.amplitude_rad, d.center_rad), steady_tol_m=1e-9,
+                     max_cycles=100)
+    sim = m.simulate(ModelParams(ks_nm_per_rad=cj.k_phiphi, ka_rel=cj.ka_phiphi, phi_sc_rad=cj.phi_sc_rad,
+                                 beta_c_s=cj.beta_s, spar_flex=1.0 if flexible else 0.0,
+                                 beta_s_s=DEFAULT_BETA_S), samples_per_cycle=n)
+    err = np.abs(sim.markers_m - ref).max()
+    assert np.ptp(ref[:, -1, 2]) > 0.4          # the tip sweeps half a metre
+    assert err < tol_m, err
