@@ -50,7 +50,9 @@ class CycleSamples:
     markers compared with the model (the driver pair excluded); driver: the
     Fourier driver φD(t) [rad], t in s from phase A over the mean period;
     driver_cov: (3, 3) covariance of its centre and first-harmonic (a1, b1)
-    coefficients [rad²] from the driver-angle scatter; period_s, n_cycles;
+    coefficients [rad²] from the driver-angle scatter — both from the training
+    cycles only; driver_train_coef / driver_held_coef (3,) and driver_held_cov:
+    (c, a1, b1) measured on the training and on the held-out cycles; period_s, n_cycles;
     mean_m: (n, M, 3) the cycle mean at each sample's τ; sigma_m: (M, 3);
     noise_floor_m; reference_length_m (for %); phase_tau: τ of A, B, C, D;
     mean_harmonics, mean_coef (M, 3, 2H+1): the Fourier cycle mean.
@@ -63,6 +65,9 @@ class CycleSamples:
     distance_m: np.ndarray
     driver: FourierSeries
     driver_cov: np.ndarray
+    driver_train_coef: np.ndarray
+    driver_held_coef: np.ndarray
+    driver_held_cov: np.ndarray
     period_s: float
     n_cycles: int
     mean_m: np.ndarray
@@ -195,15 +200,28 @@ def samples_from_recording(rec: Recording, driver_pair: tuple[str, str], markers
     if not np.all(np.isfinite(origin)):
         raise ValueError(f"recording: wing-root marker {driver_pair[0]!r} has no valid sample")
     y = np.array(rec.positions_m[inside][:, idx, :]) - origin
-    # driver: Fourier series of the driver angle (harmonics by BIC unless given)
+    # driver: Fourier series of the driver angle (harmonics by BIC over all cycles unless given);
+    # the model's driver comes from the training (even) cycles only, and the held-out (odd) cycles
+    # give an independent measurement of its centre and first harmonic for the held-out check
     ph = phi[inside]
     a, b, H = fourier_fit(tau, ph, max_harmonics=30, harmonics=driver_harmonics)
-    driver = FourierSeries(1.0 / T, a, b, 0.0)
-    ok = np.isfinite(ph)
-    resid = ph[ok] - driver(tau[ok] * T)
-    s_phi = float(np.sqrt(np.sum(resid ** 2) / max(ok.sum() - (2 * H + 1), 1)))
-    A = fourier_design(tau[ok], 1)
-    driver_cov = s_phi ** 2 * np.linalg.inv(A.T @ A)
+    driver_all = FourierSeries(1.0 / T, a, b, 0.0)
+    even = (ci % 2) == 0
+
+    def part(sel):
+        aa, bb, _ = fourier_fit(tau[sel], ph[sel], harmonics=H)
+        ser = FourierSeries(1.0 / T, aa, bb, 0.0)
+        ok = sel & np.isfinite(ph)
+        res_ = ph[ok] - ser(tau[ok] * T)
+        s_phi = float(np.sqrt(np.sum(res_ ** 2) / max(ok.sum() - (2 * H + 1), 1)))
+        A = fourier_design(tau[ok], 1)
+        return ser, s_phi ** 2 * np.linalg.inv(A.T @ A)
+
+    driver, driver_cov = part(even)
+    held_series, driver_held_cov = part(~even)
+    driver_held_coef = np.array([held_series.a[0], held_series.a[1] if H >= 1 else 0.0,
+                                 held_series.b[1] if H >= 1 else 0.0])
+    driver_train_coef = np.array([driver.a[0], driver.a[1] if H >= 1 else 0.0, driver.b[1] if H >= 1 else 0.0])
     # cycle mean and scatter per marker/axis
     mean = np.full_like(y, np.nan)
     sigma = np.zeros((len(labels), 3))
@@ -232,9 +250,10 @@ def samples_from_recording(rec: Recording, driver_pair: tuple[str, str], markers
     noise = math.sqrt(float(np.sum(w * d2)))
     # phases from the driver: B = min, C = upward crossing of 0, D = max
     fine = np.linspace(0, 1, 4001)[:-1]
-    fv = driver(fine * T)
+    fv = driver_all(fine * T)
     tb, td = float(fine[np.argmin(fv)]), float(fine[np.argmax(fv)])
     up = np.flatnonzero((fv[:-1] < 0) & (fv[1:] >= 0))
     tc = float(fine[up[0]]) if up.size else 0.5
-    return CycleSamples(tau, ci.astype(int), y, tuple(labels), dist, driver, driver_cov, T, nc, mean, sigma,
+    return CycleSamples(tau, ci.astype(int), y, tuple(labels), dist, driver, driver_cov, driver_train_coef,
+                        driver_held_coef, driver_held_cov, T, nc, mean, sigma,
                         noise, float(reference_length_m), {"A": 0.0, "B": tb, "C": tc, "D": td}, Hm, mean_coef)

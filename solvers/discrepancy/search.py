@@ -99,6 +99,8 @@ class Problem:
         self.w = 1.0 / samples.sigma_m  # (M, 3)
         L = np.linalg.cholesky(samples.driver_cov + 1e-18 * np.eye(3))
         self._prior_w = np.linalg.inv(L)
+        Lh = np.linalg.cholesky(samples.driver_held_cov + 1e-18 * np.eye(3))
+        self._held_w = np.linalg.inv(Lh)
         self._cache: dict = {}
         self.n_evaluations = 0
 
@@ -153,6 +155,14 @@ class Problem:
         d = np.array([values.get("driver_dc", 0.0), values.get("driver_da1", 0.0), values.get("driver_db1", 0.0)])
         return self._prior_w @ d
 
+    def held_driver_residual(self, values: Mapping[str, float]) -> np.ndarray:
+        """The model's driver (training measurement + corrections) against the held-out cycles'
+        own driver measurement, whitened — part of the held-out check, so an effect absorbed by
+        the driver corrections is tested on unseen driver data too."""
+        d = self.samples.driver_train_coef + np.array([values.get("driver_dc", 0.0), values.get("driver_da1", 0.0),
+                                                        values.get("driver_db1", 0.0)])
+        return self._held_w @ (d - self.samples.driver_held_coef)
+
     def specs_for(self, effects: Sequence[str]) -> tuple[ParamSpec, ...]:
         specs = list(self.nominal_specs) + list(DRIVER_SPECS)
         for e in effects:
@@ -205,8 +215,9 @@ def fit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, float
     except np.linalg.LinAlgError:  # pragma: no cover
         hw = {nm: float("nan") for nm in names}
     s = problem.samples
+    chi2_h = float(np.sum(rh ** 2) + np.sum(problem.held_driver_residual(v) ** 2))
     return FitResult(effects, names, v, hw, chi2, chi2_prior, n, k, chi2 + chi2_prior + k * math.log(n),
-                     float(np.sum(rh ** 2)), rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
+                     chi2_h, rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
                      pred, int(res.nfev), bool(res.success))
 
 
@@ -224,8 +235,18 @@ class Candidate:
 def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list[Candidate]:
     """Signature screening of ``candidates`` against the base fit's residual (module docstring, 2)."""
     tr = problem.train
-    r = problem.weighted(base.pred_m, tr)
+    drv_names = [d.name for d in DRIVER_SPECS]
+    # data rows, then the driver-prior rows (a re-tuned driver pays its prior: absorbing an effect
+    # into the driver nuisance is not free, so the screen must see that cost too)
+    r = np.concatenate([problem.weighted(base.pred_m, tr), -problem.prior_residual(base.values)])
     rr = float(r @ r)
+
+    def prior_rows(name: str, h: float) -> np.ndarray:
+        out = np.zeros(len(drv_names))
+        if name in drv_names:
+            out = problem._prior_w[:, drv_names.index(name)] * h
+        return out
+
     # nominal sensitivities (absorbable directions), from the base's own parameters
     cols = []
     for name in base.names:
@@ -236,7 +257,7 @@ def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list
         if v[name] == base.values[name]:
             v[name] = base.values[name] - h
         d = problem.predict(v, base.effects) - base.pred_m
-        cols.append(_wcol(problem, d, tr))
+        cols.append(np.concatenate([_wcol(problem, d, tr), prior_rows(name, v[name] - base.values[name])]))
     Jn = np.array(cols).T if cols else np.zeros((r.size, 0))
     Q, _ = np.linalg.qr(Jn) if Jn.shape[1] else (np.zeros((r.size, 0)), None)
     r_perp = r - Q @ (Q.T @ r)
@@ -251,7 +272,7 @@ def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list
                 v[q.name] = q.absent
             v[p.name] = p.absent + p.probe
             d = problem.predict(v, effs) - base.pred_m
-            S.append(_wcol(problem, d, tr))
+            S.append(np.concatenate([_wcol(problem, d, tr), np.zeros(len(drv_names))]))
         S = np.array(S).T
         S_perp = S - Q @ (Q.T @ S)
         # residual r = y − pred; switching the effect on changes pred by S·c: want S·c ≈ r
@@ -407,6 +428,7 @@ def _fit_fixed(problem: Problem, values: Mapping[str, float]) -> FitResult:
     cp = float(np.sum(problem.prior_residual(v) ** 2))
     n = rt.size
     s = problem.samples
+    chi2_h = float(rh @ rh + np.sum(problem.held_driver_residual(v) ** 2))
     return FitResult((), names, v, {}, float(rt @ rt), cp, n, len(specs), float(rt @ rt) + cp + len(specs) * math.log(n),
-                     float(rh @ rh), rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
+                     chi2_h, rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
                      pred, int(res.nfev), bool(res.success))
