@@ -625,7 +625,7 @@ class ReducedModel:
         """
         n = chain.length.shape[0]
         imex = bool(np.any(chain.jkind == _J_SPAR))
-        key = (bool(p.spar_flex > 0), p.ks_nm_per_rad, p.ka_rel, p.stiffness_cubic_1_rad2, p.spar_flex,
+        key = (bool(p.spar_flex > 0), float(chain.jk.sum()), p.ks_nm_per_rad, p.ka_rel, p.stiffness_cubic_1_rad2, p.spar_flex,
                p.clamp_compliance_rad_per_nm, p.beta_c_s, p.beta_s_s, p.friction_nm, samples)
         hit = self._step_cache.get(key)
         if hit is not None:
@@ -684,6 +684,18 @@ class ReducedModel:
         flexible = params.spar_flex > 0
         ch = self._chains[flexible]
         n = ch.length.shape[0]
+        user_params = params
+        if flexible and params.clamp_compliance_rad_per_nm > 0:
+            # With 3R joints the clamp spring is put in series with the first 3R joint (12.5 % of the
+            # inboard segment, ~18 mm out): the 0.4 g piece between them would otherwise be a free
+            # link between two stiff springs (~1e5 rad/s). The rotation point moves 18 mm outboard
+            # (≈ 4 % of the clamp's effect at the tip); recorded in docs/decisions.md.
+            j1 = int(np.flatnonzero(ch.jkind == _J_SPAR)[0])
+            jk = ch.jk.copy()
+            k1 = jk[j1] / params.spar_flex
+            jk[j1] = params.spar_flex / (params.clamp_compliance_rad_per_nm + 1.0 / k1)
+            ch = replace(ch, jk=jk)
+            params = params.with_values(clamp_compliance_rad_per_nm=0.0)
         steps = self._steps(ch, params, samples_per_cycle)
         out_every = steps // samples_per_cycle
         d = self.driver if driver is None else driver
@@ -702,6 +714,7 @@ class ReducedModel:
         if params.clamp_compliance_rad_per_nm <= 0:
             x0[0], x0[n] = ph0, dph0
         prev = None
+        prev_diff = float("inf")
         converged = False
         cycles = 0
         x = x0
@@ -711,9 +724,15 @@ class ReducedModel:
             hist, x = (_run_imex if flexible else _run)(x, 0.0, 1, steps, out_every, *args)
             cycles += 1
             mk = self._markers(ch, hist)
-            if prev is not None and np.max(np.abs(mk - prev)) < self.steady_tol_m and cycles >= 3:
-                converged = True
-                break
+            if prev is not None:
+                diff = float(np.max(np.abs(mk - prev)))
+                # steady: below the tolerance, or a µm-level wander that no longer decays (contact with a
+                # lightly damped mode can leave a tiny non-periodic part; eq. 3.31 asks only for 0.5 mm)
+                if cycles >= 3 and (diff < self.steady_tol_m or
+                                    (cycles >= 6 and diff < 1e-5 and diff > 0.7 * prev_diff)):
+                    converged = True
+                    break
+                prev_diff = diff
             prev = mk
         self.n_simulations += 1
         if converged and np.all(np.isfinite(x)):
