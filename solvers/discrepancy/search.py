@@ -264,44 +264,58 @@ def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list
     out = []
     for name in candidates:
         e = REGISTRY[name]
-        effs = tuple(base.effects) + (name,)
-        S = []
-        for p in e.params:
-            v = dict(base.values)
-            for q in e.params:
-                v[q.name] = q.absent
-            v[p.name] = p.absent + p.probe
-            d = problem.predict(v, effs) - base.pred_m
-            S.append(np.concatenate([_wcol(problem, d, tr), np.zeros(len(drv_names))]))
-        S = np.array(S).T
-        S_perp = S - Q @ (Q.T @ S)
-        # residual r = y − pred; switching the effect on changes pred by S·c: want S·c ≈ r
-        active = list(range(S.shape[1]))
-        coef = np.zeros(S.shape[1])
-        for _ in range(S.shape[1] + 1):
-            if not active:
-                break
-            A = S_perp[:, active]
-            c, *_ = np.linalg.lstsq(A, r_perp, rcond=None)
-            bad = []
-            for i, ci in zip(active, c):
-                p = e.params[i]
-                val = p.absent + ci * p.probe
-                if val < p.lower - 1e-12 or val > p.upper + 1e-12:
-                    if (p.absent <= p.lower and ci < 0) or (p.absent >= p.upper and ci > 0):
-                        bad.append(i)
-            if not bad:
-                coef[:] = 0
-                coef[active] = c
-                break
-            active = [i for i in active if i not in bad]
-        fitted = S_perp @ coef
-        dchi2 = float(2 * fitted @ r_perp - fitted @ fitted)
-        start = {p.name: float(np.clip(p.absent + coef[i] * p.probe, p.lower, p.upper))
-                 for i, p in enumerate(e.params)}
-        out.append(Candidate(name, max(dchi2, 0.0) / rr if rr > 0 else 0.0, max(dchi2, 0.0), start))
+        # single-parameter effects are probed at two sizes (probe and 0.3·probe): switching an effect
+        # on can be strongly nonlinear (3R flexibility against a CJ already softened to absorb it)
+        scales = (1.0, 0.3) if len(e.params) == 1 else (1.0,)
+        best = None
+        for sc in scales:
+            cand = _screen_one(problem, base, e, sc, Q, r_perp, rr, tr, len(drv_names))
+            if best is None or cand.predicted_dchi2 > best.predicted_dchi2:
+                best = cand
+        out.append(best)
     out.sort(key=lambda c: -c.predicted_dchi2)
     return out
+
+
+def _screen_one(problem: Problem, base: FitResult, e: Effect, scale: float, Q: np.ndarray, r_perp: np.ndarray,
+                rr: float, tr: np.ndarray, n_prior: int) -> Candidate:
+    """Linearised signature match of effect ``e`` switched on at ``scale``·probe (see :func:`screen`)."""
+    effs = tuple(base.effects) + (e.name,)
+    probes = [scale * p.probe for p in e.params]
+    S = []
+    for p, pr in zip(e.params, probes):
+        v = dict(base.values)
+        for q in e.params:
+            v[q.name] = q.absent
+        v[p.name] = float(np.clip(p.absent + pr, p.lower, p.upper))
+        pr_eff = v[p.name] - p.absent
+        d = (problem.predict(v, effs) - base.pred_m) * (pr / pr_eff if pr_eff else 1.0)
+        S.append(np.concatenate([_wcol(problem, d, tr), np.zeros(n_prior)]))
+    S = np.array(S).T
+    S_perp = S - Q @ (Q.T @ S)
+    # residual r = y − pred; switching the effect on changes pred by S·c: want S·c ≈ r
+    active = list(range(S.shape[1]))
+    coef = np.zeros(S.shape[1])
+    for _ in range(S.shape[1] + 1):
+        if not active:
+            break
+        c, *_ = np.linalg.lstsq(S_perp[:, active], r_perp, rcond=None)
+        bad = []
+        for i, ci in zip(active, c):
+            p = e.params[i]
+            val = p.absent + ci * probes[i]
+            if val < p.lower - 1e-12 or val > p.upper + 1e-12:
+                if (p.absent <= p.lower and ci < 0) or (p.absent >= p.upper and ci > 0):
+                    bad.append(i)
+        if not bad:
+            coef[:] = 0
+            coef[active] = c
+            break
+        active = [i for i in active if i not in bad]
+    fitted = S_perp @ coef
+    dchi2 = float(2 * fitted @ r_perp - fitted @ fitted)
+    start = {p.name: float(np.clip(p.absent + coef[i] * probes[i], p.lower, p.upper)) for i, p in enumerate(e.params)}
+    return Candidate(e.name, max(dchi2, 0.0) / rr if rr > 0 else 0.0, max(dchi2, 0.0), start)
 
 
 def _wcol(problem: Problem, d: np.ndarray, mask: np.ndarray) -> np.ndarray:
