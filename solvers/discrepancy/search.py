@@ -400,7 +400,8 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
             report(progress, frac + 0.1 * (i + 1) / max(len(pick_names), 1), f"refitting with {n}")
             st = dict(base.values)
             st.update(by_name[n].start)
-            refits[n] = fit(problem, tuple(base.effects) + (n,), st)
+            # expensive effects (3R chain) get fewer iterations; the start is the screening estimate
+            refits[n] = fit(problem, tuple(base.effects) + (n,), st, max_nfev=10 if REGISTRY[n].expensive else 20)
         best, best_bic = None, None
         for n, fr in refits.items():
             dbic = fr.bic - base.bic
