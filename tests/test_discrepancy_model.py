@@ -133,3 +133,33 @@ def test_reduced_model_matches_the_dsnm_on_the_csa40_benchtop(flexible, tol_m):
     err = np.abs(sim.markers_m - ref).max()
     assert np.ptp(ref[:, -1, 2]) > 0.4          # the tip sweeps half a metre
     assert err < tol_m, err
+
+
+@pytest.mark.slow
+def test_drag_term_agrees_between_the_dsnm_and_the_reduced_model():
+    """The blade-element drag registered on the 3-D DSNM as a load term (dsnm_terms.SparDragTerm) and
+    the reduced model's drag (two independent implementations) move the markers alike."""
+    from geometry.wing import layout_preset
+    from solvers.discrepancy.dsnm_terms import SparDragTerm
+    from solvers.dsnm import build_model, simulate
+
+    lay = layout_preset("csa-40")
+    cj = lay.placements[0].cj
+    n, st = 128, [0.25, 0.42, 0.5]
+    ref = {}
+    for cd in (0.0, 2.5):
+        model = build_model(lay, spar_flex=False)
+        model.add_term(SparDragTerm.for_model(model, cd))
+        tr = simulate(model, cycles=6, samples_per_cycle=n)
+        ref[cd] = tr.markers(st)[-n - 1:-1] - tr.markers([0.0])[-n - 1:-1]
+    rig = BenchtopRig(ccm_center_frac=lay.placements[0].center_frac, ccm_length_m=cj.length_m,
+                      ccm_mass_kg=cj.mass_kg, markers=tuple((f"S{int(s * 1000)}", s) for s in st))
+    d = lay.driver
+    m = ReducedModel(rig, Driver.sinusoid(d.frequency_hz, d.amplitude_rad, d.center_rad), steady_tol_m=1e-9,
+                     max_cycles=100)
+    mine = {cd: m.simulate(ModelParams(ks_nm_per_rad=cj.k_phiphi, ka_rel=cj.ka_phiphi, phi_sc_rad=cj.phi_sc_rad,
+                                       beta_c_s=cj.beta_s, drag_cd=cd), samples_per_cycle=n).markers_m
+            for cd in (0.0, 2.5)}
+    eff_dsnm, eff_mine = ref[2.5] - ref[0.0], mine[2.5] - mine[0.0]
+    assert np.abs(eff_dsnm).max() > 1e-3                       # drag moves the tip by millimetres
+    assert np.abs(eff_dsnm - eff_mine).max() < 0.05 * np.abs(eff_dsnm).max()
