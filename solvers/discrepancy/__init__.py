@@ -12,6 +12,7 @@ SPEC §11, issue 8. Public API:
 * :func:`samples_from_recording` → :class:`CycleSamples` (cycles, τ, noise floor, held-out split).
 * :class:`Problem`, :func:`fit`, :func:`screen`, :func:`search` — the selection machinery.
 * :mod:`.model` — the reduced benchtop model (planar chain, every effect as a term);
+  :mod:`.dsnm_terms` — effects as load terms for the full DSNM (``SparDragTerm``);
   :mod:`.synthetic` — recordings with concealed effects for tests and the benchmark.
 """
 from .effects import REGISTRY, Effect, ParamSpec, register_effect, effect
