@@ -720,20 +720,40 @@ class ReducedModel:
         x = x0
         args = (pv, ch.length, ch.Cm, ch.gm, ch.inertia, ch.jkind, ch.jk, ch.drag_link, ch.drag_s,
                 ch.drag_w, d.c_rad, da, db, omega, self.rig.gravity_m_s2, self.rig.air_density_kg_m3)
-        while cycles < self.max_cycles:
-            hist, x = (_run_imex if flexible else _run)(x, 0.0, 1, steps, out_every, *args)
-            cycles += 1
-            mk = self._markers(ch, hist)
-            if prev is not None:
-                diff = float(np.max(np.abs(mk - prev)))
-                # steady: below the tolerance, or a µm-level wander that no longer decays (contact with a
-                # lightly damped mode can leave a tiny non-periodic part; eq. 3.31 asks only for 0.5 mm)
-                if cycles >= 3 and (diff < self.steady_tol_m or
-                                    (cycles >= 6 and diff < 1e-5 and diff > 0.7 * prev_diff)):
-                    converged = True
+        x_start = x.copy()
+        cold = np.concatenate([np.full(n, ph0), np.full(n, dph0)])
+        for attempt in range(3):
+            ok_run = True
+            while cycles < self.max_cycles:
+                try:
+                    hist, x = (_run_imex if flexible else _run)(x, 0.0, 1, steps, out_every, *args)
+                except np.linalg.LinAlgError:
+                    ok_run = False
                     break
-                prev_diff = diff
-            prev = mk
+                if not np.all(np.isfinite(x)):
+                    ok_run = False
+                    break
+                cycles += 1
+                mk = self._markers(ch, hist)
+                if prev is not None:
+                    diff = float(np.max(np.abs(mk - prev)))
+                    # steady: below the tolerance, or a µm-level wander that no longer decays (contact with a
+                    # lightly damped mode can leave a tiny non-periodic part; eq. 3.31 asks only for 0.5 mm)
+                    if cycles >= 3 and (diff < self.steady_tol_m or
+                                        (cycles >= 6 and diff < 1e-5 and diff > 0.7 * prev_diff)):
+                        converged = True
+                        break
+                    prev_diff = diff
+                prev = mk
+            if ok_run:
+                break
+            # numerical blow-up (a stiff corner of the parameter space): halve the step, start cold
+            steps *= 2
+            out_every = steps // samples_per_cycle
+            x, prev, prev_diff, cycles = cold.copy(), None, float("inf"), 0
+            self._warm.pop(key, None)
+        else:
+            raise FloatingPointError(f"reduced model diverged for {user_params} even at {steps // 2} steps per cycle")
         self.n_simulations += 1
         if converged and np.all(np.isfinite(x)):
             self._warm[key] = x.copy()

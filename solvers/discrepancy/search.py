@@ -120,7 +120,13 @@ class Problem:
         hit = self._cache.get(key)
         if hit is None:
             params = self.nominal.with_values(**mp)
-            sim = self.model.simulate(params, self.sim_samples, driver=self.driver.corrected(*drv))
+            try:
+                sim = self.model.simulate(params, self.sim_samples, driver=self.driver.corrected(*drv))
+            except FloatingPointError:
+                # a parameter corner the integrator cannot handle: report a far-off prediction so the
+                # optimiser steps back (never silently a good fit)
+                bad = np.full((self.sim_samples, len(self.samples.labels), 3), 10.0)
+                sim = type("S", (), {"phase": np.arange(self.sim_samples) / self.sim_samples, "markers_m": bad})()
             self.n_evaluations += 1
             x = np.append(sim.phase, 1.0)
             y = np.concatenate([sim.markers_m, sim.markers_m[:1]], axis=0)
