@@ -135,3 +135,23 @@ def test_cli_diagnose(tmp_path, capsys):
     code = main(["diagnose", str(tmp_path / "missing.c3d"), "--rig", str(tmp_path / "rig.json"), "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 2 and "missing.c3d" in out["error"]
+
+
+def test_a_missed_crossing_does_not_break_the_cycles():
+    """A dropout burst on the driver marker at a mid-upstroke crossing (the crossing is missed):
+    cycles stay whole and the scatter stays at the 0.9 mm marker noise."""
+    from solvers.discrepancy import samples_from_recording
+    from solvers.kinematics.cycles import driver_angle, mid_upstroke_crossings
+
+    case = make_case("gap", {}, {}, n_cycles=8, seed=15)
+    rec = case.recording
+    raw = mid_upstroke_crossings(rec.times_s, driver_angle(rec, ("WR", "S020")))
+    p = np.array(rec.positions_m)
+    hole = np.abs(rec.times_s - raw[4]) < 0.03
+    p[hole, 1, :] = np.nan                      # S020 lost around the 5th crossing
+    rec2 = Recording(rec.times_s, rec.labels, p, rec.source)
+    raw2 = mid_upstroke_crossings(rec2.times_s, driver_angle(rec2, ("WR", "S020")))
+    assert raw2.size < raw.size                 # the crossing really is missed
+    s = samples_from_recording(rec2, ("WR", "S020"), case.rig.markers, reference_length_m=0.5)
+    assert s.n_cycles == raw.size - 1
+    assert np.all(s.sigma_m < 1.1e-3), s.sigma_m

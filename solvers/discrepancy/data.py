@@ -132,9 +132,17 @@ def _phase_locked_starts(t: np.ndarray, phi: np.ndarray, raw: np.ndarray, channe
 
     chans = [phi] + [channels[:, i] for i in range(channels.shape[1])]
     masks = [np.isfinite(c) for c in chans]
-    k = np.arange(raw.size, dtype=float)
-    f0 = float(1.0 / np.mean(np.diff(raw)))
-    t00 = float(np.mean(raw - k / f0))
+    # robust start: the median crossing interval, each crossing given its integer cycle index (a
+    # missed or spurious crossing then does not shift the others), and a line through them
+    f_med = float(1.0 / np.median(np.diff(raw)))
+    k = np.round((raw - raw[0]) * f_med)
+    keep = np.abs((raw - raw[0]) * f_med - k) < 0.25
+    if keep.sum() >= 2 and np.ptp(k[keep]) > 0:
+        slope, t00 = np.polyfit(k[keep], raw[keep], 1)
+        f0 = float(1.0 / slope)
+        t00 = float(t00)
+    else:
+        f0, t00 = f_med, float(raw[0])
     w = np.ones(len(chans))
 
     def per_channel(x):
@@ -150,9 +158,15 @@ def _phase_locked_starts(t: np.ndarray, phi: np.ndarray, raw: np.ndarray, channe
 
     T0 = 1.0 / f0
     x = np.array([t00, f0])
+    x_init = x.copy()
     for _ in range(2):  # weights from each channel's scatter, then refit
         w = np.array([1.0 / max(float(np.std(r)), 1e-12) for r, _ in per_channel(x)])
-        x = least_squares(resid, x, x_scale=np.array([1e-3 * T0, 1e-3 * f0]), method="lm").x
+        x_new = least_squares(resid, x, x_scale=np.array([1e-3 * T0, 1e-3 * f0]), method="lm").x
+        # a phase model may only refine the crossings, never jump to another frequency
+        if abs(x_new[1] / f0 - 1) < 0.01 and np.sum(resid(x_new) ** 2) <= np.sum(resid(x) ** 2):
+            x = x_new
+    if abs(x[1] / f0 - 1) >= 0.01:
+        x = x_init
     coef = per_channel(x)[0][1]
     fine = np.linspace(0, 1, 20001)[:-1]
     v = fourier_design(fine, harmonics) @ coef
