@@ -10,7 +10,7 @@ loads are written as an .inp deck, run with ``ccx`` and the .dat output parsed:
   CalculiX twin, so it is written as *ELASTIC + *PLASTIC with the same
   uniaxial curve (identical under monotonic loading at small strain, which is
   what the CCM cases are; documented in docs/decisions.md);
-- contact: *CONTACT PAIR, TYPE=NODE TO SURFACE, slave = gap_tip_side nodes,
+- contact: *CONTACT PAIR, TYPE=SURFACE TO SURFACE, slave = gap_tip_side faces,
   master = gap_root_side faces, *SURFACE BEHAVIOR linear penalty with the
   same normal stiffness per unit area (penalty·E/h) as the native solver;
 - each load case a *STEP, NLGEOM, with fixed increments matching the native
@@ -97,11 +97,11 @@ def write_inp(path, mesh, cases, material=None, contact: bool | None = None, con
         from .contact import PenaltyContact
         pc = PenaltyContact(X, fm.faces["gap_tip_side"], fm.faces["gap_root_side"], E, contact_penalty)
         k_area = contact_penalty * E / pc.h                    # N/m³ (pressure per overclosure)
-        out += ["*NSET, NSET=SLAVEN", _lines(fm.nodes["gap_tip_side"] + 1),
-                "*SURFACE, NAME=SLAVE, TYPE=NODE", "SLAVEN",
-                "*SURFACE, NAME=MASTER, TYPE=ELEMENT"]
+        out += ["*SURFACE, NAME=SLAVE, TYPE=ELEMENT"]
+        out += [f"{e}, S{f}" for e, f in _element_faces(T, fm.faces["gap_tip_side"])]
+        out += ["*SURFACE, NAME=MASTER, TYPE=ELEMENT"]
         out += [f"{e}, S{f}" for e, f in _element_faces(T, fm.faces["gap_root_side"])]
-        out += ["*CONTACT PAIR, INTERACTION=GAPI, TYPE=NODE TO SURFACE", "SLAVE, MASTER",
+        out += ["*CONTACT PAIR, INTERACTION=GAPI, TYPE=SURFACE TO SURFACE", "SLAVE, MASTER",
                 "*SURFACE INTERACTION, NAME=GAPI", "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR",
                 f"{k_area:.6e}"]
     out += ["*BOUNDARY", "ROOT, 1, 3"]
@@ -117,7 +117,7 @@ def write_inp(path, mesh, cases, material=None, contact: bool | None = None, con
         for target, nsteps, kind in steps:
             dt = 1.0 / nsteps
             out += [f"*STEP, NLGEOM, INC=1000", "*STATIC, DIRECT" if False else "*STATIC",
-                    f"{dt:.6g}, 1.0, {dt / 64:.6g}, {dt:.6g}"]
+                    f"{dt:.6g}, 1.0, {dt / 4096:.6g}, {dt:.6g}"]
             # loads (OP=NEW restarts from zero loads of this step; the deformed state carries over)
             out.append("*CLOAD, OP=NEW")
             for i in range(3):
@@ -172,16 +172,12 @@ def run_calculix(mesh, cases, material=None, progress: Progress | None = None, w
     proc = subprocess.run([exe, "-i", "job"], cwd=tmp, capture_output=True, text=True, env=env)
     dat = (tmp / "job.dat").read_text() if (tmp / "job.dat").exists() else ""
     blocks = _parse_dat(dat)
-    # split blocks into steps: step time restarts (time value resets) at each step
-    steps, cur, last = [], [], -1.0
+    # CalculiX prints the total time; every step has period 1, so step k spans (k, k + 1]
+    n_steps_total = len(info["levels"])
+    steps = [[] for _ in range(n_steps_total)]
     for tval, v in blocks:
-        if tval <= last + 1e-12 and cur:
-            steps.append(cur)
-            cur = []
-        cur.append((tval, v))
-        last = tval
-    if cur:
-        steps.append(cur)
+        k = min(max(int(math.ceil(tval - 1e-9)) - 1, 0), n_steps_total - 1)
+        steps[k].append((tval - k, v))
     fe = FESolver(mesh, material, contact=contact, contact_penalty=contact_penalty)
     out = {}
     k = 0

@@ -1,0 +1,61 @@
+"""Benchmark: native CCM FE vs CalculiX on the same mesh and loads (issue 3).
+
+FSCM474A, upstroke and downstroke cases (SPEC §4), ≥ 8 increments each, the
+default mesh (or --mesh coarse|fine). Prints the DOF count, both wall times,
+their ratio (native / CalculiX, measured in this run) and the tip rotations
+of both engines. Run: ``python benchmarks/fe.py [--mesh coarse] [--steps 8]``.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from geometry.ccm import design_preset  # noqa: E402
+from geometry.mesh import mesh_ccm  # noqa: E402
+from solvers.fe.calculix import ccx_available, run_calculix  # noqa: E402
+from solvers.fe.material import delrin_linear, delrin  # noqa: E402
+from solvers.fe.solver import FESolver, standard_cases  # noqa: E402
+
+SIZES = {"coarse": dict(size_m=4e-3, hinge_size_m=2e-3, gap_size_m=2e-3), "default": {},
+         "fine": dict(size_m=1.2e-3, hinge_size_m=0.8e-3, gap_size_m=0.5e-3)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="fscm474a")
+    ap.add_argument("--mesh", choices=tuple(SIZES), default="default")
+    ap.add_argument("--steps", type=int, default=8)
+    ap.add_argument("--material", choices=("delrin", "delrin_linear"), default="delrin_linear",
+                    help="delrin_linear (default) is the one law both engines share exactly")
+    a = ap.parse_args()
+    mesh = mesh_ccm(design_preset(a.preset), **SIZES[a.mesh])
+    mat = delrin_linear() if a.material == "delrin_linear" else delrin()
+    cases = standard_cases(n_steps=max(8, a.steps))
+    t0 = time.perf_counter()
+    nat = FESolver(mesh, mat).run(cases)
+    t_nat = time.perf_counter() - t0
+    print(f"{a.preset} mesh={a.mesh}: {mesh.n_elements} C3D10 elements, {nat.dofs} DOF (reduced), "
+          f"{3 * mesh.n_nodes} nodal DOF")
+    print(f"native   : {t_nat:8.1f} s")
+    for c in nat.cases.values():
+        print(f"  {c.name:10s} tip (deg) {[round(math.degrees(v), 3) for v in c.tip_rad]} {c.status}")
+    if ccx_available() is None:
+        print("CalculiX not on PATH: no ratio")
+        return
+    t0 = time.perf_counter()
+    ccx = run_calculix(mesh, cases, mat)
+    t_ccx = time.perf_counter() - t0
+    print(f"calculix : {t_ccx:8.1f} s")
+    for c in ccx.cases.values():
+        print(f"  {c.name:10s} tip (deg) {[round(math.degrees(v), 3) for v in c.tip_rad]} {c.status[:80]}")
+    print(f"ratio native/calculix = {t_nat / t_ccx:.2f} (target <= 1.0)")
+
+
+if __name__ == "__main__":
+    main()
