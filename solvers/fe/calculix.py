@@ -105,6 +105,8 @@ def write_inp(path, mesh, cases, material=None, contact: bool | None = None, con
                 "*SURFACE INTERACTION, NAME=GAPI", "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR",
                 f"{k_area:.6e}"]
     out += ["*BOUNDARY", "ROOT, 1, 3"]
+    i_model_end = len(out)
+    tpoints: dict = {}
     levels = []
     for c in cases:
         steps = []
@@ -124,7 +126,9 @@ def write_inp(path, mesh, cases, material=None, contact: bool | None = None, con
                 out.append(f"{rot}, {i + 1}, {target[i]:.9e}")
             if first and len(levels):
                 pass
-            out += ["*NODE PRINT, NSET=RNODE, FREQUENCY=1", "U", "*END STEP"]
+            tp = f"TP{nsteps}"
+            tpoints[tp] = [f"*TIME POINTS, NAME={tp}", _lines([f"{(i + 1) * dt:.9g}" for i in range(nsteps)])]
+            out += [f"*NODE PRINT, NSET=RNODE, TIME POINTS={tp}", "U", "*END STEP"]
             levels.append((c.name, kind, nsteps))
             first = False
         # return to the unloaded state between cases: unload step
@@ -132,6 +136,7 @@ def write_inp(path, mesh, cases, material=None, contact: bool | None = None, con
         out += [f"{rot}, {i + 1}, 0.0" for i in range(3)]
         out += ["*NODE PRINT, NSET=RNODE, FREQUENCY=1", "U", "*END STEP"]
         levels.append((c.name, "unload", 4))
+    out[i_model_end:i_model_end] = [ln for v in tpoints.values() for ln in v]
     Path(path).write_text("\n".join(out) + "\n")
     return {"ref": ref, "rot": rot, "levels": levels, "ndof": 3 * n}
 
