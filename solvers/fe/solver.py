@@ -322,20 +322,21 @@ class FESolver:
                 B[:, :, r_] = dN[..., I, None] * F[:, :, None, :, J] + dN[..., J, None] * F[:, :, None, :, I]
         B = B.reshape(ne, nq, 6, 30)
         w = self.wdet
-        fe = np.einsum("eq,eqsk,eqs->ek", w, B, S6)
+        Bw = (B * w[:, :, None, None]).reshape(ne, nq * 6, 30).transpose(0, 2, 1)   # (ne,30,nq·6)
+        fe = np.matmul(Bw, S6.reshape(ne, nq * 6, 1))[..., 0]
         f = np.bincount(self.edofs.ravel(), fe.ravel(), minlength=3 * self.nn)
         K = None
         if want_K:
             D = D.reshape(ne, nq, 6, 6)
-            DB = np.einsum("eqst,eqtk->eqsk", D, B)
-            Ke = np.einsum("eq,eqsk,eqsl->ekl", w, B, DB)
+            DB = np.matmul(D, B).reshape(ne, nq * 6, 30)
+            Ke = np.matmul(Bw, DB)
             # geometric stiffness: (dN_a S dN_b) δ_ik
             S = np.empty((ne, nq, 3, 3))
             S[..., 0, 0], S[..., 1, 1], S[..., 2, 2] = S6[..., 0], S6[..., 1], S6[..., 2]
             S[..., 1, 2] = S[..., 2, 1] = S6[..., 3]
             S[..., 0, 2] = S[..., 2, 0] = S6[..., 4]
             S[..., 0, 1] = S[..., 1, 0] = S6[..., 5]
-            G = np.einsum("eq,eqaI,eqIJ,eqbJ->eab", w, dN, S, dN)
+            G = np.matmul(np.matmul(dN, S) * w[:, :, None, None], dN.transpose(0, 1, 3, 2)).sum(axis=1)
             Ke = Ke.reshape(ne, 10, 3, 10, 3)
             Ke += G[:, :, None, :, None] * np.eye(3)[None, None, :, None, :]
             data = np.bincount(self._scatter, Ke.ravel(), minlength=self._ndata)
