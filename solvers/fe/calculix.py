@@ -182,7 +182,10 @@ def run_calculix(mesh, cases, material=None, progress: Progress | None = None, w
     steps = [[] for _ in range(n_steps_total)]
     for tval, v in blocks:
         k = min(max(int(math.ceil(tval - 1e-9)) - 1, 0), n_steps_total - 1)
-        steps[k].append((tval - k, v))
+        if steps[k] and abs(steps[k][-1][0] - (tval - k)) < 1e-9:
+            steps[k][-1] = (tval - k, v)          # the step end is printed twice
+        else:
+            steps[k].append((tval - k, v))
     fe = FESolver(mesh, material, contact=contact, contact_penalty=contact_penalty)
     out = {}
     k = 0
