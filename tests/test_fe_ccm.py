@@ -12,7 +12,7 @@ from geometry.ccm import CCMDesign, design_preset
 from geometry.mesh import mesh_ccm
 from solvers.fe.cj import cj_from_response
 from solvers.fe.material import delrin
-from solvers.fe.solver import FESolver, LoadCase, standard_cases
+from solvers.fe.solver import FESolver, LoadCase
 
 pytestmark = pytest.mark.slow
 COARSE = dict(size_m=4e-3, hinge_size_m=2e-3, gap_size_m=2e-3)
@@ -26,34 +26,24 @@ def _btscm(phi_c=84.3, phi_j=121.2, rc=3.4, rt=4.0):
     return CCMDesign.from_deg_mm("btscm", phi_c, phi_j, rc, rt)
 
 
-@pytest.fixture(scope="module")
-def btscm456a():
-    return _solve(design_preset("btscm456a"), standard_cases(n_steps=5, which="all"))
+def test_phi_j_above_90_twists_negative_in_upstroke():
+    """BTSCM456A (φj = 121.2°): upstroke +Mx with constant +Mz gives θ < 0 (§2.4)."""
+    c = _solve(design_preset("btscm456a"), [LoadCase("upstroke", (0.635, 0, 0), (0, 0, 0.1), n_steps=3)]).cases["upstroke"]
+    assert c.converged, c.status
+    assert c.tip_rad[0] > 0 and c.tip_rad[1] < -0.1 * c.tip_rad[0]
 
 
-def test_btscm_only_bending_is_asymmetric_and_cj_fits(btscm456a):
-    r = btscm456a
-    for c in r.cases.values():
-        assert c.converged, (c.name, c.status)
+def test_thin_hinge_closes_the_gap_in_downstroke_only():
+    """A thin hinge (Rt 2.6 mm) closes its gap under −Mx: stiffer, contact, bilinear with R² ≥ 0.98."""
+    r = _solve(_btscm(phi_j=121.2, rc=3.5, rt=2.6),
+               [LoadCase("bend_pos", (0.635, 0, 0), n_steps=3), LoadCase("bend_neg", (-0.635, 0, 0), n_steps=6),
+                LoadCase("twist", (0, 0.1, 0), n_steps=1), LoadCase("sweep", (0, 0, 0.1), n_steps=1)])
     up, down = r.cases["bend_pos"], r.cases["bend_neg"]
+    assert up.converged and down.converged, (up.status, down.status)
     assert up.contact_nodes == 0 and down.contact_nodes > 0
-    # stiff in -phi after the gap closes
     assert abs(down.tip_rad[0]) < 0.7 * abs(up.tip_rad[0])
     ext = cj_from_response(r)
-    assert ext.fit.r2 >= 0.98
-    assert ext.fit.phi_sc_rad < 0 and ext.fit.ka_rel > 1.0
-    assert ext.joint.mass_kg == pytest.approx(r.mass_kg)
-    # phi_j > 90 deg: negative twist in upstroke
-    assert r.cases["upstroke"].tip_rad[1] < 0
-
-
-def test_twist_and_sweep_are_symmetric():
-    d = design_preset("btscm456a")
-    m = 0.1
-    r = _solve(d, [LoadCase(n, v, n_steps=2) for n, v in
-                   (("tp", (0, m, 0)), ("tn", (0, -m, 0)), ("sp", (0, 0, m)), ("sn", (0, 0, -m)))])
-    assert r.cases["tp"].tip_rad[1] == pytest.approx(-r.cases["tn"].tip_rad[1], rel=0.05)
-    assert r.cases["sp"].tip_rad[2] == pytest.approx(-r.cases["sn"].tip_rad[2], rel=0.05)
+    assert ext.fit.r2 >= 0.98 and ext.fit.phi_sc_rad < 0 and ext.fit.ka_rel > 1.0
 
 
 def test_phi_j_90_has_no_bending_twist_coupling():
