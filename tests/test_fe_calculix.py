@@ -48,3 +48,24 @@ def test_hinge_with_contact_matches_calculix_before_and_after_contact():
     k_n = (nat[6, 0] - nat[4, 0]) / (phi_n[6] - phi_n[4])
     k_c = (ccx[6, 0] - ccx[4, 0]) / (phi_c[6] - phi_c[4])
     assert k_n == pytest.approx(k_c, rel=0.25)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", ["fscm474a", "btscm456a"])
+def test_reference_design_matches_calculix_at_three_load_levels(preset):
+    """Reference designs (coarse mesh), upstroke and downstroke with constant +Mz:
+    tip rotations within 5 % before contact, 10 % after (FSCM474A closes its gap in upstroke)."""
+    from geometry.ccm import design_preset
+    from geometry.mesh import mesh_ccm
+    from solvers.fe.solver import standard_cases
+    mesh = mesh_ccm(design_preset(preset), size_m=4e-3, hinge_size_m=2e-3, gap_size_m=2e-3)
+    cases = standard_cases(n_steps=4)
+    nat = FESolver(mesh, MAT).run(cases)
+    ccx = run_calculix(mesh, cases, MAT)
+    for name in ("upstroke", "downstroke"):
+        a, b = nat.cases[name], ccx.cases[name]
+        assert a.converged and b.converged, (a.status, b.status)
+        tol = 0.10 if a.contact_nodes else 0.05
+        for i in (2, 3, 4):
+            assert a.curve[i, 1] == pytest.approx(b.curve[i, 1], rel=tol)      # bending
+            assert a.curve[i, 3] == pytest.approx(b.curve[i, 3], rel=2 * tol)  # sweep coupling
