@@ -83,10 +83,11 @@ class WorkbenchApp:
         from .panels.designer import DesignerPanel
         from .panels.dsnm import DsnmPanel
         from .panels.session_panel import SessionPanel
+        from .panels.study import StudyPanel
         from .panels.wing import WingPanel
         gui = self.server.gui
         self.status_md = gui.add_markdown("")
-        self.view = gui.add_dropdown("View", ("CCM", "Wing"), initial_value="CCM")
+        self.view = gui.add_dropdown("View", ("CCM", "Wing", "Front"), initial_value="CCM")
         self.view.on_update(lambda _: self._on_view())
         self.tabs = gui.add_tab_group()
         with self.tabs.add_tab("Designer", viser.Icon.CUBE):
@@ -95,6 +96,8 @@ class WorkbenchApp:
             self.wing = WingPanel(self)
         with self.tabs.add_tab("DSNM", viser.Icon.PLAYER_PLAY):
             self.dsnm = DsnmPanel(self)
+        with self.tabs.add_tab("Study", viser.Icon.CHART_DOTS):
+            self.study = StudyPanel(self)
         with self.tabs.add_tab("Session", viser.Icon.DEVICE_FLOPPY):
             self.session_panel = SessionPanel(self)
         with gui.add_folder("Jobs", expand_by_default=True):
@@ -112,9 +115,10 @@ class WorkbenchApp:
     def _on_view(self) -> None:
         v = self.view.value
         if not self.applying:
-            self.set_ui(tab="designer" if v == "CCM" else "wing")
+            self.set_ui(tab={"CCM": "designer", "Wing": "wing", "Front": "study"}[v])
         self.designer.set_visible(v == "CCM")
         self.wing.set_visible(v == "Wing")
+        self.study.set_visible(v == "Front")
         for c in self.server.get_clients().values():
             self._frame_camera(c)
 
@@ -126,6 +130,8 @@ class WorkbenchApp:
     def _view_camera(self) -> tuple[tuple, tuple]:
         if self.view.value == "CCM":
             return (0.07, -0.03, -0.05), (0.0, 0.025, 0.0)
+        if self.view.value == "Front":
+            return (0.55, -0.3, -0.45), (0.15, 0.15, -0.12)
         return (0.45, -0.2, -0.5), (0.0, 0.28, 0.0)
 
     def _on_connect(self, client: viser.ClientHandle) -> None:
@@ -176,7 +182,9 @@ class WorkbenchApp:
                 self.wing.load(session)
                 self.dsnm.load(session)
                 self.session_panel.load(session)
-                self.view.value = "Wing" if session.ui.get("tab") in ("wing", "dsnm") else "CCM"
+                self.study.load(session)
+                tab = session.ui.get("tab")
+                self.view.value = "Wing" if tab in ("wing", "dsnm") else "Front" if tab == "study" else "CCM"
                 self._on_view()
             finally:
                 self._applying -= 1
@@ -285,6 +293,10 @@ class WorkbenchApp:
         except Exception:
             pass
         self.designer.stop()
+        try:
+            self.study.stop()
+        except Exception:
+            pass
         self.jobs.shutdown(cancel=True)
         self.server.stop()
 

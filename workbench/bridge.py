@@ -322,3 +322,169 @@ def load_animation(npz_path: str | Path) -> Animation:
     if dsnm is None:
         raise ValueError("the DSNM solver (solvers.dsnm) is not available to read the saved run")
     return animation_from_trajectory(dsnm.Trajectory.load_npz(npz_path))
+
+
+# ----------------------------------------------------------------------------- studies (issue 10)
+
+def optimize_module():
+    return _module("solvers.optimize")
+
+
+def study_files(folder: str | Path) -> tuple[str, ...]:
+    """Study file names (``*.study.json``) in ``folder``, sorted."""
+    return tuple(sorted(p.name for p in Path(folder).glob("*.study.json") if p.is_file()))
+
+
+def study_doc_with(doc: dict, *, population: int | None = None, generations: int | None = None,
+                   archive: str | None = None, family: str | None = None, variables: list | None = None,
+                   objectives: list | None = None, name: str | None = None) -> dict:
+    """A study file dict with the GUI's edits applied, validated by ``solvers.optimize.parse_study``
+    (raises ValueError naming the field)."""
+    d = json_copy(doc)
+    if name is not None:
+        d["name"] = name
+    if family is not None:
+        d["family"] = family
+    if variables is not None:
+        d["variables"] = variables
+    if objectives is not None:
+        d["objectives"] = objectives
+    if population is not None or generations is not None:
+        b = dict(d.get("budget", {}))
+        if population is not None:
+            b["population"] = int(population)
+        if generations is not None:
+            b["generations"] = int(generations)
+        d["budget"] = b
+    if archive is not None:
+        d["archive"] = archive
+    optimize_module().parse_study(d, where="study (from the GUI)")
+    return d
+
+
+def json_copy(obj: Any) -> Any:
+    import json
+    return json.loads(json.dumps(obj))
+
+
+def run_study_job(study_path: str, resume: bool, workers: int | None, dask: str | None, *,
+                  progress: Progress | None = None) -> dict:
+    """Job: run (or resume) a study file; returns ``StudyResult.to_dict()``.
+
+    Killing the job's process is the pause: the archive and checkpoint written per
+    generation stay, and ``resume=True`` continues from them (solvers.optimize).
+    """
+    report(progress, 0.0, "resuming the study" if resume else "starting the study")
+    res = optimize_module().run_study_file(study_path, resume=resume, workers=workers, dask=dask,
+                                           progress=progress)
+    return res.to_dict()
+
+
+@dataclass(frozen=True)
+class StudyState:
+    """What the Study panel shows of an archive (read from disk; any process may be writing it).
+
+    generation: highest generation with a record (−1: none); evaluations: model calls
+    (ok + failed); cache_hits: duplicate records (reused, not evaluated); infeasible;
+    failed; spread: last front-spread Δ of the checkpoint (eq. B.1; None before two
+    generations); hypervolume of the unpenalised non-dominated F (composed objectives)
+    against ``ref_point`` (None: fewer than one such point); records: the intact records.
+    """
+
+    generation: int
+    evaluations: int
+    cache_hits: int
+    infeasible: int
+    failed: int
+    spread: Optional[float]
+    stop_reason: Optional[str]
+    hypervolume: Optional[float]
+    ref_point: Optional[tuple]
+    records: tuple
+    problems: str = ""
+
+
+def read_study_state(archive_path: str | Path, ref_point: Optional[tuple] = None) -> StudyState:
+    """Read an archive (+ its checkpoint) into a :class:`StudyState`.
+
+    ``ref_point``: hypervolume reference in F space; None → 1.1 × the per-objective
+    maximum of the unpenalised F seen so far (decision: the nadir grows with the study,
+    so compare hypervolumes only at a fixed ref_point, which the panel keeps once set).
+    """
+    from solvers.io import read_json
+    from solvers.optimize.archive import read_archive
+    p = Path(archive_path)
+    if not p.exists():
+        return StudyState(-1, 0, 0, 0, 0, None, None, None, ref_point, ())
+    c = read_archive(p)
+    recs = c.records
+    st = {s: 0 for s in ("ok", "failed", "duplicate", "infeasible")}
+    for r in recs:
+        st[r["status"]] = st.get(r["status"], 0) + 1
+    gen = max((int(r["gen"]) for r in recs), default=-1)
+    spread = stop = None
+    cp = p.with_name(p.name + ".checkpoint.json")
+    if cp.exists():
+        try:
+            ck = read_json(cp)
+            hist = ck.get("spread_history") or []
+            spread = float(hist[-1]) if hist else None
+            stop = ck.get("stop_reason")
+        except (ValueError, OSError):
+            pass
+    F = np.array([r["F"] for r in recs if r["status"] == "ok" and r.get("F") is not None
+                  and (r.get("penalty") or 0.0) <= 0.0], dtype=float)
+    hv = None
+    if len(F):
+        from solvers.insight import nondominated_mask
+        if ref_point is None:
+            hi = F.max(axis=0)
+            ref_point = tuple(float(v + 0.1 * abs(v) + 1e-12) for v in hi)
+        P = F[nondominated_mask(F)]
+        P = P[np.all(P < np.asarray(ref_point), axis=1)]
+        if len(P):
+            from pymoo.indicators.hv import HV
+            hv = float(HV(ref_point=np.asarray(ref_point, float))(P))
+        else:
+            hv = 0.0
+    return StudyState(gen, st["ok"] + st["failed"], st["duplicate"], st["infeasible"], st["failed"], spread, stop,
+                      hv, ref_point, tuple(recs), c.message())
+
+
+def apof_records(records, spec) -> list:
+    """The aggregated Pareto-optimal front (solvers.insight.apof) of a study's records."""
+    from solvers.insight import apof
+    xl = np.array([v.lower for v in spec.variables])
+    xu = np.array([v.upper for v in spec.variables])
+    return list(apof(list(records), spec.duplicate_tolerance, xl, xu))
+
+
+def study_design_kind(family: str) -> str:
+    """"ccm" (a CCM design: its solid can be shown), "dsnm" (a wing: its kinematics animate) or "other"."""
+    if family.startswith("dsnm"):
+        return "dsnm"
+    if family.startswith(("btscm", "fscm")):
+        return "ccm"
+    return "other"
+
+
+def ccm_design_of_record(family: str, params: dict, inputs: dict) -> dict:
+    """The CCMDesign dict of a CCM-study record (inputs in deg/mm; gap/clearance from the
+    inputs, else the family parameters, else the default design's)."""
+    kind = "fscm" if family.startswith("fscm") else "btscm"
+    base_kind, base = design_to_ui(default_design_dict())
+    v = dict(base)
+    for k in ("phi_c_deg", "phi_j_deg", "theta_a_deg", "rc_mm", "rt_mm", "gap_mm", "clearance_mm"):
+        if k in inputs:
+            v[k] = float(inputs[k])
+        elif k in params:
+            v[k] = float(params[k])
+    if "gap_mm" in inputs or "gap_mm" in params:
+        v.setdefault("clearance_mm", v["gap_mm"])
+    return design_from_ui(kind, v).to_dict()
+
+
+def dsnm_layout_of_record(params: dict, inputs: dict) -> dict:
+    """The WingLayout dict of a DSNM-study record (solvers.optimize.dsnm_family.layout_for)."""
+    from solvers.optimize.dsnm_family import layout_for
+    return layout_for(inputs, params).to_dict()

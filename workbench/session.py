@@ -79,7 +79,7 @@ SESSION_SCHEMA: dict = {
         "ui": {
             "type": "object", "additionalProperties": False,
             "properties": {
-                "tab": {"enum": ["designer", "wing", "dsnm", "session"]},
+                "tab": {"enum": ["designer", "wing", "dsnm", "session", "study", "recordings"]},
                 "camera": {
                     "type": ["object", "null"], "additionalProperties": False,
                     "required": ["position", "look_at", "up"],
@@ -90,6 +90,7 @@ SESSION_SCHEMA: dict = {
                 "playback_speed": {"type": "number", "exclusiveMinimum": 0, "maximum": 100},
                 "loop": {"type": "boolean"},
                 "show_axes": {"type": "boolean"},
+                "study_selected": {"type": "integer", "minimum": 0},
             },
         },
     },

@@ -94,8 +94,12 @@ class DsnmPanel:
             self.app.update_session(dsnm={**self.app.session.dsnm, "cycles": n})
 
     # ------------------------------------------------------------------ run
-    def run(self) -> Optional["Job"]:
-        """Start a DSNM job on the current wing (refused while one is running)."""
+    def run(self, cycles: Optional[int] = None, result: Optional[tuple] = None) -> Optional["Job"]:
+        """Start a DSNM job on the current wing (refused while one is running).
+
+        cycles: default the Cycles box; result: (path, relative reference) to save the
+        run to (default a fresh file under results/), e.g. a study design's cache file.
+        """
         if self.job is not None and not self.job.finished:
             self.app.notify("A run is in progress", "cancel it or wait for it to finish", color="yellow")
             return None
@@ -103,8 +107,8 @@ class DsnmPanel:
         if wing is None:
             self.app.notify("No wing", "choose a wing layout in the Wing tab first", color="yellow")
             return None
-        cycles = int(self.cycles.value)
-        path, rel = self.app.store.new_result_file(
+        cycles = int(self.cycles.value) if cycles is None else int(cycles)
+        path, rel = result if result is not None else self.app.store.new_result_file(
             self.app.store.current.name if self.app.store.current is not None else "untitled", "dsnm")
         self.objectives.content = f"Running {cycles} cycles…"
         self.cancel_btn.disabled = False

@@ -1,0 +1,558 @@
+"""Study tab and APOF browser (issue 10).
+
+Study: load a study file (``sessions/*.study.json``) or edit one in the GUI (family,
+variables and bounds, objectives with cutoffs, budget, workers or a Dask address);
+run, pause, resume and cancel it as a background job process. A study job belongs
+to the server, not to a browser tab: closing the tab does not stop it and every new
+tab shows it (all GUI state lives on the server). Pause kills the job process; the
+archive and checkpoint written every generation stay and Resume continues from them
+(``solvers.optimize.Study.run(resume=True)``). A monitor thread reads the archive twice
+a second: generation, evaluations, cache hits (duplicates), spread, hypervolume.
+
+APOF browser: the aggregated Pareto-optimal front (``solvers.insight.apof``) as
+clickable spheres in the scene (view "Front"; axes and colour/size chosen from the
+objectives), 2D plotly projections of every objective pair, filters as in Tables
+2.3/4.4 (``solvers.insight.funnel``) with counts. Selecting a point (click a sphere
+or pick its id) shows its inputs and outputs and loads it: a CCM design into the
+Designer (its solid), a DSNM design into the Wing and its kinematics animating in
+the DSNM tab (a cached trajectory per design under results/ is reused).
+"""
+from __future__ import annotations
+
+import json
+import math
+import threading
+from pathlib import Path
+from typing import TYPE_CHECKING, Optional
+
+import numpy as np
+
+from .. import bridge
+from ..jobs import JobRunner
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..app import WorkbenchApp
+    from ..jobs import Job
+
+POLL_S = 0.5
+FRONT_BOX_M = 0.3     # the front is drawn in a 0.3 m cube of the scene (objective axes scaled to it)
+
+
+def _num_or_none(text: str, field: str) -> Optional[float]:
+    t = (text or "").strip()
+    if not t:
+        return None
+    try:
+        v = float(t)
+    except ValueError:
+        raise ValueError(f"{field} = {t!r} is not a number (leave it empty for no limit)") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{field} = {t!r} must be finite")
+    return v
+
+
+def _viridis(u: float) -> tuple[int, int, int]:
+    stops = np.array([(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)], float)
+    u = min(1.0, max(0.0, float(u))) * (len(stops) - 1)
+    i = min(int(u), len(stops) - 2)
+    c = stops[i] + (u - i) * (stops[i + 1] - stops[i])
+    return tuple(int(round(x)) for x in c)
+
+
+class StudyPanel:
+    """Study controls, the study job and the APOF browser (scene nodes under ``/front``)."""
+
+    def __init__(self, app: "WorkbenchApp") -> None:
+        self.app = app
+        gui = app.server.gui
+        self.available = bridge.optimize_module() is not None
+        self.runner = JobRunner(max_workers=1, on_update=self._on_job)   # studies do not queue behind DSNM runs
+        self.job: Optional["Job"] = None
+        self.paused = False
+        self.doc: Optional[dict] = None          # the study file dict being edited / run
+        self.study_path: Optional[Path] = None
+        self.spec = None
+        self.state: Optional[bridge.StudyState] = None
+        self.front: list = []                    # APOF records (after filters)
+        self.apof_all: list = []
+        self.selected_id: Optional[int] = None
+        self.selected_record: Optional[dict] = None
+        self.loaded_ids: list[int] = []          # designs loaded by a selection (tests read it)
+        self._ref_point = None
+        self._nodes: dict[int, object] = {}
+        self._front_key = None
+        self._plot = None
+        self._lock = threading.RLock()
+        self._refresh_lock = threading.RLock()
+        self._stop = threading.Event()
+
+        files = bridge.study_files(app.store.folder) or ("(none)",)
+        self.file = gui.add_dropdown("Study file", files, initial_value=files[0])
+        self.load_btn = gui.add_button("Load study file")
+        self.info = gui.add_markdown("No study loaded." if self.available else
+                                     "The study solver (solvers.optimize) is not available in this build.")
+        with gui.add_folder("Build / edit", expand_by_default=False):
+            fams = tuple(sorted(bridge.optimize_module().FAMILIES)) if self.available else ("(none)",)
+            self.family = gui.add_dropdown("Family", fams, initial_value=fams[0])
+            self.variables = gui.add_text("Variables (JSON)", initial_value="[]", multiline=True)
+            self.objectives = gui.add_text("Objectives (JSON)", initial_value="[]", multiline=True)
+            self.save_name = gui.add_text("Save study as", initial_value="my.study.json")
+            self.save_btn = gui.add_button("Save study file")
+        self.population = gui.add_number("Population", initial_value=40, min=4, max=100000, step=1)
+        self.generations = gui.add_number("Generations", initial_value=10, min=0, max=100000, step=1)
+        self.workers = gui.add_number("Workers (local processes)", initial_value=1, min=1, max=256, step=1)
+        self.dask = gui.add_text("Dask scheduler (tcp://…, empty: local)", initial_value="")
+        self.run_btn = gui.add_button("Run study", disabled=True)
+        self.pause_btn = gui.add_button("Pause", disabled=True)
+        self.resume_btn = gui.add_button("Resume", disabled=True)
+        self.cancel_btn = gui.add_button("Cancel study", color="red", disabled=True)
+        self.bar = gui.add_progress_bar(0.0, visible=False, animated=True)
+        self.live = gui.add_markdown("")
+        with gui.add_folder("APOF browser"):
+            self.front_md = gui.add_markdown("No front yet.")
+            none = ("(none)",)
+            self.ax_x = gui.add_dropdown("X axis", none, initial_value="(none)")
+            self.ax_y = gui.add_dropdown("Y axis", none, initial_value="(none)")
+            self.ax_z = gui.add_dropdown("Z axis", none, initial_value="(none)")
+            self.color_by = gui.add_dropdown("Colour by", none, initial_value="(none)")
+            self.size_by = gui.add_dropdown("Size by", none, initial_value="(none)")
+            self.filters_folder = gui.add_folder("Filters (Tables 2.3/4.4)")
+            self.funnel_md = gui.add_markdown("")
+            self.point = gui.add_dropdown("Design", none, initial_value="(none)")
+            self.selected_md = gui.add_markdown("")
+        self.plots_folder = gui.add_folder("Front projections")
+        self._filter_boxes: dict[str, tuple] = {}
+
+        self.load_btn.on_click(lambda _: self.load_file(self.file.value))
+        self.save_btn.on_click(lambda _: self._guard(lambda: self.save_as(self.save_name.value)))
+        self.run_btn.on_click(lambda _: self._guard(lambda: self.run(resume=False)))
+        self.resume_btn.on_click(lambda _: self._guard(lambda: self.run(resume=True)))
+        self.pause_btn.on_click(lambda _: self.pause())
+        self.cancel_btn.on_click(lambda _: self.cancel())
+        for d in (self.ax_x, self.ax_y, self.ax_z, self.color_by, self.size_by):
+            d.on_update(lambda _: self._draw_front(force=True))
+        self.point.on_update(self._on_point)
+        self.root = app.server.scene.add_frame("/front", show_axes=False, visible=False)
+        self._thread = threading.Thread(target=self._monitor, name="study-monitor", daemon=True)
+        self._thread.start()
+
+    # ------------------------------------------------------------------ helpers
+    def _guard(self, fn) -> None:
+        try:
+            fn()
+        except ValueError as e:
+            self.info.content = f"**Refused:** {e}"
+            self.app.notify("Study refused", str(e), color="red", seconds=10.0)
+
+    def set_visible(self, visible: bool) -> None:
+        self.root.visible = visible
+
+    def load(self, session) -> None:
+        """Sessions do not hold studies (study files do); refresh the list of study files."""
+        files = bridge.study_files(self.app.store.folder) or ("(none)",)
+        self.file.options = files
+
+    # ------------------------------------------------------------------ study file
+    def load_file(self, name: str) -> None:
+        if name == "(none)":
+            return
+        from solvers.io import confined_path, read_json
+        try:
+            path = confined_path(self.app.store.folder, name)
+            doc = read_json(path)
+            self.set_doc(doc, path)
+        except ValueError as e:
+            self.info.content = f"**The study file could not be read:** {e}"
+            return
+
+    def set_doc(self, doc: dict, path: Optional[Path]) -> None:
+        spec = bridge.optimize_module().parse_study(doc, where=str(path or "study"))
+        with self._lock:
+            self.doc, self.study_path, self.spec = doc, path, spec
+            self._ref_point = None
+            self.state = None
+            self._front_key = None
+            self.selected_id = None
+        self.app._applying += 1
+        try:
+            if spec.family in self.family.options:
+                self.family.value = spec.family
+            self.variables.value = json.dumps(doc["variables"], indent=1)
+            self.objectives.value = json.dumps(doc["objectives"], indent=1)
+            self.population.value = spec.population
+            self.generations.value = spec.generations
+            if path is not None:
+                self.save_name.value = path.name
+        finally:
+            self.app._applying -= 1
+        self.info.content = (f"**{spec.name}** — family `{spec.family}`, {len(spec.variables)} variables, "
+                             f"{len(spec.objectives)} objectives, archive `{spec.archive}`"
+                             + (f"\n\n{doc.get('description')}" if doc.get("description") else ""))
+        self._setup_front_controls()
+        self._build_filters()
+        self.run_btn.disabled = False
+        self._update_buttons()
+        self.refresh()
+
+    def _edited_doc(self) -> dict:
+        if self.doc is None:
+            raise ValueError("load a study file first (or save one from Build / edit)")
+        try:
+            variables = json.loads(self.variables.value)
+            objectives = json.loads(self.objectives.value)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"variables/objectives text is not JSON: {e}") from None
+        return bridge.study_doc_with(self.doc, population=int(self.population.value),
+                                     generations=int(self.generations.value), family=self.family.value,
+                                     variables=variables, objectives=objectives)
+
+    def save_as(self, name: str) -> Path:
+        """Write the edited study to the sessions folder (atomic; the name is confined there)."""
+        from solvers.io import atomic_write_json, confined_path
+        if not name.endswith(".study.json"):
+            raise ValueError(f"study file name = {name!r} must end in .study.json")
+        if self.doc is None:
+            self.doc = {"schema": "study/1", "name": Path(name).name[:-11], "family": self.family.value,
+                        "variables": [], "objectives": [], "budget": {"population": 40, "generations": 10},
+                        "seed": 1, "archive": Path(name).name[:-11] + ".archive.jsonl"}
+        doc = self._edited_doc()
+        path = confined_path(self.app.store.folder, name)
+        atomic_write_json(path, doc)
+        self.file.options = bridge.study_files(self.app.store.folder)
+        self.file.value = path.name
+        self.set_doc(doc, path)
+        return path
+
+    # ------------------------------------------------------------------ run control
+    @property
+    def running(self) -> bool:
+        return self.job is not None and not self.job.finished
+
+    def _update_buttons(self) -> None:
+        r = self.running
+        self.run_btn.disabled = r or self.doc is None
+        self.pause_btn.disabled = not r
+        self.cancel_btn.disabled = not (r or self.paused)
+        arch = self.archive_path
+        self.resume_btn.disabled = r or arch is None or not arch.with_name(arch.name + ".checkpoint.json").exists()
+
+    @property
+    def archive_path(self) -> Optional[Path]:
+        if self.spec is None or self.study_path is None:
+            return None
+        from solvers.io import confined_path
+        return confined_path(self.study_path.parent, self.spec.archive)
+
+    def run(self, resume: bool = False) -> "Job":
+        """Start (or resume) the study in a job process. The edited study is saved first
+        (to its file) so the archive always belongs to the file that made it."""
+        if self.running:
+            raise ValueError("a study is already running; pause or cancel it first")
+        doc = self._edited_doc()
+        if self.study_path is None:
+            raise ValueError("save the study file first (Build / edit → Save study file)")
+        if doc != self.doc:
+            from solvers.io import atomic_write_json
+            atomic_write_json(self.study_path, doc)
+            self.set_doc(doc, self.study_path)
+        arch = self.archive_path
+        if not resume and (arch.exists() or arch.with_name(arch.name + ".checkpoint.json").exists()):
+            raise ValueError(f"archive {arch.name!r} already exists: press Resume to continue it, or change "
+                             f"'archive' in the study file")
+        workers = int(self.workers.value)
+        dask = self.dask.value.strip() or None
+        if dask is not None and not dask.startswith(("tcp://", "tls://", "ws://", "inproc://")):
+            raise ValueError(f"Dask scheduler = {dask!r} must be an address such as tcp://host:8786")
+        self.paused = False
+        self.live.content = ("Resuming…" if resume else "Starting…")
+        self.bar.value = 0.0
+        self.bar.visible = True
+        self.job = self.runner.submit(bridge.run_study_job, str(self.study_path), resume, workers, dask,
+                                      name=f"study {self.spec.name}")
+        self._update_buttons()
+        self.app.notify(f"Study {'resumed' if resume else 'started'}: {self.spec.name}",
+                        "it keeps running when this tab is closed", seconds=3.0)
+        return self.job
+
+    def pause(self) -> None:
+        """Stop the study process; archive and checkpoint stay for Resume."""
+        if self.running:
+            self.paused = True
+            self.job.cancel(wait=True)
+        self._update_buttons()
+
+    def cancel(self) -> None:
+        """Stop the study for good (its archive stays on disk as a record of what ran)."""
+        self.paused = False
+        if self.running:
+            self.job.cancel(wait=True)
+        self.live.content = self.live.content + "\n\n**Cancelled.**"
+        self._update_buttons()
+
+    def _on_job(self, job: "Job") -> None:
+        if job is not self.job:
+            return
+        self.bar.value = 100.0 * job.fraction
+        if job.finished:
+            self.bar.visible = False
+            self._update_buttons()
+            self.refresh()
+            if job.state.value == "done":
+                self.app.notify(f"Study finished: {self.spec.name}", f"stopped by {job.result['stop_reason']}",
+                                color="green")
+            elif job.state.value == "failed":
+                self.live.content += f"\n\n**Study failed:** {job.error}"
+                self.app.notify("Study failed", job.error or "", color="red", seconds=None)
+            elif self.paused:
+                self.live.content += "\n\n**Paused** — Resume continues from the last generation."
+
+    # ------------------------------------------------------------------ live state
+    def _monitor(self) -> None:
+        while not self._stop.wait(POLL_S):
+            if self.running:
+                try:
+                    self.refresh()
+                except Exception as e:  # a half-written file: try again next tick
+                    self.app.errors.append(f"study monitor: {type(e).__name__}: {e}")
+
+    def refresh(self) -> None:
+        """Read the archive and update the live numbers and the front."""
+        with self._refresh_lock:      # monitor, job and GUI threads all refresh: one at a time, newest last
+            self._refresh()
+
+    def _refresh(self) -> None:
+        arch = self.archive_path
+        if arch is None:
+            return
+        st = bridge.read_study_state(arch, self._ref_point)
+        with self._lock:
+            if self._ref_point is None and st.ref_point is not None:
+                self._ref_point = st.ref_point
+            self.state = st
+        j = self.job
+        what = "running" if self.running else ("paused" if self.paused else
+                                                 (st.stop_reason and f"stopped ({st.stop_reason})") or "idle")
+        msg = j.message if j is not None and self.running else ""
+        hv = "—" if st.hypervolume is None else f"{st.hypervolume:.4g}"
+        sp = "—" if st.spread is None else f"{st.spread:.4g}"
+        self.live.content = (f"**{what}** {msg}\n\n| generation | evaluations | cache hits | infeasible | failed | "
+                             f"spread Δ | hypervolume |\n|---|---|---|---|---|---|---|\n"
+                             f"| {max(st.generation, 0)} / {self.spec.generations} | {st.evaluations} | "
+                             f"{st.cache_hits} | {st.infeasible} | {st.failed} | {sp} | {hv} |"
+                             + (f"\n\n{st.problems}" if st.problems else ""))
+        self._update_front()
+
+    # ------------------------------------------------------------------ APOF browser
+    def _objective_names(self) -> list[str]:
+        return [o.output for o in self.spec.objectives] if self.spec is not None else []
+
+    def _setup_front_controls(self) -> None:
+        names = self._objective_names()
+        opts = tuple(names) or ("(none)",)
+        self.app._applying += 1
+        try:
+            for k, d in enumerate((self.ax_x, self.ax_y, self.ax_z)):
+                d.options = opts + (("(none)",) if k == 2 else ())
+                d.value = opts[k] if k < len(names) else "(none)" if k == 2 else opts[0]
+            self.color_by.options = opts
+            self.color_by.value = opts[-1]
+            self.size_by.options = ("(none)",) + opts
+            self.size_by.value = "(none)"
+        finally:
+            self.app._applying -= 1
+
+    def _build_filters(self) -> None:
+        for lo, hi in self._filter_boxes.values():
+            lo.remove()
+            hi.remove()
+        self._filter_boxes = {}
+        gui = self.app.server.gui
+        with self.filters_folder:
+            for n in self._objective_names():
+                lo = gui.add_text(f"{n} ≥", initial_value="")
+                hi = gui.add_text(f"{n} ≤", initial_value="")
+                lo.on_update(lambda _: self._update_front(force=True))
+                hi.on_update(lambda _: self._update_front(force=True))
+                self._filter_boxes[n] = (lo, hi)
+
+    def filter_steps(self) -> list[dict]:
+        steps = []
+        for n, (lo, hi) in self._filter_boxes.items():
+            a = _num_or_none(lo.value, f"filter {n} ≥")
+            b = _num_or_none(hi.value, f"filter {n} ≤")
+            if a is not None or b is not None:
+                steps.append({"field": n, "low": a, "high": b})
+        return steps
+
+    def _update_front(self, force: bool = False) -> None:
+        st = self.state
+        if st is None or self.spec is None:
+            return
+        from solvers.insight import funnel
+        xl = np.array([v.lower for v in self.spec.variables])
+        xu = np.array([v.upper for v in self.spec.variables])
+        try:
+            steps = self.filter_steps()
+        except ValueError as e:
+            self.funnel_md.content = f"**Filter refused:** {e}"
+            return
+        key = (len(st.records), json.dumps(steps))
+        if key == self._front_key and not force:
+            return
+        self._front_key = key
+        rows, front = funnel(list(st.records), steps, self.spec.duplicate_tolerance, xl, xu)
+        with self._lock:
+            self.front = [r for r in front if r.get("outputs")]
+        self.funnel_md.content = ("| step | criteria | remaining |\n|---|---|---|\n"
+                                  + "\n".join(f"| {r['step']} | {r['criteria']} | {r['remaining']} |" for r in rows))
+        ids = tuple(f"{r['id']}" for r in self.front) or ("(none)",)
+        self.app._applying += 1
+        try:
+            cur = self.point.value
+            self.point.options = ("(none)",) + ids if ids != ("(none)",) else ids
+            self.point.value = cur if cur in self.point.options else "(none)"
+        finally:
+            self.app._applying -= 1
+        self.front_md.content = f"Front: **{len(self.front)}** designs shown (click a sphere in view *Front*)."
+        self._draw_front(force=True)
+
+    def _axis_values(self, name: str) -> np.ndarray:
+        if name == "(none)":
+            return np.zeros(len(self.front))
+        return np.array([float(r["outputs"][name]) for r in self.front])
+
+    @staticmethod
+    def _unit(v: np.ndarray) -> np.ndarray:
+        lo, hi = (float(v.min()), float(v.max())) if len(v) else (0.0, 1.0)
+        return (v - lo) / (hi - lo) if hi > lo else np.full_like(v, 0.5)
+
+    def _draw_front(self, force: bool = False) -> None:
+        if self.app.applying and not force:
+            return
+        with self._lock:
+            front = list(self.front)
+            sc = self.app.server.scene
+            for h in self._nodes.values():
+                h.remove()
+            self._nodes = {}
+            if not front:
+                return
+            x = self._unit(self._axis_values(self.ax_x.value)) * FRONT_BOX_M
+            y = self._unit(self._axis_values(self.ax_y.value)) * FRONT_BOX_M
+            z = -self._unit(self._axis_values(self.ax_z.value)) * FRONT_BOX_M if self.ax_z.value != "(none)" \
+                else np.zeros(len(front))
+            c = self._unit(self._axis_values(self.color_by.value))
+            s = self._unit(self._axis_values(self.size_by.value)) if self.size_by.value != "(none)" \
+                else np.full(len(front), 0.5)
+            with self.app.server.atomic():
+                for k, r in enumerate(front):
+                    rid = int(r["id"])
+                    sel = rid == self.selected_id
+                    h = sc.add_icosphere(f"/front/p{rid}", radius=(0.006 + 0.008 * s[k]) * (1.6 if sel else 1.0),
+                                         color=(230, 30, 30) if sel else _viridis(c[k]),
+                                         position=(float(x[k]), float(y[k]), float(z[k])), subdivisions=2)
+                    h.on_click(lambda ev, rid=rid: self.select(rid))
+                    self._nodes[rid] = h
+            self._plots(front)
+
+    def _plots(self, front: list) -> None:
+        import plotly.graph_objects as go
+        from plotly.subplots import make_subplots
+        names = self._objective_names()
+        pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]][:6]
+        if not pairs:
+            return
+        cols = min(2, len(pairs))
+        rows = (len(pairs) + cols - 1) // cols
+        fig = make_subplots(rows=rows, cols=cols, horizontal_spacing=0.15, vertical_spacing=0.12)
+        cvals = [float(r["outputs"][self.color_by.value]) for r in front] if self.color_by.value in names else None
+        for k, (a, b) in enumerate(pairs):
+            rr, cc = k // cols + 1, k % cols + 1
+            fig.add_trace(go.Scatter(x=[r["outputs"][a] for r in front], y=[r["outputs"][b] for r in front],
+                                     mode="markers", text=[f"design {r['id']}" for r in front],
+                                     marker=dict(size=6, color=cvals, colorscale="Viridis"), showlegend=False),
+                          row=rr, col=cc)
+            sel = [r for r in front if r["id"] == self.selected_id]
+            if sel:
+                fig.add_trace(go.Scatter(x=[sel[0]["outputs"][a]], y=[sel[0]["outputs"][b]], mode="markers",
+                                         marker=dict(size=12, color="red", symbol="x"), showlegend=False),
+                              row=rr, col=cc)
+            fig.update_xaxes(title_text=a, row=rr, col=cc)
+            fig.update_yaxes(title_text=b, row=rr, col=cc)
+        fig.update_layout(margin=dict(l=40, r=10, t=10, b=40), height=260 * rows)
+        if self._plot is not None:
+            self._plot.remove()
+        with self.plots_folder:
+            self._plot = self.app.server.gui.add_plotly(fig, aspect=cols / rows * 1.1)
+
+    def _on_point(self, _) -> None:
+        if self.app.applying or self.point.value == "(none)":
+            return
+        self.select(int(self.point.value))
+
+    def select(self, rid: int) -> None:
+        """Select design ``rid`` of the archive: show it and load it (solid or animation)."""
+        rec = next((r for r in (self.state.records if self.state else ()) if int(r["id"]) == rid), None)
+        if rec is None:
+            return
+        with self._lock:
+            self.selected_id, self.selected_record = rid, rec
+        if self.point.value != str(rid) and str(rid) in self.point.options:
+            self.app._applying += 1
+            try:
+                self.point.value = str(rid)
+            finally:
+                self.app._applying -= 1
+        ins = "\n".join(f"| {k} | {v:.5g} |" for k, v in rec["inputs"].items())
+        outs = "\n".join(f"| {k} | {v:.5g} |" for k, v in (rec.get("outputs") or {}).items())
+        self.selected_md.content = (f"**Design {rid}** (generation {rec['gen']})\n\n| input | value |\n|---|---|\n"
+                                    f"{ins}\n\n| output | value |\n|---|---|\n{outs}")
+        self._draw_front(force=True)
+        try:
+            self._load_design(rec)
+        except ValueError as e:
+            self.selected_md.content += f"\n\n**Could not load this design:** {e}"
+        self.app.set_ui(study_selected=rid)
+
+    def _load_design(self, rec: dict) -> None:
+        kind = bridge.study_design_kind(self.spec.family)
+        params = dict(self.spec.family_params)
+        if kind == "ccm":
+            d = bridge.ccm_design_of_record(self.spec.family, params, rec["inputs"])
+            self.app.update_session(design=d, presets={**self.app.session.presets, "design": None})
+            self.app._applying += 1
+            try:
+                self.app.designer.load(self.app.session)
+            finally:
+                self.app._applying -= 1
+            self.loaded_ids.append(int(rec["id"]))
+            self.selected_md.content += "\n\nIts solid is in the **Designer** (view CCM)."
+        elif kind == "dsnm":
+            wing = bridge.dsnm_layout_of_record(params, rec["inputs"])
+            self.app.update_session(wing=wing, presets={**self.app.session.presets, "wing": None})
+            self.app._applying += 1
+            try:
+                self.app.wing.load(self.app.session)
+            finally:
+                self.app._applying -= 1
+            self.loaded_ids.append(int(rec["id"]))
+            cache = self.app.store.folder / "results" / f"study-{self.spec.name}-d{int(rec['id'])}.npz"
+            rel = f"results/{cache.name}"
+            if cache.exists():      # a trajectory already computed for this design
+                self.app.dsnm.show_result(cache, {"objectives": rec.get("outputs") or {}})
+                self.app.update_session(results={**self.app.session.results,
+                                                 "dsnm": {"kind": "dsnm", "file": rel,
+                                                          "summary": {"objectives": rec.get("outputs") or {}}}})
+                self.app.show_view("Wing")
+                self.app.dsnm.set_playing(True)
+                self.selected_md.content += "\n\nIts wing is animating (cached trajectory) — see the **DSNM** tab."
+            else:
+                cache.parent.mkdir(parents=True, exist_ok=True)
+                cyc = params.get("cycles") or int(self.app.dsnm.cycles.value)
+                self.app.dsnm.run(cycles=int(cyc), result=(cache, rel))
+                self.selected_md.content += (f"\n\nRunning its DSNM ({int(cyc)} cycles) — the wing animates when "
+                                             f"it is done (**DSNM** tab).")
+
+    def stop(self) -> None:
+        self._stop.set()
+        self.runner.shutdown(cancel=True)
