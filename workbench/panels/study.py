@@ -401,8 +401,10 @@ class StudyPanel:
             return
         self._front_key = key
         rows, front = funnel(list(st.records), steps, self.spec.duplicate_tolerance, xl, xu)
+        front = [r for r in front if r.get("outputs")]
+        same = [r["id"] for r in front] == [r["id"] for r in self.front]
         with self._lock:
-            self.front = [r for r in front if r.get("outputs")]
+            self.front = front
         self.funnel_md.content = ("| step | criteria | remaining |\n|---|---|---|\n"
                                   + "\n".join(f"| {r['step']} | {r['criteria']} | {r['remaining']} |" for r in rows))
         ids = tuple(f"{r['id']}" for r in self.front) or ("(none)",)
@@ -414,7 +416,8 @@ class StudyPanel:
         finally:
             self.app._applying -= 1
         self.front_md.content = f"Front: **{len(self.front)}** designs shown (click a sphere in view *Front*)."
-        self._draw_front(force=True)
+        if not same or force or not self._nodes:   # redraw only when the front changed
+            self._draw_front(force=True)
 
     def _axis_values(self, name: str) -> np.ndarray:
         if name == "(none)":

@@ -1,0 +1,123 @@
+"""Headless tests of the Study tab (issue 10): the numbers it shows are the archive's,
+the front is the APOF, a selected CCM design becomes the Designer's solid, bad edits
+are refused naming the field."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from _apputil import copy_examples, free_port, wait_until
+from workbench import bridge
+
+needs = pytest.mark.skipif(bridge.optimize_module() is None, reason="needs solvers.optimize")
+
+
+def _run(folder, name, **budget):
+    from solvers.optimize import run_study_file
+    doc = json.loads((folder / "zdt1.study.json").read_text())
+    doc.update(name=name, archive=f"{name}.archive.jsonl", budget={"population": 12, "generations": 4, **budget})
+    (folder / f"{name}.study.json").write_text(json.dumps(doc))
+    run_study_file(folder / f"{name}.study.json", workers=1)
+    return folder / f"{name}.archive.jsonl"
+
+
+@needs
+def test_study_state_counts_and_hypervolume_match_the_archive(tmp_path):
+    from pymoo.indicators.hv import HV
+    from solvers.insight import nondominated_mask
+    from solvers.optimize.archive import read_archive
+    arch = _run(copy_examples(tmp_path), "z")
+    recs = read_archive(arch).records
+    st = bridge.read_study_state(arch, ref_point=(1.1, 10.0))
+    assert st.generation == 4
+    assert st.evaluations == sum(r["status"] in ("ok", "failed") for r in recs)
+    assert st.cache_hits == sum(r["status"] == "duplicate" for r in recs)
+    assert st.evaluations + st.cache_hits + st.infeasible == len(recs) == 12 * 5
+    # hypervolume: an independent pymoo call on the non-dominated F of the records
+    F = np.array([r["F"] for r in recs if r["status"] == "ok"])
+    hv = HV(ref_point=np.array([1.1, 10.0]))(F[nondominated_mask(F)])
+    assert st.hypervolume == pytest.approx(hv, rel=1e-12)
+    # ZDT1: f2 ≥ 1 − √f1 everywhere (the analytic front bounds every design from below)
+    assert np.all(F[:, 1] >= 1 - np.sqrt(F[:, 0]) - 1e-12)
+    # a missing archive is an empty state, not an error
+    assert bridge.read_study_state(tmp_path / "none.jsonl").generation == -1
+
+
+@needs
+def test_study_doc_edits_validated():
+    doc = json.loads((bridge.Path(__file__).resolve().parents[1] / "sessions" / "zdt1.study.json").read_text())
+    d = bridge.study_doc_with(doc, population=8, generations=2)
+    assert d["budget"] == {"population": 8, "generations": 2} and doc["budget"]["population"] == 40
+    with pytest.raises(ValueError, match="population"):
+        bridge.study_doc_with(doc, population=2)
+    with pytest.raises(ValueError, match="family"):
+        bridge.study_doc_with(doc, family="no-such-family")
+    with pytest.raises(ValueError):
+        bridge.study_doc_with(doc, variables=[{"name": "x1", "lower": 1, "upper": 0}])
+
+
+@needs
+def test_ccm_record_becomes_that_design():
+    d = bridge.ccm_design_of_record("btscm_standin", {"gap_mm": 0.75},
+                                    {"phi_c_deg": 80.0, "phi_j_deg": 100.0, "rc_mm": 3.0, "rt_mm": 3.2})
+    assert d["kind"] == "btscm"
+    assert math.degrees(d["phi_c_rad"]) == pytest.approx(80.0)
+    assert math.degrees(d["phi_j_rad"]) == pytest.approx(100.0)
+    assert d["rc_m"] == pytest.approx(3.0e-3) and d["rt_m"] == pytest.approx(3.2e-3)
+    assert d["gap_m"] == pytest.approx(0.75e-3)
+    with pytest.raises(ValueError):
+        bridge.ccm_design_of_record("btscm_standin", {}, {"phi_c_deg": 500.0})
+
+
+@needs
+@pytest.mark.skipif(bridge.ccm_module() is None, reason="needs geometry.ccm")
+def test_panel_front_is_apof_filters_count_and_selection_loads_solid(tmp_path):
+    from solvers.insight import nondominated_mask
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    from solvers.optimize import run_study_file
+    doc = json.loads((folder / "btscm.study.json").read_text())
+    doc.update(budget={"population": 12, "generations": 2}, archive="b.archive.jsonl")
+    (folder / "b.study.json").write_text(json.dumps(doc))
+    run_study_file(folder / "b.study.json", workers=1)
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        p = app.study
+        p.load_file("b.study.json")
+        wait_until(lambda: p.state is not None and p.front, "the front")
+        recs = [r for r in p.state.records if r["status"] == "ok" and (r["penalty"] or 0) <= 0]
+        F = np.array([r["F"] for r in recs])
+        nd = {recs[i]["id"] for i in np.flatnonzero(nondominated_mask(F))}
+        assert {r["id"] for r in p.front} <= {r["id"] for r in p.state.records}
+        # every front design is non-dominated among the unpenalised ones (the APOF rule)
+        assert {r["id"] for r in p.front} <= nd | {r["id"] for r in p.state.records if r["status"] == "duplicate"}
+        assert len(p._nodes) == len(p.front)
+        # a filter on one objective keeps exactly the designs within it, and the funnel counts them
+        name = p._objective_names()[-1]
+        vals = sorted(r["outputs"][name] for r in p.front)
+        cut = vals[len(vals) // 2]
+        p._filter_boxes[name][1].value = f"{cut!r}"
+        wait_until(lambda: all(r["outputs"][name] <= cut for r in p.front), "the filter applied")
+        assert len(p.front) == sum(v <= cut for v in vals)
+        assert f"| {len(p.front)} |" in p.funnel_md.content
+        with pytest.raises(ValueError, match="not a number"):
+            p._filter_boxes[name][0].value = "abc"
+            p.filter_steps()
+        p._filter_boxes[name][0].value = ""
+        # selecting a point: its inputs are shown and its solid is the Designer's
+        rec = p.front[0]
+        v0 = app.designer.last_view
+        p.select(int(rec["id"]))
+        assert f"Design {rec['id']}" in p.selected_md.content
+        assert math.degrees(app.session.design["phi_c_rad"]) == pytest.approx(rec["inputs"]["phi_c_deg"])
+        wait_until(lambda: app.designer.last_view is not v0 and app.designer.last_view is not None
+                   and abs(math.degrees(app.designer.last_view.design.phi_c_rad) - rec["inputs"]["phi_c_deg"])
+                   < 1e-9, "its solid built")
+        # running again over an existing archive is refused (Resume continues it instead)
+        with pytest.raises(ValueError, match="Resume"):
+            p.run(resume=False)
+    finally:
+        app.stop()

@@ -1,0 +1,162 @@
+"""Browser tests of issue 10 (Study tab and APOF browser), Playwright + Debian's chromium.
+
+1. A tiny DSNM study (4 designs, 1 cycle each) runs to completion from the GUI; a
+   click on an APOF sphere in the 3D scene shows that design's parameters in the
+   panel and its wing animating (frames advance in the browser).
+2. A ZDT1 study runs in its job process: the tab is closed while it runs, a new
+   tab shows it still advancing; Pause stops it (the generation stays put), Resume
+   continues it to the budget, and the resumed archive is the study's whole history.
+Waits are on state, never on sleeps; screenshots go to tests/artifacts/.
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from _apputil import copy_examples, free_port, wait_until
+from test_browser import _fill, _page, _shot, browser  # noqa: F401  (fixture re-used)
+from workbench import bridge
+
+pytestmark = pytest.mark.browser
+
+needs = pytest.mark.skipif(bridge.optimize_module() is None or bridge.dsnm_module() is None,
+                           reason="needs solvers.optimize and solvers.dsnm")
+
+
+def _screen_xy(app, page, world):
+    """Pixel position in the page of scene point ``world`` (m) seen by the only client's camera."""
+    cam = next(iter(app.server.get_clients().values())).camera
+    pos, look, up = (np.asarray(v, float) for v in (cam.position, cam.look_at, cam.up_direction))
+    f = look - pos
+    f /= np.linalg.norm(f)
+    r = np.cross(f, up)
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    d = np.asarray(world, float) - pos
+    xc, yc, zc = d @ r, d @ u, d @ f
+    box = page.locator("canvas").first.bounding_box()
+    t = math.tan(cam.fov / 2)
+    nx = xc / (zc * t * (box["width"] / box["height"]))
+    ny = yc / (zc * t)
+    return box["x"] + (nx + 1) / 2 * box["width"], box["y"] + (1 - ny) / 2 * box["height"]
+
+
+def _open_study(page, name):
+    page.get_by_role("tab", name="Study").click()
+    sel = page.locator(f'[id="{page.locator("label", has_text="Study file").first.get_attribute("for")}"]')
+    sel.click()
+    page.get_by_role("option", name=name).click()
+    page.get_by_role("button", name="Load study file").click()
+
+
+@needs
+def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path / "sessions")
+    doc = json.loads((folder / "dsnm-config1.study.json").read_text())
+    doc.update(name="tiny-dsnm", archive="tiny-dsnm.archive.jsonl",
+               family_params={"cj_preset": "ga10-41", "cycles": 1}, convergence=None)
+    (folder / "tiny-dsnm.study.json").write_text(json.dumps(doc))
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        page = _page(browser, app.url)
+        _open_study(page, "tiny-dsnm.study.json")
+        wait_until(lambda: app.study.spec is not None and app.study.spec.name == "tiny-dsnm", "study loaded")
+        _fill(page, "Population", "4")
+        _fill(page, "Generations", "0")
+        wait_until(lambda: app.study.population.value == 4 and app.study.generations.value == 0, "budget typed")
+        page.get_by_role("button", name="Run study").click()
+        page.get_by_text(re.compile(r"Starting|running")).first.wait_for()     # shown at once
+        wait_until(lambda: app.study.job is not None and app.study.job.finished, "the study", timeout=600)
+        assert app.study.job.state.value == "done", app.study.job.error
+        wait_until(lambda: len(app.study._nodes) > 0, "the front drawn")
+        st = app.study.state
+        assert st.evaluations + st.infeasible == 4
+        page.get_by_text("Aggregated Pareto-optimal front").first.wait_for()
+        # the front, seen in view "Front": click the sphere of one APOF design in the 3D scene
+        page.get_by_text(re.compile(r"designs shown")).first.wait_for()
+        app.view.value = "Front"
+        rid = int(app.study.front[0]["id"])
+        h = app.study._nodes[rid]
+        wait_until(lambda: app.server.get_clients() and np.allclose(
+            next(iter(app.server.get_clients().values())).camera.look_at, (0.15, 0.15, -0.12), atol=1e-3),
+            "the camera on the front")
+        _shot(page, "browser-study-front.png")
+        x, y = _screen_xy(app, page, h.position)
+        page.mouse.click(x, y)
+        wait_until(lambda: app.study.selected_id is not None, "the sphere click reached the server")
+        rid = app.study.selected_id
+        rec = app.study.selected_record
+        # the panel shows that design's parameters, and the session's wing is that design
+        page.get_by_text(f"Design {rid}").first.wait_for()
+        k = rec["inputs"]["k_phiphi"]
+        page.get_by_text(f"{k:.5g}").first.wait_for()
+        cj = app.session.wing["placements"][0]["cj"]
+        assert abs(cj["ks_nm_per_rad"][0][0] - k) < 1e-9
+        # its kinematics animate: the DSNM of that design runs, then frames advance in the browser
+        wait_until(lambda: app.dsnm.job is not None and app.dsnm.job.finished, "its DSNM run", timeout=600)
+        assert app.dsnm.job.state.value == "done", app.dsnm.job.error
+        wait_until(lambda: app.dsnm.anim is not None and app.dsnm.playing, "playback")
+        page.get_by_role("tab", name="DSNM").click()
+        loc = page.locator("p", has_text=re.compile(r"^Frame \d+ /")).first
+        loc.wait_for()
+        f1 = loc.inner_text()
+        wait_until(lambda: loc.inner_text() != f1, "frames to advance")
+        _shot(page, "tour-dsnm-from-study.png")
+        page.get_by_role("tab", name="Study").click()
+        app.view.value = "Front"
+        _shot(page, "tour-study.png")
+        page.close()
+    finally:
+        app.stop()
+
+
+@needs
+def test_study_survives_tab_close_pause_resume(browser, tmp_path):
+    from solvers.optimize.archive import read_archive
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path / "sessions")
+    doc = json.loads((folder / "zdt1.study.json").read_text())
+    # 20 designs a generation, 50 ms each (the family's test delay): about 1 s a generation
+    doc.update(name="zdt1-long", archive="zdt1-long.archive.jsonl", convergence=None,
+               family_params={"delay_s": 0.05}, budget={"population": 20, "generations": 20})
+    (folder / "zdt1-long.study.json").write_text(json.dumps(doc))
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        a = _page(browser, app.url)
+        _open_study(a, "zdt1-long.study.json")
+        wait_until(lambda: app.study.spec is not None and app.study.spec.name == "zdt1-long", "study loaded")
+        a.get_by_role("button", name="Run study").click()
+        wait_until(lambda: app.study.state is not None and app.study.state.generation >= 1, "first generations")
+        a.close()                                    # the tab goes away; the study does not
+        g_closed = app.study.state.generation
+        b = _page(browser, app.url)
+        b.get_by_role("tab", name="Study").click()
+        b.get_by_text(re.compile(r"^running")).first.wait_for()
+        wait_until(lambda: app.study.state.generation > g_closed, "the study advancing with the tab closed")
+        b.get_by_role("button", name="Pause").click()
+        wait_until(lambda: app.study.job.finished and app.study.paused, "paused")
+        b.get_by_text("Paused").first.wait_for()
+        g_paused = read_archive(app.study.archive_path).records[-1]["gen"]
+        assert g_paused < 20, "the study finished before it could be paused: raise the budget"
+        n_paused = len(read_archive(app.study.archive_path).records)
+        app.study.refresh()
+        assert len(read_archive(app.study.archive_path).records) == n_paused   # nothing runs while paused
+        _shot(b, "browser-study-paused.png")
+        b.get_by_role("button", name="Resume").click()
+        wait_until(lambda: app.study.job.finished and not app.study.paused, "resumed to the end", timeout=600)
+        assert app.study.job.state.value == "done", app.study.job.error
+        recs = read_archive(app.study.archive_path).records
+        gens = sorted({r["gen"] for r in recs})
+        assert gens == list(range(21))                       # every generation once, none lost at the pause
+        assert [r["id"] for r in recs] == list(range(len(recs)))  # one history: ids continue across the resume
+        b.get_by_text(re.compile(r"stopped \(generations\)")).first.wait_for()
+        b.get_by_text("20 / 20").first.wait_for()
+        _shot(b, "browser-study-done.png")
+        b.close()
+    finally:
+        app.stop()
