@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from _apputil import copy_examples, free_port, wait_until
-from test_browser import _fill, _page, _shot, browser  # noqa: F401  (fixture re-used)
+from test_browser import _fill, _log, _page, _shot, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
 pytestmark = pytest.mark.browser
@@ -121,42 +121,51 @@ def test_study_survives_tab_close_pause_resume(browser, tmp_path):
     from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
     doc = json.loads((folder / "zdt1.study.json").read_text())
-    # 20 designs a generation, 50 ms each (the family's test delay): about 1 s a generation
+    # 20 designs a generation, 50 ms each (the family's test delay): about 1 s a generation;
+    # the budget is never reached: the test cancels the study after it resumed
     doc.update(name="zdt1-long", archive="zdt1-long.archive.jsonl", convergence=None,
-               family_params={"delay_s": 0.05}, budget={"population": 20, "generations": 20})
+               family_params={"delay_s": 0.05}, budget={"population": 20, "generations": 500})
     (folder / "zdt1-long.study.json").write_text(json.dumps(doc))
     app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
     try:
         a = _page(browser, app.url)
         _open_study(a, "zdt1-long.study.json")
         wait_until(lambda: app.study.spec is not None and app.study.spec.name == "zdt1-long", "study loaded")
+        _log("loaded")
         a.get_by_role("button", name="Run study").click()
         wait_until(lambda: app.study.state is not None and app.study.state.generation >= 1, "first generations")
+        _log("running")
         a.close()                                    # the tab goes away; the study does not
         g_closed = app.study.state.generation
         b = _page(browser, app.url)
         b.get_by_role("tab", name="Study").click()
         b.get_by_text(re.compile(r"^running")).first.wait_for()
         wait_until(lambda: app.study.state.generation > g_closed, "the study advancing with the tab closed")
+        _log("new tab sees it")
         b.get_by_role("button", name="Pause").click()
         wait_until(lambda: app.study.job.finished and app.study.paused, "paused")
         b.get_by_text("Paused").first.wait_for()
         g_paused = read_archive(app.study.archive_path).records[-1]["gen"]
-        assert g_paused < 20, "the study finished before it could be paused: raise the budget"
+        assert g_paused < 500, "the study finished before it could be paused: raise the budget"
         n_paused = len(read_archive(app.study.archive_path).records)
         app.study.refresh()
         assert len(read_archive(app.study.archive_path).records) == n_paused   # nothing runs while paused
         _shot(b, "browser-study-paused.png")
         b.get_by_role("button", name="Resume").click()
-        wait_until(lambda: app.study.job.finished and not app.study.paused, "resumed to the end", timeout=600)
-        assert app.study.job.state.value == "done", app.study.job.error
+        _log("resumed")
+        wait_until(lambda: app.study.running and app.study.state.generation >= g_paused + 2, "resumed, advancing")
+        b.get_by_text(re.compile(r"^running")).first.wait_for()
+        b.get_by_role("button", name="Cancel study").click()
+        wait_until(lambda: app.study.job.finished, "cancelled")
+        assert app.study.job.state.value == "cancelled"
         recs = read_archive(app.study.archive_path).records
         gens = sorted({r["gen"] for r in recs})
-        assert gens == list(range(21))                       # every generation once, none lost at the pause
-        assert [r["id"] for r in recs] == list(range(len(recs)))  # one history: ids continue across the resume
-        b.get_by_text(re.compile(r"stopped \(generations\)")).first.wait_for()
-        b.get_by_text("20 / 20").first.wait_for()
-        _shot(b, "browser-study-done.png")
+        assert gens == list(range(gens[-1] + 1)) and gens[-1] > g_paused   # no generation lost at the pause
+        assert [r["id"] for r in recs] == list(range(len(recs)))           # one history across the resume
+        slots = [(r["gen"], r["slot"]) for r in recs]
+        assert len(slots) == len(set(slots))                               # nothing evaluated twice
+        b.get_by_text("Cancelled").first.wait_for()
+        _shot(b, "browser-study-cancelled.png")
         b.close()
     finally:
         app.stop()

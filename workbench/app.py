@@ -83,6 +83,7 @@ class WorkbenchApp:
         from .panels.designer import DesignerPanel
         from .panels.dsnm import DsnmPanel
         from .panels.session_panel import SessionPanel
+        from .panels.recordings import RecordingsPanel
         from .panels.study import StudyPanel
         from .panels.wing import WingPanel
         gui = self.server.gui
@@ -98,6 +99,8 @@ class WorkbenchApp:
             self.dsnm = DsnmPanel(self)
         with self.tabs.add_tab("Study", viser.Icon.CHART_DOTS):
             self.study = StudyPanel(self)
+        with self.tabs.add_tab("Recordings", viser.Icon.VIDEO):
+            self.recordings = RecordingsPanel(self)
         with self.tabs.add_tab("Session", viser.Icon.DEVICE_FLOPPY):
             self.session_panel = SessionPanel(self)
         with gui.add_folder("Jobs", expand_by_default=True):
@@ -293,10 +296,11 @@ class WorkbenchApp:
         except Exception:
             pass
         self.designer.stop()
-        try:
-            self.study.stop()
-        except Exception:
-            pass
+        for p in (self.study, self.recordings):
+            try:
+                p.stop()
+            except Exception:
+                pass
         self.jobs.shutdown(cancel=True)
         self.server.stop()
 

@@ -488,3 +488,80 @@ def dsnm_layout_of_record(params: dict, inputs: dict) -> dict:
     """The WingLayout dict of a DSNM-study record (solvers.optimize.dsnm_family.layout_for)."""
     from solvers.optimize.dsnm_family import layout_for
     return layout_for(inputs, params).to_dict()
+
+
+# ----------------------------------------------------------------------------- recordings (issue 10)
+
+def kinematics_module():
+    return _module("solvers.kinematics")
+
+
+def recording_files(folder: str | Path) -> tuple[str, ...]:
+    """Recording files (.c3d, .csv) in ``folder``, sorted."""
+    return tuple(sorted(p.name for p in Path(folder).iterdir() if p.is_file() and p.suffix.lower() in (".c3d", ".csv")))
+
+
+def rig_files(folder: str | Path) -> tuple[str, ...]:
+    """JSON files in ``folder`` whose schema is rig/1 (read as JSON only, never executed)."""
+    import json
+    out = []
+    for p in sorted(Path(folder).glob("*.json")):
+        try:
+            if p.stat().st_size < 2_000_000 and json.loads(p.read_text()).get("schema") == "rig/1":
+                out.append(p.name)
+        except (ValueError, OSError, AttributeError):
+            continue
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class RecordingView:
+    """A loaded recording for display: times (s), labels, positions (F, M, 3) m (rig frame),
+    marker distances along the spar (m) and the cycle facts of its rig."""
+
+    times_s: np.ndarray
+    labels: tuple
+    positions_m: np.ndarray
+    frequency_hz: float
+    cycles: int
+    noise_floor_pct: float
+    rig_kind: str
+
+
+def load_recording_view(recording: str | Path, rig: str | Path) -> RecordingView:
+    """Read a recording (.c3d/.csv) and rig (rig/1) with solvers.kinematics and average its cycles."""
+    k = kinematics_module()
+    if k is None:
+        raise ValueError("the recordings module (solvers.kinematics) is not available in this build")
+    rg = k.read_rig(rig)
+    rec = k.read_recording(recording)
+    ca = k.cycle_average_for_rig(rec, rg)
+    return RecordingView(np.asarray(rec.times_s, float), tuple(rec.labels), np.asarray(rec.positions_m, float),
+                         float(ca.frequency_hz), int(len(ca.periods_s)), float(getattr(ca, "noise_floor_pct", np.nan)),
+                         str(rg.kind))
+
+
+def run_fit_job(recording: str, rig: str, pop: int, generations: int, polish: int, max_cycles: int, *,
+                progress: Progress | None = None) -> dict:
+    """Job: calibrate the DSNM to the recording (exactly the ``workbench fit`` command's path)."""
+    import argparse
+    from workbench.commands import fit
+    report(progress, 0.0, "reading the recording and averaging its cycles")
+    args = argparse.Namespace(recording=recording, rig=rig, params=None, pop=int(pop), generations=int(generations),
+                              polish=int(polish), seed=0, rigid=False, max_cycles=int(max_cycles),
+                              no_driver_correction=False, report=None)
+    return fit.run(args, progress)
+
+
+def run_diagnosis_job(recording: str, rig: str, candidates: Optional[list] = None, *,
+                      progress: Progress | None = None) -> dict:
+    """Job: diagnose the recording (solvers.discrepancy.diagnose); returns to_dict(), the note and
+    the overlay arrays (recorded mean and the model without / with the found effects)."""
+    from solvers.discrepancy import diagnose
+    k = kinematics_module()
+    report(progress, 0.0, "reading the recording")
+    d = diagnose(k.read_recording(recording), k.read_rig(rig), candidates=candidates, progress=progress)
+    out = d.to_dict()
+    out["note"] = d.note()
+    out["overlay"] = {key: (np.asarray(v) if isinstance(v, np.ndarray) else v) for key, v in d.overlay.items()}
+    return out
