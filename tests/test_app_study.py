@@ -121,3 +121,52 @@ def test_panel_front_is_apof_filters_count_and_selection_loads_solid(tmp_path):
             p.run(resume=False)
     finally:
         app.stop()
+
+
+@needs
+def test_insight_forest_and_sensitivity_on_zdt1(tmp_path):
+    """ZDT1: f1 = x1, so x1 carries f1's importance; backward differences of f1, f2 match
+    the analytic derivatives (f1 linear: exact; f2 = g − √(x1·g), g = 1 + 3(x2+x3+x4))."""
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    _run(folder, "zi", population=20, generations=3)
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        p = app.study
+        p.load_file("zi.study.json")
+        wait_until(lambda: p.state is not None and p.front, "the front")
+        ins = app.insight
+        ins.trees.value = 30
+        job = ins.run_forests()
+        job.wait(300)
+        wait_until(lambda: ins.forest_result is not None, "forest result shown")
+        imp = ins.forest_result["importance"]["f1"]
+        assert max(imp, key=imp.get) == "x1" and imp["x1"] > 0.8
+        assert sum(imp.values()) == pytest.approx(1.0)
+        assert "| x1 |" in ins.forest_md.content
+        rec = p.front[len(p.front) // 2]
+        p.select(int(rec["id"]))
+        ins.delta.value = 0.01
+        ins.run_sensitivity().wait(300)
+        wait_until(lambda: ins.sens_result is not None, "sensitivity shown")
+        s = ins.sens_result
+        x = rec["inputs"]
+        g = 1 + 3 * (x["x2"] + x["x3"] + x["x4"])
+        assert s["x1"]["f1"] == pytest.approx(1.0, rel=1e-9)      # also when x1 sits on its bound 0
+        assert s["x2"]["f1"] == pytest.approx(0.0, abs=1e-12)
+        # ∂f2/∂x2 = 3(1 − ½√(x1/g)); a 1 % step: error O(step) of a smooth term
+        assert s["x2"]["f2"] == pytest.approx(3 * (1 - 0.5 * math.sqrt(x["x1"] / g)), rel=1e-2)
+        ins.matrix()
+        assert ins._matrix is not None
+    finally:
+        app.stop()
+
+
+def test_sensitivity_steps_stay_in_bounds():
+    b = {"a": (0.0, 1.0), "b": (2.0, 10.0)}
+    st = bridge.sensitivity_steps({"a": 0.0, "b": 5.0}, b, 0.05)
+    assert st["a"] == pytest.approx(-0.05)          # on the lower bound: forward, 5 % of the range
+    assert st["b"] == pytest.approx(0.25)           # inside: δ·x backward
+    st = bridge.sensitivity_steps({"a": 1.0, "b": 2.05}, b, 0.05)
+    assert st["a"] == pytest.approx(0.05)           # δ·x backward stays in bounds
+    assert st["b"] == pytest.approx(-0.4)           # 2.05 − 0.1025 < 2: range step, forward

@@ -83,6 +83,7 @@ class WorkbenchApp:
         from .panels.designer import DesignerPanel
         from .panels.dsnm import DsnmPanel
         from .panels.session_panel import SessionPanel
+        from .panels.insight import InsightPanel
         from .panels.recordings import RecordingsPanel
         from .panels.study import StudyPanel
         from .panels.wing import WingPanel
@@ -99,6 +100,8 @@ class WorkbenchApp:
             self.dsnm = DsnmPanel(self)
         with self.tabs.add_tab("Study", viser.Icon.CHART_DOTS):
             self.study = StudyPanel(self)
+        with self.tabs.add_tab("Insight", viser.Icon.BULB):
+            self.insight = InsightPanel(self)
         with self.tabs.add_tab("Recordings", viser.Icon.VIDEO):
             self.recordings = RecordingsPanel(self)
         with self.tabs.add_tab("Session", viser.Icon.DEVICE_FLOPPY):
