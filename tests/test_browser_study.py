@@ -107,9 +107,6 @@ def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
         f1 = loc.inner_text()
         wait_until(lambda: loc.inner_text() != f1, "frames to advance")
         _shot(page, "tour-dsnm-from-study.png")
-        page.get_by_role("tab", name="Study").click()
-        app.view.value = "Front"
-        _shot(page, "tour-study.png")
         page.close()
     finally:
         app.stop()
@@ -165,6 +162,11 @@ def test_study_survives_tab_close_pause_resume(browser, tmp_path):
         slots = [(r["gen"], r["slot"]) for r in recs]
         assert len(slots) == len(set(slots))                               # nothing evaluated twice
         b.get_by_text("Cancelled").first.wait_for()
+        # the tour view: the front of this ZDT1 run in the scene and its projection in the panel
+        app.view.value = "Front"
+        b.get_by_role("tab", name="Study").click()
+        b.get_by_text("Aggregated Pareto-optimal front").first.scroll_into_view_if_needed()
+        _shot(b, "tour-study.png")
         _shot(b, "browser-study-cancelled.png")
         b.close()
     finally:
