@@ -83,6 +83,7 @@ class WorkbenchApp:
         from .panels.designer import DesignerPanel
         from .panels.dsnm import DsnmPanel
         from .panels.session_panel import SessionPanel
+        from .panels.fe import FePanel
         from .panels.insight import InsightPanel
         from .panels.recordings import RecordingsPanel
         from .panels.study import StudyPanel
@@ -98,6 +99,8 @@ class WorkbenchApp:
             self.wing = WingPanel(self)
         with self.tabs.add_tab("DSNM", viser.Icon.PLAYER_PLAY):
             self.dsnm = DsnmPanel(self)
+        with self.tabs.add_tab("FE", viser.Icon.GRID_DOTS):
+            self.fe = FePanel(self)
         with self.tabs.add_tab("Study", viser.Icon.CHART_DOTS):
             self.study = StudyPanel(self)
         with self.tabs.add_tab("Insight", viser.Icon.BULB):

@@ -192,14 +192,59 @@ def _as_dict(obj: Any) -> dict:
 def cj_job_available() -> bool:
     """True when the FE can turn a CCM design into a CompliantJoint (solvers.fe.cj)."""
     m = _module("solvers.fe.cj")
-    return m is not None and hasattr(m, "cj_from_design")
+    return m is not None and hasattr(m, "cj_from_response")
 
 
-def cj_from_design_job(design: dict, *, progress: Progress | None = None) -> dict:
-    """Job: FE of the design's CCM → CompliantJoint dict (solvers.fe.cj)."""
-    m = importlib.import_module("solvers.fe.cj")
+def fe_available() -> bool:
+    return _module("solvers.fe.solver") is not None and _module("geometry.mesh") is not None
+
+
+#: mesh densities of the FE tab: name → (size, hinge size, gap size) in mm (None: geometry.mesh default)
+FE_MESHES = {"coarse": (4.0, 2.0, 2.0), "default": (None, None, None), "fine": (1.2, 0.8, 0.5)}
+
+
+def _fe_mesh(design, mesh: str):
+    from geometry.mesh import mesh_ccm
+    s = FE_MESHES[mesh]
+    kw = {k: v * 1e-3 for k, v in zip(("size_m", "hinge_size_m", "gap_size_m"), s) if v is not None}
+    return mesh_ccm(design, **kw)
+
+
+def run_fe_job(design: dict, case: str, mesh: str = "default", steps: int = 10, *,
+               progress: Progress | None = None) -> dict:
+    """Job: mesh the design (geometry.mesh) and run the CCM FE (solvers.fe.solve_ccm) for
+    "upstroke", "downstroke" or "both" (0.635 N·m bending, 0.1 N·m sweep; SPEC §5).
+
+    Returns the ``workbench fe`` JSON plus display data: points_m (n, 3), surface faces
+    (f, 3), and per case displacement_m (n, 3) and nodal_von_mises_pa (n,).
+    """
+    from solvers.fe.mesh import boundary_faces
+    from solvers.fe.solver import solve_ccm, standard_cases
     d = ccm_module().CCMDesign.from_dict(design)
-    return m.cj_from_design(d, progress=progress).to_dict()
+    report(progress, 0.0, "meshing the CCM")
+    m = _fe_mesh(d, mesh)
+    resp = solve_ccm(m, standard_cases(0.635, 0.1, int(steps), which=case), progress=progress)
+    out = resp.to_json()
+    out["points_m"] = np.asarray(resp.points_m, float)
+    out["faces"] = np.asarray(boundary_faces(np.asarray(resp.tets))[:, :3], np.int64)   # corner triangles of the P2 faces
+    out["fields"] = {n: {"displacement_m": np.asarray(c.displacement_m, float),
+                         "nodal_von_mises_pa": np.asarray(c.nodal_von_mises_pa, float)} for n, c in resp.cases.items()}
+    return out
+
+
+def cj_from_design_job(design: dict, mesh: str = "default", steps: int = 10, *,
+                       progress: Progress | None = None) -> dict:
+    """Job: FE of the design's CCM (bending ±, twist, sweep) → CompliantJoint dict
+    (solvers.fe.cj.cj_from_response; the same cases as ``workbench cj``)."""
+    from solvers.fe.cj import cj_from_response
+    from solvers.fe.solver import FESolver, standard_cases
+    d = ccm_module().CCMDesign.from_dict(design)
+    report(progress, 0.0, "meshing the CCM")
+    m = _fe_mesh(d, mesh)
+    cases = [c for c in standard_cases(0.635, 0.1, int(steps), which="all")
+             if c.name in ("bend_pos", "bend_neg", "twist", "sweep")]
+    resp = FESolver(m).run(cases, progress)
+    return cj_from_response(resp, length_m=d.length_m, beta_s=0.0014).joint.to_dict()
 
 
 # ----------------------------------------------------------------------------- animation

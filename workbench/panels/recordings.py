@@ -106,7 +106,7 @@ class RecordingsPanel:
                 self._rec_pc.remove()
             self._rec_pc = self.app.server.scene.add_point_cloud("/rec/markers", points=p0.astype(np.float32),
                                                                  colors=(20, 20, 20), point_size=0.008,
-                                                                 point_shape="circle")
+                                                                 point_shape="circle", precision="float32")
         self.info.content = (f"**{rec}** with rig **{rig}** ({view.rig_kind}): {len(view.labels)} markers, "
                              f"{len(view.times_s)} frames over {view.times_s[-1] - view.times_s[0]:.2f} s; "
                              f"{view.cycles} cycles at {view.frequency_hz:.3f} Hz; cycle-to-cycle noise floor "
@@ -162,9 +162,9 @@ class RecordingsPanel:
                     if h is not None:
                         h.remove()
                 self._avg_pc = sc.add_point_cloud("/rec/avg", points=np.zeros((1, 3), np.float32),
-                                                  colors=(20, 20, 20), point_size=0.008, position=(0.0, 0.0, 0.0))
+                                                  colors=(20, 20, 20), point_size=0.008, precision="float32")
                 self._mod_pc = sc.add_point_cloud("/rec/model", points=np.zeros((1, 3), np.float32),
-                                                  colors=(220, 40, 40), point_size=0.008)
+                                                  colors=(220, 40, 40), point_size=0.008, precision="float32")
                 if self._rec_pc is not None:
                     self._rec_pc.visible = False
                 labels = tuple(ov["labels"])

@@ -1,0 +1,118 @@
+"""FE tab (issue 10): run the CCM FE (solvers.fe) on the designer's design as a background
+job — upstroke, downstroke or both — and show the deformed solid coloured by von Mises
+stress (legend in the panel), the moment–angle curves (plotly), peak stress against the
+cutoff, and "Make compliant joint", which puts the FE's CJ into the Wing tab's selected
+placement (the same job as the Wing tab's "Use the CCM from the designer")."""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Optional
+
+import numpy as np
+
+from .. import bridge
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..app import WorkbenchApp
+    from ..jobs import Job
+
+YIELD_CUTOFF_PA = 45e6      # Delrin cutoff of the CCM studies (Table 2.2: κ4 = 1/45 MPa)
+
+
+def stress_colors(vm_pa: np.ndarray, vmax_pa: float) -> np.ndarray:
+    """RGB (n, 3) uint8 of von Mises values on a blue→green→yellow→red scale over [0, vmax]."""
+    stops = np.array([(40, 60, 200), (40, 180, 90), (240, 220, 40), (220, 30, 30)], float)
+    u = np.clip(np.asarray(vm_pa, float) / max(vmax_pa, 1e-30), 0.0, 1.0) * (len(stops) - 1)
+    i = np.minimum(u.astype(int), len(stops) - 2)
+    f = (u - i)[:, None]
+    return np.round(stops[i] + f * (stops[i + 1] - stops[i])).astype(np.uint8)
+
+
+class FePanel:
+    def __init__(self, app: "WorkbenchApp") -> None:
+        self.app = app
+        gui = app.server.gui
+        self.available = bridge.fe_available() and bridge.ccm_module() is not None
+        self.case = gui.add_dropdown("Load case", ("upstroke", "downstroke", "both"), initial_value="upstroke")
+        self.mesh = gui.add_dropdown("Mesh", tuple(bridge.FE_MESHES), initial_value="default")
+        self.steps = gui.add_number("Load steps", initial_value=10, min=1, max=200, step=1)
+        self.run_btn = gui.add_button("Run FE", disabled=not self.available)
+        self.show = gui.add_dropdown("Show case", ("(none)",), initial_value="(none)")
+        self.scale = gui.add_slider("Displacement scale", min=1.0, max=20.0, step=1.0, initial_value=1.0)
+        self.md = gui.add_markdown("" if self.available else "The FE solver (solvers.fe) is not in this build.")
+        self.cj_btn = gui.add_button("Make compliant joint", disabled=not (self.available and bridge.cj_job_available()))
+        self.plots = gui.add_folder("Moment–angle")
+        self._plot = None
+        self._mesh_h = None
+        self.job: Optional["Job"] = None
+        self.result: Optional[dict] = None
+        self.run_btn.on_click(lambda _: self.run())
+        self.cj_btn.on_click(lambda _: self.app.wing._use_ccm())
+        self.show.on_update(lambda _: self._draw())
+        self.scale.on_update(lambda _: self._draw())
+
+    def run(self) -> Optional["Job"]:
+        if self.job is not None and not self.job.finished:
+            return None
+        design = self.app.session.design
+        if design is None:
+            self.md.content = "Design a CCM in the Designer first."
+            return None
+        self.md.content = "Meshing and solving…"
+
+        def done(job) -> None:
+            if job.state.value != "done":
+                self.md.content = f"**FE {job.state.value}:** {job.error}"
+                return
+            self.result = r = job.result
+            names = tuple(r["cases"])
+            self.show.options = names
+            self.show.value = names[0]
+            rows = "\n".join(f"| {n} | {c['tip_deg']['phi']:.2f}° | {c['tip_deg']['theta']:.2f}° | "
+                             f"{c['tip_deg']['psi']:.2f}° | {c['peak_von_mises_pa'] / 1e6:.1f} MPa "
+                             f"({100 * c['peak_von_mises_pa'] / YIELD_CUTOFF_PA:.0f} % of the cutoff) | "
+                             f"{'yes' if c['converged'] else '**no**'} |" for n, c in r["cases"].items())
+            self.md.content = (f"| case | φtip | θtip | ψtip | peak von Mises vs {YIELD_CUTOFF_PA / 1e6:.0f} MPa | "
+                               f"converged |\n|---|---|---|---|---|---|\n{rows}\n\nmass {r['mass_g']:.2f} g, "
+                               f"{r['dofs']} DOF, {r['seconds']:.0f} s ({r['backend']})")
+            self._draw()
+            self._curves()
+            self.app.show_view("CCM")
+
+        self.job = self.app.submit(bridge.run_fe_job, design, self.case.value, self.mesh.value, int(self.steps.value),
+                                   name=f"CCM FE, {self.case.value}", on_done=done)
+        return self.job
+
+    def _draw(self) -> None:
+        import trimesh
+        r = self.result
+        if r is None or self.show.value not in r.get("fields", {}):
+            return
+        f = r["fields"][self.show.value]
+        vmax = max(float(np.max(f["nodal_von_mises_pa"])), 1.0)
+        pts = r["points_m"] + float(self.scale.value) * f["displacement_m"]
+        cols = stress_colors(f["nodal_von_mises_pa"], vmax)
+        tm = trimesh.Trimesh(pts, r["faces"], vertex_colors=np.c_[cols, np.full(len(cols), 255, np.uint8)],
+                             process=False)
+        if self._mesh_h is not None:
+            self._mesh_h.remove()
+        # beside the designer's solid (−y by 30 mm), so the undeformed part stays in view
+        self._mesh_h = self.app.server.scene.add_mesh_trimesh("/ccm/fe", tm, position=(0.0, -0.03, 0.0))
+        self._legend = (f"\n\nColour: nodal von Mises, blue 0 → green → yellow → red "
+                        f"{vmax / 1e6:.1f} MPa (the case's peak nodal value).")
+        if "Colour:" not in self.md.content:
+            self.md.content += self._legend
+
+    def _curves(self) -> None:
+        import plotly.graph_objects as go
+        r = self.result
+        fig = go.Figure()
+        for n, c in r["cases"].items():
+            cur = np.asarray(c["curve"], float)
+            fig.add_trace(go.Scatter(x=cur[:, 1], y=cur[:, 0], mode="lines+markers", name=f"{n} φ"))
+        fig.update_layout(xaxis_title="tip rotation φ (deg)", yaxis_title="moment (N·m)",
+                          margin=dict(l=50, r=10, t=10, b=40), height=300)
+        if self._plot is not None:
+            self._plot.remove()
+        with self.plots:
+            self._plot = self.app.server.gui.add_plotly(fig, aspect=1.4)
+
