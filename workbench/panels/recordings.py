@@ -23,7 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..jobs import Job
 
 FPS = 25.0
-OFFSET_M = (0.0, -0.7, 0.0)   # the recording is drawn beside the wing model (rig frame shifted by this)
+OFFSET_M = (-0.3, 0.0, 0.0)   # the recording is drawn beside the wing model (rig frame shifted by this)
 
 
 class RecordingsPanel:
