@@ -32,16 +32,14 @@ def test_fe_panel_shows_deformed_stress_solid(tmp_path):
         fld = r["fields"]["upstroke"]
         f.scale.value = 1.0
         f._draw()
-        v = np.asarray(f._mesh_h.mesh.vertices) if hasattr(f._mesh_h, "mesh") else None
         pts = r["points_m"] + fld["displacement_m"]
         # the FE moved the tip: the drawn solid is not the undeformed one
         assert np.max(np.linalg.norm(fld["displacement_m"], axis=1)) > 1e-5
-        if v is not None:
-            assert np.allclose(v, pts)
+        assert np.allclose(f.drawn_vertices_m, pts)
         peak = r["cases"]["upstroke"]["peak_von_mises_pa"]
         assert 0 < peak and f"{peak / 1e6:.1f} MPa ({100 * peak / YIELD_CUTOFF_PA:.0f} % of the cutoff)" in f.md.content
         # the hottest node is red, the coolest bluest (colour follows the FE's stress)
-        col = stress_colors(fld["nodal_von_mises_pa"], float(np.max(fld["nodal_von_mises_pa"])))
+        col = f.drawn_colors
         assert tuple(col[np.argmax(fld["nodal_von_mises_pa"])]) == (220, 30, 30)
         assert r["faces"].max() < len(r["points_m"]) and r["faces"].shape[1] == 3
     finally:

@@ -91,6 +91,7 @@ class FePanel:
         vmax = max(float(np.max(f["nodal_von_mises_pa"])), 1.0)
         pts = r["points_m"] + float(self.scale.value) * f["displacement_m"]
         cols = stress_colors(f["nodal_von_mises_pa"], vmax)
+        self.drawn_vertices_m, self.drawn_colors = pts, cols
         tm = trimesh.Trimesh(pts, r["faces"], vertex_colors=np.c_[cols, np.full(len(cols), 255, np.uint8)],
                              process=False)
         if self._mesh_h is not None:
