@@ -170,3 +170,36 @@ def test_sensitivity_steps_stay_in_bounds():
     st = bridge.sensitivity_steps({"a": 1.0, "b": 2.05}, b, 0.05)
     assert st["a"] == pytest.approx(0.05)           # δ·x backward stays in bounds
     assert st["b"] == pytest.approx(-0.4)           # 2.05 − 0.1025 < 2: range step, forward
+
+
+@needs
+def test_study_built_in_the_gui_is_saved_validated_and_confined(tmp_path):
+    from solvers.optimize import load_study
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        p = app.study
+        p.load_file("zdt1.study.json")
+        p.population.value = 10
+        p.variables.value = json.dumps([{"name": "x1", "lower": 0, "upper": 1}, {"name": "x2", "lower": 0, "upper": 0.5}])
+        path = p.save_as("mine.study.json")
+        spec, arch = load_study(path)
+        assert spec.population == 10 and [v.upper for v in spec.variables] == [1, 0.5]
+        assert arch.parent == folder.resolve() or arch.parent == folder
+        assert "mine.study.json" in p.file.options
+        p.variables.value = '[{"name": "x1", "lower": 1, "upper": 0}]'
+        with pytest.raises(ValueError):
+            p.save_as("bad.study.json")
+        assert not (folder / "bad.study.json").exists()
+        p.variables.value = "[not json"
+        with pytest.raises(ValueError, match="JSON"):
+            p.save_as("bad.study.json")
+        p.variables.value = '[{"name": "x1", "lower": 0, "upper": 1}]'
+        with pytest.raises(ValueError):
+            p.save_as("../escape.study.json")
+        assert not (folder.parent / "escape.study.json").exists()
+        with pytest.raises(ValueError, match="study.json"):
+            p.save_as("mine.json")
+    finally:
+        app.stop()
