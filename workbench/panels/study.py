@@ -69,6 +69,7 @@ class StudyPanel:
         self.runner = JobRunner(max_workers=1, on_update=self._on_job)   # studies do not queue behind DSNM runs
         self.job: Optional["Job"] = None
         self.paused = False
+        self.cancelled = False
         self.doc: Optional[dict] = None          # the study file dict being edited / run
         self.study_path: Optional[Path] = None
         self.spec = None
@@ -263,7 +264,7 @@ class StudyPanel:
         dask = self.dask.value.strip() or None
         if dask is not None and not dask.startswith(("tcp://", "tls://", "ws://", "inproc://")):
             raise ValueError(f"Dask scheduler = {dask!r} must be an address such as tcp://host:8786")
-        self.paused = False
+        self.paused = self.cancelled = False
         self.live.content = ("Resuming…" if resume else "Starting…")
         self.bar.value = 0.0
         self.bar.visible = True
@@ -284,9 +285,10 @@ class StudyPanel:
     def cancel(self) -> None:
         """Stop the study for good (its archive stays on disk as a record of what ran)."""
         self.paused = False
+        self.cancelled = True
         if self.running:
             self.job.cancel(wait=True)
-        self.live.content = self.live.content + "\n\n**Cancelled.**"
+        self.refresh()
         self._update_buttons()
 
     def _on_job(self, job: "Job") -> None:
@@ -304,7 +306,7 @@ class StudyPanel:
                 self.live.content += f"\n\n**Study failed:** {job.error}"
                 self.app.notify("Study failed", job.error or "", color="red", seconds=None)
             elif self.paused:
-                self.live.content += "\n\n**Paused** — Resume continues from the last generation."
+                self.live.content += "\n\nResume continues from the last generation."
 
     # ------------------------------------------------------------------ live state
     def _monitor(self) -> None:
@@ -330,7 +332,7 @@ class StudyPanel:
                 self._ref_point = st.ref_point
             self.state = st
         j = self.job
-        what = "running" if self.running else ("paused" if self.paused else
+        what = "running" if self.running else ("paused" if self.paused else "cancelled" if self.cancelled else
                                                  (st.stop_reason and f"stopped ({st.stop_reason})") or "idle")
         msg = j.message if j is not None and self.running else ""
         hv = "—" if st.hypervolume is None else f"{st.hypervolume:.4g}"
