@@ -554,9 +554,11 @@ class StudyPanel:
             else:
                 cache.parent.mkdir(parents=True, exist_ok=True)
                 cyc = params.get("cycles") or int(self.app.dsnm.cycles.value)
-                self.app.dsnm.run(cycles=int(cyc), result=(cache, rel))
-                self.selected_md.content += (f"\n\nRunning its DSNM ({int(cyc)} cycles) — the wing animates when "
-                                             f"it is done (**DSNM** tab).")
+                if self.app.dsnm.run(cycles=int(cyc), result=(cache, rel)) is None:
+                    self.selected_md.content += "\n\nA DSNM run is in progress; select the design again after it."
+                else:
+                    self.selected_md.content += (f"\n\nRunning its DSNM ({int(cyc)} cycles) — the wing animates "
+                                                 f"when it is done (**DSNM** tab).")
 
     def stop(self) -> None:
         self._stop.set()
