@@ -400,13 +400,22 @@ def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_
     ri_mm, ro_mm, g2_mm = ri * 1e3, ro * 1e3, 0.5 * g * 1e3
     h_mm, hh_mm, hg_mm = h * 1e3, hh * 1e3, hg * 1e3
 
+    ox, oy, oz = (float(v) for v in o)
+    ezx, ezy, ezz = (float(v) for v in ez)
+    epx, epy, epz = (float(v) for v in ep)
+    gdx, gdy, gdz = (float(v) for v in gd)
+    gnx, gny, gnz = (float(v) for v in gn)
+    hypot = math.hypot
+
     def size_at(x: float, y: float, z: float) -> float:
-        r = np.array((x, y, z)) - o
-        zl, pl = r @ ez, r @ ep
-        rad = math.hypot(pl, zl)
+        """Target size (mm) at a point (mm): plain floats, called ~10⁵ times by gmsh."""
+        rx, ry, rz = x - ox, y - oy, z - oz
+        zl = rx * ezx + ry * ezy + rz * ezz
+        rad = hypot(rx * epx + ry * epy + rz * epz, zl)
         dh = max(0.0, rad - ro_mm, ri_mm - rad, -zl)
-        t, s_ = r @ gd, r @ gn
-        dg = abs(abs(s_) - g2_mm) if t >= 0.0 else math.hypot(abs(s_) - g2_mm, t)
+        t = rx * gdx + ry * gdy + rz * gdz
+        s_ = abs(rx * gnx + ry * gny + rz * gnz) - g2_mm
+        dg = abs(s_) if t >= 0.0 else hypot(s_, t)
         return min(h_mm, hh_mm + SIZE_GRADING * dh, hg_mm + SIZE_GRADING * dg)
 
     verts_mm = solid.vertices_m * 1e3
