@@ -192,14 +192,59 @@ def _as_dict(obj: Any) -> dict:
 def cj_job_available() -> bool:
     """True when the FE can turn a CCM design into a CompliantJoint (solvers.fe.cj)."""
     m = _module("solvers.fe.cj")
-    return m is not None and hasattr(m, "cj_from_design")
+    return m is not None and hasattr(m, "cj_from_response")
 
 
-def cj_from_design_job(design: dict, *, progress: Progress | None = None) -> dict:
-    """Job: FE of the design's CCM → CompliantJoint dict (solvers.fe.cj)."""
-    m = importlib.import_module("solvers.fe.cj")
+def fe_available() -> bool:
+    return _module("solvers.fe.solver") is not None and _module("geometry.mesh") is not None
+
+
+#: mesh densities of the FE tab: name → (size, hinge size, gap size) in mm (None: geometry.mesh default)
+FE_MESHES = {"coarse": (4.0, 2.0, 2.0), "default": (None, None, None), "fine": (1.2, 0.8, 0.5)}
+
+
+def _fe_mesh(design, mesh: str):
+    from geometry.mesh import mesh_ccm
+    s = FE_MESHES[mesh]
+    kw = {k: v * 1e-3 for k, v in zip(("size_m", "hinge_size_m", "gap_size_m"), s) if v is not None}
+    return mesh_ccm(design, **kw)
+
+
+def run_fe_job(design: dict, case: str, mesh: str = "default", steps: int = 10, *,
+               progress: Progress | None = None) -> dict:
+    """Job: mesh the design (geometry.mesh) and run the CCM FE (solvers.fe.solve_ccm) for
+    "upstroke", "downstroke" or "both" (0.635 N·m bending, 0.1 N·m sweep; SPEC §5).
+
+    Returns the ``workbench fe`` JSON plus display data: points_m (n, 3), surface faces
+    (f, 3), and per case displacement_m (n, 3) and nodal_von_mises_pa (n,).
+    """
+    from solvers.fe.mesh import boundary_faces
+    from solvers.fe.solver import solve_ccm, standard_cases
     d = ccm_module().CCMDesign.from_dict(design)
-    return m.cj_from_design(d, progress=progress).to_dict()
+    report(progress, 0.0, "meshing the CCM")
+    m = _fe_mesh(d, mesh)
+    resp = solve_ccm(m, standard_cases(0.635, 0.1, int(steps), which=case), progress=progress)
+    out = resp.to_json()
+    out["points_m"] = np.asarray(resp.points_m, float)
+    out["faces"] = np.asarray(boundary_faces(np.asarray(resp.tets))[:, :3], np.int64)   # corner triangles of the P2 faces
+    out["fields"] = {n: {"displacement_m": np.asarray(c.displacement_m, float),
+                         "nodal_von_mises_pa": np.asarray(c.nodal_von_mises_pa, float)} for n, c in resp.cases.items()}
+    return out
+
+
+def cj_from_design_job(design: dict, mesh: str = "default", steps: int = 10, *,
+                       progress: Progress | None = None) -> dict:
+    """Job: FE of the design's CCM (bending ±, twist, sweep) → CompliantJoint dict
+    (solvers.fe.cj.cj_from_response; the same cases as ``workbench cj``)."""
+    from solvers.fe.cj import cj_from_response
+    from solvers.fe.solver import FESolver, standard_cases
+    d = ccm_module().CCMDesign.from_dict(design)
+    report(progress, 0.0, "meshing the CCM")
+    m = _fe_mesh(d, mesh)
+    cases = [c for c in standard_cases(0.635, 0.1, int(steps), which="all")
+             if c.name in ("bend_pos", "bend_neg", "twist", "sweep")]
+    resp = FESolver(m).run(cases, progress)
+    return cj_from_response(resp, length_m=d.length_m, beta_s=0.0014).joint.to_dict()
 
 
 # ----------------------------------------------------------------------------- animation
@@ -322,3 +367,300 @@ def load_animation(npz_path: str | Path) -> Animation:
     if dsnm is None:
         raise ValueError("the DSNM solver (solvers.dsnm) is not available to read the saved run")
     return animation_from_trajectory(dsnm.Trajectory.load_npz(npz_path))
+
+
+# ----------------------------------------------------------------------------- studies (issue 10)
+
+def optimize_module():
+    return _module("solvers.optimize")
+
+
+def study_files(folder: str | Path) -> tuple[str, ...]:
+    """Study file names (``*.study.json``) in ``folder``, sorted."""
+    return tuple(sorted(p.name for p in Path(folder).glob("*.study.json") if p.is_file()))
+
+
+def study_doc_with(doc: dict, *, population: int | None = None, generations: int | None = None,
+                   archive: str | None = None, family: str | None = None, variables: list | None = None,
+                   objectives: list | None = None, name: str | None = None) -> dict:
+    """A study file dict with the GUI's edits applied, validated by ``solvers.optimize.parse_study``
+    (raises ValueError naming the field)."""
+    d = json_copy(doc)
+    if name is not None:
+        d["name"] = name
+    if family is not None:
+        d["family"] = family
+    if variables is not None:
+        d["variables"] = variables
+    if objectives is not None:
+        d["objectives"] = objectives
+    if population is not None or generations is not None:
+        b = dict(d.get("budget", {}))
+        if population is not None:
+            b["population"] = int(population)
+        if generations is not None:
+            b["generations"] = int(generations)
+        d["budget"] = b
+    if archive is not None:
+        d["archive"] = archive
+    optimize_module().parse_study(d, where="study (from the GUI)")
+    return d
+
+
+def json_copy(obj: Any) -> Any:
+    import json
+    return json.loads(json.dumps(obj))
+
+
+def run_study_job(study_path: str, resume: bool, workers: int | None, dask: str | None, *,
+                  progress: Progress | None = None) -> dict:
+    """Job: run (or resume) a study file; returns ``StudyResult.to_dict()``.
+
+    Killing the job's process is the pause: the archive and checkpoint written per
+    generation stay, and ``resume=True`` continues from them (solvers.optimize).
+    """
+    report(progress, 0.0, "resuming the study" if resume else "starting the study")
+    res = optimize_module().run_study_file(study_path, resume=resume, workers=workers, dask=dask,
+                                           progress=progress)
+    return res.to_dict()
+
+
+@dataclass(frozen=True)
+class StudyState:
+    """What the Study panel shows of an archive (read from disk; any process may be writing it).
+
+    generation: highest generation with a record (−1: none); evaluations: model calls
+    (ok + failed); cache_hits: duplicate records (reused, not evaluated); infeasible;
+    failed; spread: last front-spread Δ of the checkpoint (eq. B.1; None before two
+    generations); hypervolume of the unpenalised non-dominated F (composed objectives)
+    against ``ref_point`` (None: fewer than one such point); records: the intact records.
+    """
+
+    generation: int
+    evaluations: int
+    cache_hits: int
+    infeasible: int
+    failed: int
+    spread: Optional[float]
+    stop_reason: Optional[str]
+    hypervolume: Optional[float]
+    ref_point: Optional[tuple]
+    records: tuple
+    problems: str = ""
+
+
+def read_study_state(archive_path: str | Path, ref_point: Optional[tuple] = None) -> StudyState:
+    """Read an archive (+ its checkpoint) into a :class:`StudyState`.
+
+    ``ref_point``: hypervolume reference in F space; None → 1.1 × the per-objective
+    maximum of the unpenalised F seen so far (decision: the nadir grows with the study,
+    so compare hypervolumes only at a fixed ref_point, which the panel keeps once set).
+    """
+    from solvers.io import read_json
+    from solvers.optimize.archive import read_archive
+    p = Path(archive_path)
+    if not p.exists():
+        return StudyState(-1, 0, 0, 0, 0, None, None, None, ref_point, ())
+    c = read_archive(p)
+    recs = c.records
+    st = {s: 0 for s in ("ok", "failed", "duplicate", "infeasible")}
+    for r in recs:
+        st[r["status"]] = st.get(r["status"], 0) + 1
+    gen = max((int(r["gen"]) for r in recs), default=-1)
+    spread = stop = None
+    cp = p.with_name(p.name + ".checkpoint.json")
+    if cp.exists():
+        try:
+            ck = read_json(cp)
+            hist = ck.get("spread_history") or []
+            spread = float(hist[-1]) if hist else None
+            stop = ck.get("stop_reason")
+        except (ValueError, OSError):
+            pass
+    F = np.array([r["F"] for r in recs if r["status"] == "ok" and r.get("F") is not None
+                  and (r.get("penalty") or 0.0) <= 0.0], dtype=float)
+    hv = None
+    if len(F):
+        from solvers.insight import nondominated_mask
+        if ref_point is None:
+            hi = F.max(axis=0)
+            ref_point = tuple(float(v + 0.1 * abs(v) + 1e-12) for v in hi)
+        P = F[nondominated_mask(F)]
+        P = P[np.all(P < np.asarray(ref_point), axis=1)]
+        if len(P):
+            from pymoo.indicators.hv import HV
+            hv = float(HV(ref_point=np.asarray(ref_point, float))(P))
+        else:
+            hv = 0.0
+    return StudyState(gen, st["ok"] + st["failed"], st["duplicate"], st["infeasible"], st["failed"], spread, stop,
+                      hv, ref_point, tuple(recs), c.message())
+
+
+def apof_records(records, spec) -> list:
+    """The aggregated Pareto-optimal front (solvers.insight.apof) of a study's records."""
+    from solvers.insight import apof
+    xl = np.array([v.lower for v in spec.variables])
+    xu = np.array([v.upper for v in spec.variables])
+    return list(apof(list(records), spec.duplicate_tolerance, xl, xu))
+
+
+def study_design_kind(family: str) -> str:
+    """"ccm" (a CCM design: its solid can be shown), "dsnm" (a wing: its kinematics animate) or "other"."""
+    if family.startswith("dsnm"):
+        return "dsnm"
+    if family.startswith(("btscm", "fscm")):
+        return "ccm"
+    return "other"
+
+
+def ccm_design_of_record(family: str, params: dict, inputs: dict) -> dict:
+    """The CCMDesign dict of a CCM-study record (inputs in deg/mm; gap/clearance from the
+    inputs, else the family parameters, else the default design's)."""
+    kind = "fscm" if family.startswith("fscm") else "btscm"
+    base_kind, base = design_to_ui(default_design_dict())
+    v = dict(base)
+    for k in ("phi_c_deg", "phi_j_deg", "theta_a_deg", "rc_mm", "rt_mm", "gap_mm", "clearance_mm"):
+        if k in inputs:
+            v[k] = float(inputs[k])
+        elif k in params:
+            v[k] = float(params[k])
+    if "gap_mm" in inputs or "gap_mm" in params:
+        v.setdefault("clearance_mm", v["gap_mm"])
+    return design_from_ui(kind, v).to_dict()
+
+
+def dsnm_layout_of_record(params: dict, inputs: dict) -> dict:
+    """The WingLayout dict of a DSNM-study record (solvers.optimize.dsnm_family.layout_for)."""
+    from solvers.optimize.dsnm_family import layout_for
+    return layout_for(inputs, params).to_dict()
+
+
+# ----------------------------------------------------------------------------- recordings (issue 10)
+
+def kinematics_module():
+    return _module("solvers.kinematics")
+
+
+def recording_files(folder: str | Path) -> tuple[str, ...]:
+    """Recording files (.c3d, .csv) in ``folder``, sorted."""
+    return tuple(sorted(p.name for p in Path(folder).iterdir() if p.is_file() and p.suffix.lower() in (".c3d", ".csv")))
+
+
+def rig_files(folder: str | Path) -> tuple[str, ...]:
+    """JSON files in ``folder`` whose schema is rig/1 (read as JSON only, never executed)."""
+    import json
+    out = []
+    for p in sorted(Path(folder).glob("*.json")):
+        try:
+            if p.stat().st_size < 2_000_000 and json.loads(p.read_text()).get("schema") == "rig/1":
+                out.append(p.name)
+        except (ValueError, OSError, AttributeError):
+            continue
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class RecordingView:
+    """A loaded recording for display: times (s), labels, positions (F, M, 3) m (rig frame),
+    marker distances along the spar (m) and the cycle facts of its rig."""
+
+    times_s: np.ndarray
+    labels: tuple
+    positions_m: np.ndarray
+    frequency_hz: float
+    cycles: int
+    noise_floor_pct: float
+    rig_kind: str
+
+
+def load_recording_view(recording: str | Path, rig: str | Path) -> RecordingView:
+    """Read a recording (.c3d/.csv) and rig (rig/1) with solvers.kinematics and average its cycles."""
+    k = kinematics_module()
+    if k is None:
+        raise ValueError("the recordings module (solvers.kinematics) is not available in this build")
+    rg = k.read_rig(rig)
+    rec = k.read_recording(recording)
+    ca = k.cycle_average_for_rig(rec, rg)
+    return RecordingView(np.asarray(rec.times_s, float), tuple(rec.labels), np.asarray(rec.positions_m, float),
+                         float(ca.frequency_hz), int(len(ca.periods_s)), float(getattr(ca, "noise_floor_pct", np.nan)),
+                         str(rg.kind))
+
+
+def run_fit_job(recording: str, rig: str, pop: int, generations: int, polish: int, max_cycles: int, *,
+                progress: Progress | None = None) -> dict:
+    """Job: calibrate the DSNM to the recording (exactly the ``workbench fit`` command's path)."""
+    import argparse
+    from workbench.commands import fit
+    report(progress, 0.0, "reading the recording and averaging its cycles")
+    args = argparse.Namespace(recording=recording, rig=rig, params=None, pop=int(pop), generations=int(generations),
+                              polish=int(polish), seed=0, rigid=False, max_cycles=int(max_cycles),
+                              no_driver_correction=False, report=None)
+    return fit.run(args, progress)
+
+
+def run_diagnosis_job(recording: str, rig: str, candidates: Optional[list] = None, *,
+                      progress: Progress | None = None) -> dict:
+    """Job: diagnose the recording (solvers.discrepancy.diagnose); returns to_dict(), the note and
+    the overlay arrays (recorded mean and the model without / with the found effects)."""
+    from solvers.discrepancy import diagnose
+    k = kinematics_module()
+    report(progress, 0.0, "reading the recording")
+    d = diagnose(k.read_recording(recording), k.read_rig(rig), candidates=candidates, progress=progress)
+    out = d.to_dict()
+    out["note"] = d.note()
+    out["overlay"] = {key: (np.asarray(v) if isinstance(v, np.ndarray) else v) for key, v in d.overlay.items()}
+    return out
+
+
+# ----------------------------------------------------------------------------- insight (issue 10)
+
+def forests_job(records: list, objectives: list, n_trees: int = 100, *, progress: Progress | None = None) -> dict:
+    """Job: random-forest importance and out-of-bag error per objective (solvers.insight.forests)."""
+    from solvers.insight import forests
+    report(progress, 0.0, f"growing forests on {len(records)} designs")
+    rep = forests(records, objectives, n_trees=int(n_trees))
+    return {"variables": list(rep.variables), "objectives": list(rep.objectives), "n_trees": list(rep.n_trees),
+            "oob_error": {k: list(v) for k, v in rep.oob_error.items()},
+            "importance": {k: dict(v) for k, v in rep.importance.items()}}
+
+
+def _family_outputs(family: str, params: dict, inputs: dict) -> dict:
+    res = optimize_module().evaluate_design(family, params, inputs)
+    if res["status"] != "ok":
+        raise ValueError(f"the model failed at {inputs}: {res['error']}")
+    return res["outputs"]
+
+
+def sensitivity_steps(inputs: dict, bounds: dict, delta: float) -> dict:
+    """Step Δx per variable for eq. 6.1: δ·x (backward) when x ≠ 0 and x − δ·x stays within
+    the variable's bounds; otherwise δ·(upper − lower), taken backward if that stays in
+    bounds and forward (negative step) if not — a design on a bound (x = 0 often) still
+    gets a derivative from inside the design space. Returns {variable: Δx}."""
+    out = {}
+    for k, v in inputs.items():
+        lo, hi = bounds[k]
+        dx = delta * v
+        if dx == 0 or not (lo <= v - dx <= hi):
+            dx = delta * (hi - lo)
+            if not (lo <= v - dx <= hi):
+                dx = -dx
+        out[k] = float(dx)
+    return out
+
+
+def sensitivity_job(family: str, params: dict, inputs: dict, delta: float = 0.05, bounds: Optional[dict] = None, *,
+                    progress: Progress | None = None) -> dict:
+    """Job: backward-difference sensitivity (eq. 6.1) of every output around ``inputs``
+    (solvers.insight.sensitivity; one model run per variable plus one); steps from
+    :func:`sensitivity_steps` when ``bounds`` {name: (lo, hi)} are given."""
+    from solvers.insight import sensitivity
+    n = len(inputs) + 1
+    calls = [0]
+
+    def model(x):
+        report(progress, calls[0] / n, f"model run {calls[0] + 1} of {n}")
+        calls[0] += 1
+        return _family_outputs(family, params, x)
+
+    absolute = sensitivity_steps(inputs, bounds, float(delta)) if bounds is not None else None
+    return sensitivity(model, dict(inputs), delta=float(delta), absolute=absolute)

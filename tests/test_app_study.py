@@ -1,0 +1,205 @@
+"""Headless tests of the Study tab (issue 10): the numbers it shows are the archive's,
+the front is the APOF, a selected CCM design becomes the Designer's solid, bad edits
+are refused naming the field."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from _apputil import copy_examples, free_port, wait_until
+from workbench import bridge
+
+needs = pytest.mark.skipif(bridge.optimize_module() is None, reason="needs solvers.optimize")
+
+
+def _run(folder, name, **budget):
+    from solvers.optimize import run_study_file
+    doc = json.loads((folder / "zdt1.study.json").read_text())
+    doc.update(name=name, archive=f"{name}.archive.jsonl", budget={"population": 12, "generations": 4, **budget})
+    (folder / f"{name}.study.json").write_text(json.dumps(doc))
+    run_study_file(folder / f"{name}.study.json", workers=1)
+    return folder / f"{name}.archive.jsonl"
+
+
+@needs
+def test_study_state_counts_and_hypervolume_match_the_archive(tmp_path):
+    from pymoo.indicators.hv import HV
+    from solvers.insight import nondominated_mask
+    from solvers.optimize.archive import read_archive
+    arch = _run(copy_examples(tmp_path), "z")
+    recs = read_archive(arch).records
+    st = bridge.read_study_state(arch, ref_point=(1.1, 10.0))
+    assert st.generation == 4
+    assert st.evaluations == sum(r["status"] in ("ok", "failed") for r in recs)
+    assert st.cache_hits == sum(r["status"] == "duplicate" for r in recs)
+    assert st.evaluations + st.cache_hits + st.infeasible == len(recs) == 12 * 5
+    # hypervolume: an independent pymoo call on the non-dominated F of the records
+    F = np.array([r["F"] for r in recs if r["status"] == "ok"])
+    hv = HV(ref_point=np.array([1.1, 10.0]))(F[nondominated_mask(F)])
+    assert st.hypervolume == pytest.approx(hv, rel=1e-12)
+    # ZDT1: f2 ≥ 1 − √f1 everywhere (the analytic front bounds every design from below)
+    assert np.all(F[:, 1] >= 1 - np.sqrt(F[:, 0]) - 1e-12)
+    # a missing archive is an empty state, not an error
+    assert bridge.read_study_state(tmp_path / "none.jsonl").generation == -1
+
+
+@needs
+def test_study_doc_edits_validated():
+    doc = json.loads((bridge.Path(__file__).resolve().parents[1] / "sessions" / "zdt1.study.json").read_text())
+    d = bridge.study_doc_with(doc, population=8, generations=2)
+    assert d["budget"] == {"population": 8, "generations": 2} and doc["budget"]["population"] == 40
+    with pytest.raises(ValueError, match="population"):
+        bridge.study_doc_with(doc, population=2)
+    with pytest.raises(ValueError, match="family"):
+        bridge.study_doc_with(doc, family="no-such-family")
+    with pytest.raises(ValueError):
+        bridge.study_doc_with(doc, variables=[{"name": "x1", "lower": 1, "upper": 0}])
+
+
+@needs
+def test_ccm_record_becomes_that_design():
+    d = bridge.ccm_design_of_record("btscm_standin", {"gap_mm": 0.75},
+                                    {"phi_c_deg": 80.0, "phi_j_deg": 100.0, "rc_mm": 3.0, "rt_mm": 3.2})
+    assert d["kind"] == "btscm"
+    assert math.degrees(d["phi_c_rad"]) == pytest.approx(80.0)
+    assert math.degrees(d["phi_j_rad"]) == pytest.approx(100.0)
+    assert d["rc_m"] == pytest.approx(3.0e-3) and d["rt_m"] == pytest.approx(3.2e-3)
+    assert d["gap_m"] == pytest.approx(0.75e-3)
+    with pytest.raises(ValueError):
+        bridge.ccm_design_of_record("btscm_standin", {}, {"phi_c_deg": 500.0})
+
+
+@needs
+@pytest.mark.skipif(bridge.ccm_module() is None, reason="needs geometry.ccm")
+def test_panel_front_is_apof_filters_count_and_selection_loads_solid(tmp_path):
+    from solvers.insight import nondominated_mask
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    from solvers.optimize import run_study_file
+    doc = json.loads((folder / "btscm.study.json").read_text())
+    doc.update(budget={"population": 12, "generations": 2}, archive="b.archive.jsonl")
+    (folder / "b.study.json").write_text(json.dumps(doc))
+    run_study_file(folder / "b.study.json", workers=1)
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        p = app.study
+        p.load_file("b.study.json")
+        wait_until(lambda: p.state is not None and p.front, "the front")
+        recs = [r for r in p.state.records if r["status"] == "ok" and (r["penalty"] or 0) <= 0]
+        F = np.array([r["F"] for r in recs])
+        nd = {recs[i]["id"] for i in np.flatnonzero(nondominated_mask(F))}
+        assert {r["id"] for r in p.front} <= {r["id"] for r in p.state.records}
+        # every front design is non-dominated among the unpenalised ones (the APOF rule)
+        assert {r["id"] for r in p.front} <= nd | {r["id"] for r in p.state.records if r["status"] == "duplicate"}
+        assert len(p._nodes) == len(p.front)
+        # a filter on one objective keeps exactly the designs within it, and the funnel counts them
+        name = p._objective_names()[-1]
+        vals = sorted(r["outputs"][name] for r in p.front)
+        cut = vals[len(vals) // 2]
+        p._filter_boxes[name][1].value = f"{cut!r}"
+        wait_until(lambda: all(r["outputs"][name] <= cut for r in p.front), "the filter applied")
+        assert len(p.front) == sum(v <= cut for v in vals)
+        assert f"| {len(p.front)} |" in p.funnel_md.content
+        with pytest.raises(ValueError, match="not a number"):
+            p._filter_boxes[name][0].value = "abc"
+            p.filter_steps()
+        p._filter_boxes[name][0].value = ""
+        # selecting a point: its inputs are shown and its solid is the Designer's
+        rec = p.front[0]
+        v0 = app.designer.last_view
+        p.select(int(rec["id"]))
+        assert f"Design {rec['id']}" in p.selected_md.content
+        assert math.degrees(app.session.design["phi_c_rad"]) == pytest.approx(rec["inputs"]["phi_c_deg"])
+        wait_until(lambda: app.designer.last_view is not v0 and app.designer.last_view is not None
+                   and abs(math.degrees(app.designer.last_view.design.phi_c_rad) - rec["inputs"]["phi_c_deg"])
+                   < 1e-9, "its solid built")
+        # running again over an existing archive is refused (Resume continues it instead)
+        with pytest.raises(ValueError, match="Resume"):
+            p.run(resume=False)
+    finally:
+        app.stop()
+
+
+@needs
+def test_insight_forest_and_sensitivity_on_zdt1(tmp_path):
+    """ZDT1: f1 = x1, so x1 carries f1's importance; backward differences of f1, f2 match
+    the analytic derivatives (f1 linear: exact; f2 = g − √(x1·g), g = 1 + 3(x2+x3+x4))."""
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    _run(folder, "zi", population=20, generations=3)
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        p = app.study
+        p.load_file("zi.study.json")
+        wait_until(lambda: p.state is not None and p.front, "the front")
+        ins = app.insight
+        ins.trees.value = 30
+        job = ins.run_forests()
+        job.wait(300)
+        wait_until(lambda: ins.forest_result is not None, "forest result shown")
+        imp = ins.forest_result["importance"]["f1"]
+        assert max(imp, key=imp.get) == "x1" and imp["x1"] > 0.8
+        assert sum(imp.values()) == pytest.approx(1.0)
+        assert "| x1 |" in ins.forest_md.content
+        rec = p.front[len(p.front) // 2]
+        p.select(int(rec["id"]))
+        ins.delta.value = 0.01
+        ins.run_sensitivity().wait(300)
+        wait_until(lambda: ins.sens_result is not None, "sensitivity shown")
+        s = ins.sens_result
+        x = rec["inputs"]
+        g = 1 + 3 * (x["x2"] + x["x3"] + x["x4"])
+        assert s["x1"]["f1"] == pytest.approx(1.0, rel=1e-9)      # also when x1 sits on its bound 0
+        assert s["x2"]["f1"] == pytest.approx(0.0, abs=1e-12)
+        # ∂f2/∂x2 = 3(1 − ½√(x1/g)); a 1 % step: error O(step) of a smooth term
+        assert s["x2"]["f2"] == pytest.approx(3 * (1 - 0.5 * math.sqrt(x["x1"] / g)), rel=1e-2)
+        ins.matrix()
+        assert ins._matrix is not None
+    finally:
+        app.stop()
+
+
+def test_sensitivity_steps_stay_in_bounds():
+    b = {"a": (0.0, 1.0), "b": (2.0, 10.0)}
+    st = bridge.sensitivity_steps({"a": 0.0, "b": 5.0}, b, 0.05)
+    assert st["a"] == pytest.approx(-0.05)          # on the lower bound: forward, 5 % of the range
+    assert st["b"] == pytest.approx(0.25)           # inside: δ·x backward
+    st = bridge.sensitivity_steps({"a": 1.0, "b": 2.05}, b, 0.05)
+    assert st["a"] == pytest.approx(0.05)           # δ·x backward stays in bounds
+    assert st["b"] == pytest.approx(-0.4)           # 2.05 − 0.1025 < 2: range step, forward
+
+
+@needs
+def test_study_built_in_the_gui_is_saved_validated_and_confined(tmp_path):
+    from solvers.optimize import load_study
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        p = app.study
+        p.load_file("zdt1.study.json")
+        p.population.value = 10
+        p.variables.value = json.dumps([{"name": "x1", "lower": 0, "upper": 1}, {"name": "x2", "lower": 0, "upper": 0.5}])
+        path = p.save_as("mine.study.json")
+        spec, arch = load_study(path)
+        assert spec.population == 10 and [v.upper for v in spec.variables] == [1, 0.5]
+        assert arch.parent == folder.resolve() or arch.parent == folder
+        assert "mine.study.json" in p.file.options
+        p.variables.value = '[{"name": "x1", "lower": 1, "upper": 0}]'
+        with pytest.raises(ValueError):
+            p.save_as("bad.study.json")
+        assert not (folder / "bad.study.json").exists()
+        p.variables.value = "[not json"
+        with pytest.raises(ValueError, match="JSON"):
+            p.save_as("bad.study.json")
+        p.variables.value = '[{"name": "x1", "lower": 0, "upper": 1}]'
+        with pytest.raises(ValueError):
+            p.save_as("../escape.study.json")
+        assert not (folder.parent / "escape.study.json").exists()
+        with pytest.raises(ValueError, match="study.json"):
+            p.save_as("mine.json")
+    finally:
+        app.stop()
