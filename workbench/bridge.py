@@ -180,6 +180,42 @@ def run_dsnm_job(wing: dict, cycles: int, out_path: str, *, progress: Progress |
             "seconds": float(traj.seconds)}
 
 
+def wingfe_available() -> bool:
+    """True when the dynamic wing FE model (solvers.wingfe) is in this build."""
+    return _module("solvers.wingfe") is not None
+
+
+def run_wingfe_job(wing: dict, cycles: int, *, progress: Progress | None = None) -> dict:
+    """Job: run the dynamic wing FE model (beams + CCM joint, dissertation Ch. 6) on the wing.
+
+    Returns the same summary keys as :func:`run_dsnm_job` (objectives of eq. 4.5,
+    cycles_run, steady, dof, seconds) so the panel can show both side by side.
+    """
+    wingfe = _module("solvers.wingfe")
+    if wingfe is None:
+        raise RuntimeError("the wing FE model (solvers.wingfe) is not available in this build")
+    layout = layout_from_dict(wing)
+    r = wingfe.simulate(layout, cycles=int(cycles), progress=progress)
+    return {"objectives": {k: float(v) for k, v in dict(r.objectives).items()},
+            "cycles_run": int(r.cycles_run), "steady": bool(r.steady), "dof": int(r.dof),
+            "seconds": float(r.seconds)}
+
+
+def comparison_markdown(dsnm: Optional[dict], wingfe: dict) -> str:
+    """Objectives (eq. 4.5) of the wing FE next to the last DSNM run's, as markdown (Table 6.3 style)."""
+    a = (dsnm or {}).get("objectives", {})
+    b = wingfe.get("objectives", {})
+    rows = ["| | objective | DSNM | wing FE |", "|---|---|---|---|"]
+    for key, (f, what, unit) in OBJECTIVE_LABELS.items():
+        if b.get(key) is None:
+            continue
+        da = f"{a[key]:.3f} {unit}" if a.get(key) is not None else "–"
+        rows.append(f"| {f} | {what} | {da} | {b[key]:.3f} {unit} |")
+    tail = f"\n\nwing FE: {wingfe.get('cycles_run', '?')} cycles, {wingfe.get('dof', '?')} DOF, " \
+           f"{wingfe.get('seconds', float('nan')):.1f} s" + ("" if wingfe.get("steady") else ", **not steady yet**")
+    return "\n".join(rows) + tail
+
+
 def _as_dict(obj: Any) -> dict:
     if isinstance(obj, dict):
         return obj

@@ -36,6 +36,11 @@ class DsnmPanel:
                                            "The DSNM solver is not available in this build.")
         if not self.available:
             self.run_btn.disabled = True
+        with gui.add_folder("Wing FE (beams)", expand_by_default=False):
+            self.wingfe_btn = gui.add_button("Run wing FE", disabled=not bridge.wingfe_available())
+            self.wingfe_md = gui.add_markdown("Spars as co-rotational beams with the CCM as a nonlinear "
+                                              "joint (Ch. 6); its objectives appear beside the DSNM's.")
+        self.wingfe_job: Optional["Job"] = None
         with gui.add_folder("Animation"):
             self.play_btn = gui.add_button("Play", disabled=True)
             self.frame_slider = gui.add_slider("Frame", min=0, max=1, step=1, initial_value=0, disabled=True)
@@ -60,6 +65,7 @@ class DsnmPanel:
         self._thread.start()
         self.run_btn.on_click(lambda _: self.run())
         self.cancel_btn.on_click(lambda _: self.cancel())
+        self.wingfe_btn.on_click(lambda _: self.run_wingfe())
         self.play_btn.on_click(lambda _: self.toggle_play())
         self.frame_slider.on_update(self._on_scrub)
         self.speed.on_update(lambda _: None if app.applying else app.set_ui(playback_speed=float(self.speed.value)))
@@ -132,6 +138,31 @@ class DsnmPanel:
         self.job = self.app.submit(bridge.run_dsnm_job, wing, cycles, str(path), name=f"DSNM, {cycles} cycles",
                                    on_done=done)
         return self.job
+
+    def run_wingfe(self, cycles: Optional[int] = None) -> Optional["Job"]:
+        """Start the dynamic wing FE model on the current wing as a background job (Cycles box)."""
+        if self.wingfe_job is not None and not self.wingfe_job.finished:
+            self.app.notify("A wing FE run is in progress", "wait for it to finish", color="yellow")
+            return None
+        wing = self.app.session.wing
+        if wing is None:
+            self.app.notify("No wing", "choose a wing layout in the Wing tab first", color="yellow")
+            return None
+        cycles = int(self.cycles.value) if cycles is None else int(cycles)
+        self.wingfe_md.content = f"Running the wing FE for {cycles} cycles…"
+        self.wingfe_btn.disabled = True
+
+        def done(job: "Job") -> None:
+            self.wingfe_btn.disabled = False
+            if job.state.value != "done":
+                self.wingfe_md.content = f"**Wing FE run {job.state.value}:** {job.error}"
+                return
+            dsnm = self.app.session.results.get("dsnm", {}).get("summary")
+            self.wingfe_md.content = bridge.comparison_markdown(dsnm, job.result)
+
+        self.wingfe_job = self.app.submit(bridge.run_wingfe_job, wing, cycles, name=f"wing FE, {cycles} cycles",
+                                          on_done=done)
+        return self.wingfe_job
 
     def cancel(self) -> None:
         if self.job is not None and not self.job.finished:
