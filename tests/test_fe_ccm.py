@@ -73,3 +73,18 @@ def test_fscm_downstroke_couples_bending_to_sweep_more_toward_mid_range():
         ratios.append(abs(c.tip_rad[2]) / abs(c.tip_rad[0]))
     assert ratios[1] > ratios[0]
     assert ratios[1] > 0.05
+
+
+def test_only_bending_is_asymmetric():
+    """§2.4/§2.6: twist and sweep respond the same to ±M (within 5 %), bending does not (contact)."""
+    r = _solve(_btscm(phi_j=121.2, rc=3.5, rt=2.6),
+               [LoadCase("bend_pos", (0.635, 0, 0), n_steps=3), LoadCase("bend_neg", (-0.635, 0, 0), n_steps=6),
+                LoadCase("twist_pos", (0, 0.1, 0), n_steps=1), LoadCase("twist_neg", (0, -0.1, 0), n_steps=1),
+                LoadCase("sweep_pos", (0, 0, 0.1), n_steps=1), LoadCase("sweep_neg", (0, 0, -0.1), n_steps=1)])
+    assert all(c.converged for c in r.cases.values()), {k: c.status for k, c in r.cases.items()}
+    phi_up, phi_down = r.cases["bend_pos"].tip_rad[0], r.cases["bend_neg"].tip_rad[0]
+    assert abs(phi_down) < 0.7 * abs(phi_up)                      # bending: asymmetric through contact
+    for axis, name in ((1, "twist"), (2, "sweep")):
+        a, b = r.cases[f"{name}_pos"].tip_rad[axis], r.cases[f"{name}_neg"].tip_rad[axis]
+        assert a * b < 0                                           # opposite moments, opposite rotations
+        assert abs(abs(a) - abs(b)) < 0.05 * max(abs(a), abs(b)), (name, a, b)
