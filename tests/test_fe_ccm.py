@@ -88,3 +88,17 @@ def test_only_bending_is_asymmetric():
         a, b = r.cases[f"{name}_pos"].tip_rad[axis], r.cases[f"{name}_neg"].tip_rad[axis]
         assert a * b < 0                                           # opposite moments, opposite rotations
         assert abs(abs(a) - abs(b)) < 0.05 * max(abs(a), abs(b)), (name, a, b)
+
+
+@pytest.mark.parametrize("preset", ["btscm456a", "btscm354b", "fscm474a", "fscm145b"])
+def test_cj_bilinear_fit_r2_on_reference_designs(preset):
+    """Issue 3: the CJ extraction gives R² ≥ 0.98 on the four reference designs (coarse mesh,
+    the same cases as `workbench cj`), with positive stiffnesses (§3.6.2 reports R² ≈ 0.99)."""
+    d = design_preset(preset)
+    r = _solve(d, [LoadCase("bend_pos", (0.635, 0, 0), n_steps=4), LoadCase("bend_neg", (-0.635, 0, 0), n_steps=4),
+                   LoadCase("twist", (0, 0.1, 0), n_steps=1), LoadCase("sweep", (0, 0, 0.1), n_steps=1)])
+    assert all(c.converged for c in r.cases.values()), {k: c.status for k, c in r.cases.items()}
+    ext = cj_from_response(r, length_m=d.length_m)
+    assert ext.fit.r2 >= 0.98, ext.fit
+    cj = ext.joint
+    assert cj.k_phiphi > 0 and cj.k_thetatheta > 0 and cj.k_psipsi > 0
