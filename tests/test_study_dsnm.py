@@ -74,3 +74,29 @@ def test_archived_dsnm_design_reproduces():
     out = get_family("dsnm_cj").evaluate(best["inputs"], spec.family_params)
     for k in ("phi_tip_deg", "theta_tip_deg", "x_tip_us_pct", "x_tip_ds_pct"):
         assert out[k] == pytest.approx(best["outputs"][k], rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.slow
+def test_stored_archive_is_what_the_current_dsnm_produces(tmp_path):
+    """Re-run the whole small study live (about 20 s on 2 idle cores): every design and
+    output equals the stored acceptance archive, so the archive cannot go stale when the
+    DSNM changes, and the §4.4.1 checks above are checks of today's model."""
+    pytest.importorskip("solvers.dsnm")
+    import shutil
+    from solvers.optimize import run_study_file
+    study = tmp_path / STUDY.name
+    shutil.copy(STUDY, study)
+    run_study_file(study, workers=2)
+    spec, archive = load_study(study)
+    live = read_archive(archive)
+    assert not live.problems, live.message()
+    _, stored = _records()
+    key = lambda r: tuple(round(float(v), 9) for v in r["inputs"].values())  # noqa: E731
+    live_by = {key(r): r for r in live.records}
+    assert len(live_by) == len(stored)
+    for r in stored:
+        got = live_by[key(r)]
+        assert got["status"] == r["status"]
+        for k, v in (r.get("outputs") or {}).items():
+            if isinstance(v, float):
+                assert got["outputs"][k] == pytest.approx(v, rel=1e-6, abs=1e-9), (k, r["inputs"])
