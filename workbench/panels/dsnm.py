@@ -106,12 +106,8 @@ class DsnmPanel:
         cycles: default the Cycles box; result: (path, relative reference) to save the
         run to (default a fresh file under results/), e.g. a study design's cache file.
         """
-        if self.job is not None and not self.job.finished:
-            self.app.notify("A run is in progress", "cancel it or wait for it to finish", color="yellow")
-            return None
-        wing = self.app.session.wing
+        wing = self._wing_if_free(self.job, "A run is in progress", "cancel it or wait for it to finish")
         if wing is None:
-            self.app.notify("No wing", "choose a wing layout in the Wing tab first", color="yellow")
             return None
         cycles = int(self.cycles.value) if cycles is None else int(cycles)
         path, rel = result if result is not None else self.app.store.new_result_file(
@@ -139,14 +135,20 @@ class DsnmPanel:
                                    on_done=done)
         return self.job
 
-    def run_wingfe(self, cycles: Optional[int] = None) -> Optional["Job"]:
-        """Start the dynamic wing FE model on the current wing as a background job (Cycles box)."""
-        if self.wingfe_job is not None and not self.wingfe_job.finished:
-            self.app.notify("A wing FE run is in progress", "wait for it to finish", color="yellow")
+    def _wing_if_free(self, job: Optional["Job"], busy: str, hint: str) -> Optional[dict]:
+        """The session's wing if ``job`` is not running and a wing is chosen; else notify and None."""
+        if job is not None and not job.finished:
+            self.app.notify(busy, hint, color="yellow")
             return None
         wing = self.app.session.wing
         if wing is None:
             self.app.notify("No wing", "choose a wing layout in the Wing tab first", color="yellow")
+        return wing
+
+    def run_wingfe(self, cycles: Optional[int] = None) -> Optional["Job"]:
+        """Start the dynamic wing FE model on the current wing as a background job (Cycles box)."""
+        wing = self._wing_if_free(self.wingfe_job, "A wing FE run is in progress", "wait for it to finish")
+        if wing is None:
             return None
         cycles = int(self.cycles.value) if cycles is None else int(cycles)
         self.wingfe_md.content = f"Running the wing FE for {cycles} cycles…"
