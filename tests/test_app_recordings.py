@@ -36,7 +36,7 @@ def test_recording_loads_and_effect_toggle_switches_model(tmp_path):
               "model_retuned_m": base + 0.01, "model_final_m": base + 0.002}
         d = {"findings": [{"effect": "spar_drag", "where": "outer spar", "rmse_pct_before": 1.0,
                            "rmse_pct_after": 0.5, "delta_bic": -20.0}], "note": "Spar drag explains it.",
-             "overlay": ov}
+             "overlay": ov, "rmse_pct_retuned": 1.0, "rmse_pct_final": 0.5, "noise_floor_pct": 0.4}
         job = type("J", (), {"state": type("S", (), {"value": "done"})(), "result": d, "error": None})()
         r._paths_loaded = (str(folder / "benchtop-recording.c3d"), str(folder / "benchtop-rig.json"))
         # run the job's completion path directly (the diagnosis itself is solvers.discrepancy's, tested there)
@@ -57,5 +57,54 @@ def test_recording_loads_and_effect_toggle_switches_model(tmp_path):
             i, pts = r.frame, np.array(r._mod_pc.points)
         assert np.allclose(pts, ov["model_retuned_m"][i], atol=1e-6)
         assert np.allclose(np.array(r._avg_pc.points), base[i], atol=1e-6)
+    finally:
+        app.stop()
+
+
+def test_fit_overlay_plots_are_the_fit_reports_data(tmp_path):
+    """The Recordings tab's overlay plots (per marker, per phase A–B … D–A) and RMSE bars show
+    exactly a FitReport's overlay arrays and per-phase / per-marker numbers."""
+    from solvers.calibrate import ModelCycle, evaluate
+    from solvers.kinematics import cycle_average_for_rig, read_recording, read_rig
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    shutil.copy(ROOT / "sessions" / "benchtop-recording.c3d", folder)
+    ca = cycle_average_for_rig(read_recording(folder / "benchtop-recording.c3d"), read_rig(folder / "benchtop-rig.json"))
+    # a model that is the recorded mean cycle scaled along y and lagging by 3 samples: a real, non-trivial misfit
+    pos = np.roll(np.nan_to_num(ca.positions_m) * np.array([1.0, 1.02, 0.97]), 3, axis=0)
+    rep = evaluate(ca, lambda p: ModelCycle(tuple(ca.labels), pos))
+    assert rep.rmse_pct_after > 0
+    out = {**rep.summary(), "params_display": {}, "overlay": bridge.fit_overlay(rep, ca)}
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        r = app.recordings
+        r.load("benchtop-recording.c3d", "benchtop-rig.json")
+        r.show_fit(out)
+        assert r.source.value == "fit"
+        ov = rep.overlay
+        tau = np.asarray(ov["tau"])
+        phases = ca.phase_of(tau)
+        assert set(phases) == {"A-B", "B-C", "C-D", "D-A"}
+        for marker in (ov["labels"][-1], ov["labels"][len(ov["labels"]) // 2]):
+            j = list(ov["labels"]).index(marker)
+            r.marker.value = marker
+            for ph in ("whole cycle", "A-B", "C-D", "D-A"):
+                r.phase.value = ph
+                fig = r.overlay_fig
+                mask = np.ones(tau.size, bool) if ph == "whole cycle" else phases == ph
+                assert 0 < mask.sum() <= tau.size
+                for k in range(3):
+                    rec_tr, mod_tr = fig.data[2 * k], fig.data[2 * k + 1]
+                    assert rec_tr.name == "recorded" and mod_tr.name == "tuned model"
+                    assert np.array_equal(np.asarray(rec_tr.x), tau[mask])
+                    assert np.allclose(np.asarray(rec_tr.y, float), 1e3 * ov["recorded_m"][mask, j, k], equal_nan=True)
+                    assert np.allclose(np.asarray(mod_tr.y, float), 1e3 * ov["model_m"][mask, j, k], equal_nan=True)
+        bars = r.bars_fig
+        assert list(bars.data[0].x) == list(rep.rmse_pct_per_phase)
+        assert np.allclose(bars.data[0].y, list(rep.rmse_pct_per_phase.values()))
+        assert list(bars.data[1].x) == list(rep.rmse_pct_per_marker)
+        assert np.allclose(bars.data[1].y, list(rep.rmse_pct_per_marker.values()))
+        assert r._plot is not None and r._bars is not None
+        assert f"after {rep.rmse_pct_after:.3f} %" in r.fit_md.content
     finally:
         app.stop()

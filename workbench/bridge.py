@@ -631,7 +631,23 @@ def run_fit_job(recording: str, rig: str, pop: int, generations: int, polish: in
     args = argparse.Namespace(recording=recording, rig=rig, params=None, pop=int(pop), generations=int(generations),
                               polish=int(polish), seed=0, rigid=False, max_cycles=int(max_cycles),
                               no_driver_correction=False, report=None)
-    return fit.run(args, progress)
+    out, rep, ca = fit.fit_recording(args, progress)
+    out["overlay"] = fit_overlay(rep, ca)
+    return out
+
+
+def fit_overlay(rep, ca) -> dict:
+    """Plot data of a ``solvers.calibrate.FitReport`` on its CycleAverage ``ca`` (no computation
+    beyond selecting): tau (K,), labels (M,), recorded_m / model_m (K, M, 3) [m] relative to the
+    root marker (as eq. 3.34 compares them), phase (K,) the segment 'A-B'…'D-A' of each τ
+    (``ca.phase_of``), phase_tau {A..D: τ}, and the report's per-phase / per-marker RMSE [%]."""
+    ov = rep.overlay
+    tau = np.asarray(ov["tau"], float)
+    return {"tau": tau, "labels": list(ov["labels"]), "recorded_m": np.asarray(ov["recorded_m"], float),
+            "model_m": np.asarray(ov["model_m"], float), "phase": [str(p) for p in ca.phase_of(tau)],
+            "phase_tau": {k: float(v) for k, v in dict(ov["phase_tau"]).items()},
+            "rmse_pct_per_phase": {k: float(v) for k, v in rep.rmse_pct_per_phase.items()},
+            "rmse_pct_per_marker": {k: float(v) for k, v in rep.rmse_pct_per_marker.items()}}
 
 
 def run_diagnosis_job(recording: str, rig: str, candidates: Optional[list] = None, *,

@@ -35,6 +35,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, progress) -> dict:
+    """The command's JSON (FitReport.summary() plus display units, frequency and file name)."""
+    return fit_recording(args, progress)[0]
+
+
+def fit_recording(args: argparse.Namespace, progress) -> tuple:
+    """Calibrate as the command does; returns (JSON dict, FitReport, CycleAverage) for callers that
+    also plot the fit (the app's Recordings tab)."""
     from geometry.wing import layout_from_rig
     from solvers.calibrate import calibrate, corrected_driver, default_param_specs, dsnm_model
     from solvers.io import atomic_write_json
@@ -69,4 +76,4 @@ def run(args: argparse.Namespace, progress) -> dict:
     out["recording"] = str(Path(args.recording).name)
     if args.report:
         atomic_write_json(args.report, out)
-    return out
+    return out, rep, ca

@@ -5,7 +5,10 @@ both as background jobs — and compare recorded and model markers.
 Scene (view "Wing" area, node ``/rec``): the recorded markers (black) play at the
 recording's own time scale × speed; after a diagnosis the averaged cycle (black)
 plays beside the model's markers (red) on the same τ grid, with or without the found
-effect ("Apply the found effect"). Plots: marker z over the cycle, recorded vs model.
+effect ("Apply the found effect"). Plots (plotly, folder "Overlays"): x, y, z of one marker
+over the cycle or one phase segment (A–B … D–A), recorded vs model, for the last fit (the
+FitReport's overlay, relative to the root marker as eq. 3.34) or the diagnosis (the model
+without / with the found effect); for a fit also the RMSE per phase and per marker.
 """
 from __future__ import annotations
 
@@ -14,7 +17,6 @@ import time
 from typing import TYPE_CHECKING, Optional
 
 import numpy as np
-import viser.uplot as uplot
 
 from .. import bridge
 
@@ -23,6 +25,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..jobs import Job
 
 FPS = 25.0
+PHASE_CHOICES = ("whole cycle", "A-B", "B-C", "C-D", "D-A")
 OFFSET_M = (-0.3, 0.0, 0.0)   # the recording is drawn beside the wing model (rig frame shifted by this)
 
 
@@ -51,10 +54,17 @@ class RecordingsPanel:
         with gui.add_folder("Diagnosis"):
             self.diag_btn = gui.add_button("Diagnose", disabled=True)
             self.effect = gui.add_checkbox("Apply the found effect", initial_value=True, disabled=True)
+            self.diag_rmse_md = gui.add_markdown("")
             self.diag_md = gui.add_markdown("")
-            self.marker = gui.add_dropdown("Overlay marker", ("(none)",), initial_value="(none)")
         self.plots = gui.add_folder("Overlays")
+        with self.plots:
+            self.source = gui.add_dropdown("Overlay of", ("(none)",), initial_value="(none)")
+            self.marker = gui.add_dropdown("Overlay marker", ("(none)",), initial_value="(none)")
+            self.phase = gui.add_dropdown("Overlay phase", PHASE_CHOICES, initial_value=PHASE_CHOICES[0])
         self._plot = None
+        self._bars = None
+        self.overlay_fig = None      # the plotly figures shown (tests read them)
+        self.bars_fig = None
         self.view: Optional[bridge.RecordingView] = None
         self.fit_job: Optional["Job"] = None
         self.diag_job: Optional["Job"] = None
@@ -71,8 +81,9 @@ class RecordingsPanel:
         self.load_btn.on_click(lambda _: self.load(self.rec_file.value, self.rig_file.value))
         self.fit_btn.on_click(lambda _: self.run_fit())
         self.diag_btn.on_click(lambda _: self.run_diagnosis())
-        self.effect.on_update(lambda _: self._overlay_plot())
-        self.marker.on_update(lambda _: self._overlay_plot())
+        self.effect.on_update(lambda _: self._on_effect())
+        for h in (self.source, self.marker, self.phase):
+            h.on_update(lambda _: self._overlay_plot())
         self.root = app.server.scene.add_frame("/rec", show_axes=False, position=OFFSET_M)
         self._thread = threading.Thread(target=self._playback, name="rec-playback", daemon=True)
         self._thread.start()
@@ -127,20 +138,44 @@ class RecordingsPanel:
             if job.state.value != "done":
                 self.fit_md.content = f"**Fit {job.state.value}:** {job.error}"
                 return
-            self.fit_result = r = job.result
-            rows = "\n".join(f"| {k} | {v['value']:.5g} {v['unit']} |" for k, v in r["params_display"].items())
-            ph = " · ".join(f"{k} {v:.3f} %" for k, v in r["rmse_pct_per_phase"].items())
-            worst = sorted(r["rmse_pct_per_marker"].items(), key=lambda kv: -kv[1])[:4]
-            self.fit_md.content = (f"**RMSE before {r['rmse_pct_before']:.3f} % → after {r['rmse_pct_after']:.3f} %** "
-                                   f"of the spar length (eq. 3.34; noise floor {r['noise_floor_pct']:.3f} %), "
-                                   f"{r['evaluations']} model runs.\n\n| parameter | tuned |\n|---|---|\n{rows}\n\n"
-                                   f"Per phase: {ph}\n\nWorst markers: "
-                                   + ", ".join(f"{k} {v:.3f} %" for k, v in worst))
+            self.show_fit(job.result)
 
         self.fit_job = self.app.submit(bridge.run_fit_job, rec, rig, int(self.pop.value), int(self.gens.value),
                                        int(self.polish.value), int(self.max_cycles.value), name="fit to recording",
                                        on_done=done)
         return self.fit_job
+
+    def show_fit(self, r: dict) -> None:
+        """Show a fit job's result (``bridge.run_fit_job``): numbers, then its overlay plots."""
+        self.fit_result = r
+        rows = "\n".join(f"| {k} | {v['value']:.5g} {v['unit']} |" for k, v in r["params_display"].items())
+        ph = " · ".join(f"{k} {v:.3f} %" for k, v in r["rmse_pct_per_phase"].items())
+        worst = sorted(r["rmse_pct_per_marker"].items(), key=lambda kv: -kv[1])[:4]
+        self.fit_md.content = (f"**RMSE before {r['rmse_pct_before']:.3f} % → after {r['rmse_pct_after']:.3f} %** "
+                               f"of the spar length (eq. 3.34; noise floor {r['noise_floor_pct']:.3f} %), "
+                               f"{r['evaluations']} model runs.\n\n| parameter | tuned |\n|---|---|\n{rows}\n\n"
+                               f"Per phase: {ph}\n\nWorst markers: "
+                               + ", ".join(f"{k} {v:.3f} %" for k, v in worst))
+        if "overlay" in r:
+            self._offer_overlay("fit", tuple(r["overlay"]["labels"]))
+
+    def _offer_overlay(self, source: str, labels: tuple) -> None:
+        """Add ``source`` ("fit"/"diagnosis") to the overlay choices and show it."""
+        self.app._applying += 1
+        try:
+            opts = tuple(o for o in self.source.options if o not in ("(none)", source)) + (source,)
+            self.source.options = opts
+            self.source.value = source
+            if self.marker.value not in labels:
+                self.marker.options = labels
+                self.marker.value = labels[-1]
+            else:
+                cur = self.marker.value
+                self.marker.options = labels
+                self.marker.value = cur
+        finally:
+            self.app._applying -= 1
+        self._overlay_plot()
 
     def run_diagnosis(self) -> Optional["Job"]:
         if self.view is None or (self.diag_job is not None and not self.diag_job.finished):
@@ -152,55 +187,92 @@ class RecordingsPanel:
             if job.state.value != "done":
                 self.diag_md.content = f"**Diagnosis {job.state.value}:** {job.error}"
                 return
-            d = job.result
-            with self._lock:
-                self.diagnosis = d
-                ov = d["overlay"]
-                self._t = 0.0
-                sc = self.app.server.scene
-                for h in (self._avg_pc, self._mod_pc):
-                    if h is not None:
-                        h.remove()
-                self._avg_pc = sc.add_point_cloud("/rec/avg", points=np.zeros((1, 3), np.float32),
-                                                  colors=(20, 20, 20), point_size=0.008, precision="float32")
-                self._mod_pc = sc.add_point_cloud("/rec/model", points=np.zeros((1, 3), np.float32),
-                                                  colors=(220, 40, 40), point_size=0.008, precision="float32")
-                if self._rec_pc is not None:
-                    self._rec_pc.visible = False
-                labels = tuple(ov["labels"])
-                self.marker.options = labels
-                self.marker.value = labels[-1]
-            self.effect.disabled = not d["findings"]
-            fr = "\n".join(f"| {f['effect']} | {f['where']} | {f['rmse_pct_before']:.3f} → {f['rmse_pct_after']:.3f} "
-                           f"| {f['delta_bic']:.1f} |" for f in d["findings"])
-            self.diag_md.content = (f"{d['note']}\n\n| effect | where | RMSE % | ΔBIC |\n|---|---|---|---|\n{fr}"
-                                    if d["findings"] else d["note"])
-            self._overlay_plot()
+            self.show_diagnosis(job.result)
 
         self.diag_job = self.app.submit(bridge.run_diagnosis_job, rec, rig, name="diagnosis", on_done=done)
         return self.diag_job
+
+    def show_diagnosis(self, d: dict) -> None:
+        """Show a diagnosis job's result (``bridge.run_diagnosis_job``): the note, the findings,
+        the fit RMSE with/without the found effect, the scene overlay and the plots."""
+        with self._lock:
+            self.diagnosis = d
+            self._t = 0.0
+            sc = self.app.server.scene
+            for h in (self._avg_pc, self._mod_pc):
+                if h is not None:
+                    h.remove()
+            self._avg_pc = sc.add_point_cloud("/rec/avg", points=np.zeros((1, 3), np.float32),
+                                              colors=(20, 20, 20), point_size=0.008, precision="float32")
+            self._mod_pc = sc.add_point_cloud("/rec/model", points=np.zeros((1, 3), np.float32),
+                                              colors=(220, 40, 40), point_size=0.008, precision="float32")
+            if self._rec_pc is not None:
+                self._rec_pc.visible = False
+        self.effect.disabled = not d["findings"]
+        fr = "\n".join(f"| {f['effect']} | {f['where']} | {f['rmse_pct_before']:.3f} → {f['rmse_pct_after']:.3f} "
+                       f"| {f['delta_bic']:.1f} |" for f in d["findings"])
+        self.diag_md.content = (f"{d['note']}\n\n| effect | where | RMSE % | ΔBIC |\n|---|---|---|---|\n{fr}"
+                                if d["findings"] else d["note"])
+        self._show_diag_rmse()
+        self._offer_overlay("diagnosis", tuple(d["overlay"]["labels"]))
+
+    def displayed_rmse_pct(self) -> Optional[float]:
+        """The diagnosis' held-out fit RMSE [%] for the model now drawn: with the found effects
+        (``rmse_pct_final``) or re-tuned without them (``rmse_pct_retuned``)."""
+        d = self.diagnosis
+        if d is None:
+            return None
+        return float(d["rmse_pct_final"] if self._model_key() == "model_final_m" else d["rmse_pct_retuned"])
+
+    def _show_diag_rmse(self) -> None:
+        d = self.diagnosis
+        if d is None:
+            return
+        with_effect = self._model_key() == "model_final_m"
+        what = ("with the found effect" + ("s" if len(d["findings"]) > 1 else "") if with_effect
+                else "re-tuned, without the found effect" if d["findings"] else "re-tuned (nothing found)")
+        self.diag_rmse_md.content = (f"**Fit RMSE {self.displayed_rmse_pct():.3f} %** ({what}; held-out cycles, "
+                                     f"noise floor {d['noise_floor_pct']:.3f} %)")
+
+    def _on_effect(self) -> None:
+        self._show_diag_rmse()
+        self._overlay_plot()
 
     # ------------------------------------------------------------------ display
     def _model_key(self) -> str:
         return "model_final_m" if self.effect.value and not self.effect.disabled else "model_retuned_m"
 
+    def _overlay_data(self):
+        """(tau, labels, recorded (K, M, 3), model (K, M, 3), phase (K,) or None, model name) of the chosen source."""
+        if self.source.value == "fit" and self.fit_result is not None and "overlay" in self.fit_result:
+            ov = self.fit_result["overlay"]
+            return (ov["tau"], ov["labels"], ov["recorded_m"], ov["model_m"], ov["phase"], "tuned model",
+                    ov.get("phase_tau"))
+        if self.source.value == "diagnosis" and self.diagnosis is not None:
+            ov = self.diagnosis["overlay"]
+            name = "model + effect" if self._model_key() == "model_final_m" else "model re-tuned"
+            return ov["tau"], ov["labels"], ov["recorded_mean_m"], ov[self._model_key()], None, name, None
+        return None
+
     def _overlay_plot(self) -> None:
-        d = self.diagnosis
-        if d is None or self.marker.value == "(none)":
+        data = self._overlay_data()
+        if data is None or self.marker.value not in data[1]:
             return
-        ov = d["overlay"]
-        j = list(ov["labels"]).index(self.marker.value)
-        tau = np.asarray(ov["tau"], float)
-        rec = np.asarray(ov["recorded_mean_m"], float)[:, j, 2] * 1e3
-        mod = np.asarray(ov[self._model_key()], float)[:, j, 2] * 1e3
-        if self._plot is not None:
-            self._plot.remove()
-        with self.plots:
-            self._plot = self.app.server.gui.add_uplot(
-                (tau, rec, mod), (uplot.Series(label="τ"), uplot.Series(label="recorded", stroke="#222", width=1.5),
-                                  uplot.Series(label="model" + (" + effect" if self._model_key() == "model_final_m"
-                                                                else ""), stroke="#d62728", width=1.5)),
-                title=f"{self.marker.value}: z over the cycle (mm)", aspect=1.6, scales={"x": {"time": False}})
+        tau, labels, rec, mod, phase, name, phase_tau = data
+        fig = overlay_figure(tau, rec[:, list(labels).index(self.marker.value)],
+                             mod[:, list(labels).index(self.marker.value)], phase, self.phase.value, phase_tau,
+                             f"{self.source.value}: {self.marker.value}", name)
+        bars = rmse_bars_figure(self.fit_result["overlay"]) if self.source.value == "fit" else None
+        with self._lock:
+            for h in (self._plot, self._bars):
+                if h is not None:
+                    h.remove()
+            self._plot = self._bars = None
+            with self.plots:
+                self._plot = self.app.server.gui.add_plotly(fig, aspect=1.1)
+                if bars is not None:
+                    self._bars = self.app.server.gui.add_plotly(bars, aspect=1.5)
+            self.overlay_fig, self.bars_fig = fig, bars
 
     def _playback(self) -> None:
         period = 1.0 / FPS
@@ -244,3 +316,49 @@ class RecordingsPanel:
     def stop(self) -> None:
         self._stop.set()
         self._thread.join(2.0)
+
+
+def overlay_figure(tau, recorded_m, model_m, phase, phase_sel: str, phase_tau: Optional[dict], title: str,
+                   model_name: str = "model"):
+    """Plotly figure: x, y, z [mm] of one marker over τ, recorded (black) vs model (red).
+
+    recorded_m, model_m: (K, 3) [m]; phase: (K,) segment name per τ or None (no phases known);
+    phase_sel: "whole cycle" or one of 'A-B'…'D-A' (only that segment's samples are drawn);
+    phase_tau: τ of A–D marked by dotted lines over the whole cycle."""
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+    tau = np.asarray(tau, float)
+    mask = np.ones(tau.size, bool)
+    if phase is not None and phase_sel != "whole cycle":
+        mask = np.asarray(phase) == phase_sel
+    rec = np.asarray(recorded_m, float)[mask] * 1e3
+    mod = np.asarray(model_m, float)[mask] * 1e3
+    fig = make_subplots(rows=3, cols=1, shared_xaxes=True, vertical_spacing=0.04)
+    for k, ax in enumerate("xyz"):
+        fig.add_trace(go.Scatter(x=tau[mask], y=rec[:, k], mode="lines", name="recorded", legendgroup="rec",
+                                 showlegend=k == 0, line=dict(color="#222", width=2)), row=k + 1, col=1)
+        fig.add_trace(go.Scatter(x=tau[mask], y=mod[:, k], mode="lines", name=model_name, legendgroup="mod",
+                                 showlegend=k == 0, line=dict(color="#d62728", width=2)), row=k + 1, col=1)
+        fig.update_yaxes(title_text=f"{ax} (mm)", row=k + 1, col=1)
+    if phase_tau and (phase is None or phase_sel == "whole cycle"):
+        for name, t in sorted(phase_tau.items(), key=lambda kv: kv[1]):
+            fig.add_vline(x=float(t), line=dict(color="#888", dash="dot", width=1), annotation_text=name,
+                          annotation_position="top")
+    sel = "" if phase is None or phase_sel == "whole cycle" else f", phase {phase_sel}"
+    fig.update_xaxes(title_text="τ (fraction of the cycle)", row=3, col=1)
+    fig.update_layout(title=dict(text=f"{title}{sel}", font=dict(size=13)), height=480,
+                      margin=dict(l=55, r=10, t=40, b=40), legend=dict(orientation="h", y=1.06, x=0.5))
+    return fig
+
+
+def rmse_bars_figure(ov: dict):
+    """Plotly bars of a fit's RMSE [% of the spar length] per phase segment and per marker (eq. 3.34)."""
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+    ph, mk = ov["rmse_pct_per_phase"], ov["rmse_pct_per_marker"]
+    fig = make_subplots(rows=1, cols=2, column_widths=[0.3, 0.7], subplot_titles=("per phase", "per marker"))
+    fig.add_trace(go.Bar(x=list(ph), y=list(ph.values()), name="phase", marker_color="#1f77b4"), row=1, col=1)
+    fig.add_trace(go.Bar(x=list(mk), y=list(mk.values()), name="marker", marker_color="#ff7f0e"), row=1, col=2)
+    fig.update_yaxes(title_text="RMSE (% spar)", row=1, col=1)
+    fig.update_layout(showlegend=False, height=300, margin=dict(l=55, r=10, t=30, b=60))
+    return fig
