@@ -108,3 +108,56 @@ def test_fit_overlay_plots_are_the_fit_reports_data(tmp_path):
         assert f"after {rep.rmse_pct_after:.3f} %" in r.fit_md.content
     finally:
         app.stop()
+
+
+@pytest.mark.skipif(bridge._module("solvers.discrepancy") is None, reason="needs solvers.discrepancy")
+def test_real_diagnosis_from_the_gui_and_effect_toggle_changes_fit_rmse(tmp_path):
+    """A real diagnosis as a background job from the Recordings tab, on a synthetic benchtop
+    recording with a concealed camera yaw of 1.2° (solvers.discrepancy.synthetic, built on
+    solvers.calibrate.synthetic): the finding and note are shown, and toggling the found effect
+    switches the displayed fit RMSE between the Diagnosis' re-tuned and final numbers and the
+    drawn model between its overlays."""
+    import math
+    from solvers.discrepancy.synthetic import make_case
+    from solvers.kinematics import write_c3d, write_rig
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    case = make_case("gui", {"camera_yaw_rad": math.radians(1.2)}, {}, n_cycles=6, seed=14, dropout=0.02)
+    write_c3d(case.recording, folder / "yawed.c3d")
+    write_rig(case.rig, folder / "yawed-rig.json")
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        r = app.recordings
+        r.load("yawed.c3d", "yawed-rig.json")
+        assert not r.diag_btn.disabled
+        r.candidates.value = "gremlins"
+        assert r.run_diagnosis() is None and "gremlins" in r.diag_md.content      # refused, named
+        r.candidates.value = "camera_misalignment, aero_drag"
+        job = r.run_diagnosis()
+        assert job is not None and r.diag_md.content.startswith("Diagnosing")
+        job.wait(1200)
+        assert job.state.value == "done", job.error
+        d = job.result
+        wait_until(lambda: r.diagnosis is d and r.overlay_fig is not None and r.source.value == "diagnosis",
+                   "the diagnosis shown")
+        assert d["findings"] and d["findings"][0]["effect"] == "camera_misalignment"
+        assert "camera_misalignment" in r.diag_md.content and d["note"].splitlines()[0] in r.diag_md.content
+        # the fix brings the held-out RMSE to within 1.3× the noise floor (what the dissertation's §3.7 asks)
+        assert d["rmse_pct_final"] < 1.3 * d["noise_floor_pct"] < d["rmse_pct_retuned"]
+        assert not r.effect.disabled and r.effect.value
+        assert r.displayed_rmse_pct() == pytest.approx(d["rmse_pct_final"])
+        assert f"Fit RMSE {d['rmse_pct_final']:.3f} %" in r.diag_rmse_md.content
+        assert r.overlay_fig.data[1].name == "model + effect"
+        ov, j = d["overlay"], list(d["overlay"]["labels"]).index(r.marker.value)
+        assert np.allclose(np.asarray(r.overlay_fig.data[1].y, float), 1e3 * ov["model_final_m"][:, j, 0])
+        r.effect.value = False
+        assert r.displayed_rmse_pct() == pytest.approx(d["rmse_pct_retuned"])
+        assert f"Fit RMSE {d['rmse_pct_retuned']:.3f} %" in r.diag_rmse_md.content
+        assert r.overlay_fig.data[1].name == "model re-tuned"
+        assert np.allclose(np.asarray(r.overlay_fig.data[1].y, float), 1e3 * ov["model_retuned_m"][:, j, 0])
+        with r._lock:
+            r._step(0.0)
+            i, pts = r.frame, np.array(r._mod_pc.points)
+        assert np.allclose(pts, np.nan_to_num(ov["model_retuned_m"][i]), atol=1e-6)
+    finally:
+        app.stop()

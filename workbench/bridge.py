@@ -650,6 +650,20 @@ def fit_overlay(rep, ca) -> dict:
             "rmse_pct_per_marker": {k: float(v) for k, v in rep.rmse_pct_per_marker.items()}}
 
 
+def diagnosis_candidates(text: str) -> Optional[list]:
+    """The candidate effects typed in the GUI (comma-separated names of
+    ``solvers.discrepancy.effects.REGISTRY``; empty → None, all). Raises ValueError naming the
+    unknown name and the allowed ones."""
+    names = [t.strip() for t in (text or "").split(",") if t.strip()]
+    if not names:
+        return None
+    from solvers.discrepancy.effects import REGISTRY
+    bad = [n for n in names if n not in REGISTRY]
+    if bad:
+        raise ValueError(f"candidate effects = {bad[0]!r} is not a known effect; allowed: {', '.join(REGISTRY)}")
+    return names
+
+
 def run_diagnosis_job(recording: str, rig: str, candidates: Optional[list] = None, *,
                       progress: Progress | None = None) -> dict:
     """Job: diagnose the recording (solvers.discrepancy.diagnose); returns to_dict(), the note and

@@ -52,6 +52,7 @@ class RecordingsPanel:
             self.fit_btn = gui.add_button("Run fit", disabled=True)
             self.fit_md = gui.add_markdown("")
         with gui.add_folder("Diagnosis"):
+            self.candidates = gui.add_text("Candidate effects (comma-separated; empty: all)", initial_value="")
             self.diag_btn = gui.add_button("Diagnose", disabled=True)
             self.effect = gui.add_checkbox("Apply the found effect", initial_value=True, disabled=True)
             self.diag_rmse_md = gui.add_markdown("")
@@ -181,7 +182,13 @@ class RecordingsPanel:
         if self.view is None or (self.diag_job is not None and not self.diag_job.finished):
             return None
         rec, rig = self._paths_loaded
+        try:
+            cands = bridge.diagnosis_candidates(self.candidates.value)
+        except ValueError as e:
+            self.diag_md.content = f"**Cannot diagnose:** {e}"
+            return None
         self.diag_md.content = "Diagnosing… (retune, then screen each candidate effect)"
+        self.diag_rmse_md.content = ""
 
         def done(job: "Job") -> None:
             if job.state.value != "done":
@@ -189,7 +196,7 @@ class RecordingsPanel:
                 return
             self.show_diagnosis(job.result)
 
-        self.diag_job = self.app.submit(bridge.run_diagnosis_job, rec, rig, name="diagnosis", on_done=done)
+        self.diag_job = self.app.submit(bridge.run_diagnosis_job, rec, rig, cands, name="diagnosis", on_done=done)
         return self.diag_job
 
     def show_diagnosis(self, d: dict) -> None:
