@@ -44,3 +44,50 @@ def test_fe_panel_shows_deformed_stress_solid(tmp_path):
         assert r["faces"].max() < len(r["points_m"]) and r["faces"].shape[1] == 3
     finally:
         app.stop()
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not bridge.fe_available() or not bridge.cj_job_available(), reason="needs solvers.fe.cj")
+def test_make_compliant_joint_fills_the_wing_cj(tmp_path):
+    """FE tab → "Make compliant joint" end to end: the real CCM FE (coarse mesh, 3 load steps)
+    runs as a job, and the Wing tab's selected CJ becomes exactly solvers.fe.cj's CJ of the
+    response the job computed (re-extracted here from the same moment–angle curves)."""
+    from types import SimpleNamespace
+
+    import math
+    from _apputil import wait_until
+    from solvers.fe.cj import cj_from_response
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    app = WorkbenchApp(folder / "ga10-41-wing.json", port=free_port(), autosave=False)
+    try:
+        f, w = app.fe, app.wing
+        w.cj_select.value = w.cj_select.options[0]
+        before = w.layout.placements[0]
+        f.mesh.value, f.steps.value = "coarse", 3
+        job = f.make_cj()
+        assert job is not None and f.cj_md.content.startswith("Making the compliant joint")
+        job.wait(3000)
+        assert job.state.value == "done", job.error
+        res = job.result
+        assert res["mesh"] == "coarse" and res["steps"] == 3
+        wait_until(lambda: f.cj_result is res, "the CJ placed")
+        rs = res["response"]
+        resp = SimpleNamespace(cases={n: SimpleNamespace(**c) for n, c in rs["cases"].items()},
+                               mass_kg=rs["mass_kg"], inertia_kg_m2=rs["inertia_kg_m2"])
+        assert sorted(resp.cases) == ["bend_neg", "bend_pos", "sweep", "twist"]
+        want = cj_from_response(resp, length_m=rs["length_m"], beta_s=0.0014).joint
+        got = w.layout.placements[0].cj
+        assert got.to_dict() == want.to_dict()          # every number, exactly
+        assert got.phi_sc_rad == want.phi_sc_rad and got.mass_kg == want.mass_kg > 0
+        # the placement kept its spar and position; only its CJ changed, and the panel shows it
+        p = w.layout.placements[0]
+        assert (p.spar, p.center_frac) == (before.spar, before.center_frac) and p.cj.to_dict() != before.cj.to_dict()
+        assert w.fields["k_phiphi"].value == pytest.approx(want.k_phiphi, abs=1e-6)
+        assert w.fields["phi_sc_deg"].value == pytest.approx(math.degrees(want.phi_sc_rad), abs=1e-6)
+        assert app.session.wing == w.layout.to_dict()
+        assert f"kφφ {want.k_phiphi:.4g}" in f.cj_md.content
+        # a bending stiffness of the order of the dissertation's CCMs (Table 5.2: 1–10 N·m/rad)
+        assert 0.3 < want.k_phiphi < 30
+    finally:
+        app.stop()

@@ -272,6 +272,18 @@ def cj_from_design_job(design: dict, mesh: str = "default", steps: int = 10, *,
                        progress: Progress | None = None) -> dict:
     """Job: FE of the design's CCM (bending ±, twist, sweep) → CompliantJoint dict
     (solvers.fe.cj.cj_from_response; the same cases as ``workbench cj``)."""
+    return cj_job(design, mesh, steps, progress=progress)["joint"]
+
+
+def cj_job(design: dict, mesh: str = "default", steps: int = 10, *, progress: Progress | None = None) -> dict:
+    """Job: "make compliant joint" — the CCM FE of the design (bending ±0.635 N·m, twist, sweep
+    0.1 N·m; ``standard_cases(which="all")``) and ``solvers.fe.cj.cj_from_response`` on it.
+
+    Returns joint (CompliantJoint.to_dict), fit (bilinear eq. 3.26: k_nm_per_rad, ka_rel,
+    phi_sc_rad, r2), theta_per_phi / psi_per_phi (eq. 5.9 slopes), and the response the CJ came
+    from: cases {name: {curve (n, 4) [moment N·m, φ, θ, ψ rad], moments_nm (n, 3), rotations_rad
+    (n, 3), converged}}, mass_kg, inertia_kg_m2, length_m; and mesh, steps.
+    """
     from solvers.fe.cj import cj_from_response
     from solvers.fe.solver import FESolver, standard_cases
     d = ccm_module().CCMDesign.from_dict(design)
@@ -280,7 +292,19 @@ def cj_from_design_job(design: dict, mesh: str = "default", steps: int = 10, *,
     cases = [c for c in standard_cases(0.635, 0.1, int(steps), which="all")
              if c.name in ("bend_pos", "bend_neg", "twist", "sweep")]
     resp = FESolver(m).run(cases, progress)
-    return cj_from_response(resp, length_m=d.length_m, beta_s=0.0014).joint.to_dict()
+    ex = cj_from_response(resp, length_m=d.length_m, beta_s=0.0014)
+    f = ex.fit
+    return {"joint": ex.joint.to_dict(),
+            "fit": {"k_nm_per_rad": float(f.k_nm_per_rad), "ka_rel": float(f.ka_rel),
+                    "phi_sc_rad": float(f.phi_sc_rad), "r2": float(f.r2)},
+            "theta_per_phi": float(ex.theta_per_phi), "psi_per_phi": float(ex.psi_per_phi),
+            "response": {"cases": {n: {"name": n, "curve": np.asarray(c.curve, float),
+                                       "moments_nm": np.asarray(c.moments_nm, float),
+                                       "rotations_rad": np.asarray(c.rotations_rad, float),
+                                       "converged": bool(c.converged)} for n, c in resp.cases.items()},
+                         "mass_kg": float(resp.mass_kg), "inertia_kg_m2": np.asarray(resp.inertia_kg_m2, float),
+                         "length_m": float(d.length_m)},
+            "mesh": mesh, "steps": int(steps)}
 
 
 # ----------------------------------------------------------------------------- animation

@@ -40,13 +40,16 @@ class FePanel:
         self.scale = gui.add_slider("Displacement scale", min=1.0, max=20.0, step=1.0, initial_value=1.0)
         self.md = gui.add_markdown("" if self.available else "The FE solver (solvers.fe) is not in this build.")
         self.cj_btn = gui.add_button("Make compliant joint", disabled=not (self.available and bridge.cj_job_available()))
+        self.cj_md = gui.add_markdown("")
         self.plots = gui.add_folder("Moment–angle")
         self._plot = None
         self._mesh_h = None
         self.job: Optional["Job"] = None
+        self.cj_job: Optional["Job"] = None
         self.result: Optional[dict] = None
+        self.cj_result: Optional[dict] = None
         self.run_btn.on_click(lambda _: self.run())
-        self.cj_btn.on_click(lambda _: self.app.wing._use_ccm())
+        self.cj_btn.on_click(lambda _: self.make_cj())
         self.show.on_update(lambda _: self._draw())
         self.scale.on_update(lambda _: self._draw())
 
@@ -81,6 +84,34 @@ class FePanel:
         self.job = self.app.submit(bridge.run_fe_job, design, self.case.value, self.mesh.value, int(self.steps.value),
                                    name=f"CCM FE, {self.case.value}", on_done=done)
         return self.job
+
+    def make_cj(self) -> Optional["Job"]:
+        """"Make compliant joint": the FE (this tab's mesh and load steps) of the designer's CCM →
+        CJ (solvers.fe.cj) as a job; the CJ goes into the Wing tab's selected placement."""
+        if self.cj_job is not None and not self.cj_job.finished:
+            return None
+        self.cj_md.content = (f"Making the compliant joint: FE of bending ±, twist and sweep "
+                              f"({self.mesh.value} mesh, {int(self.steps.value)} load steps)…")
+        def failed(j) -> None:
+            self.cj_md.content = f"**Compliant joint {j.state.value}:** {j.error}"
+
+        job = self.app.wing._use_ccm(mesh=self.mesh.value, steps=int(self.steps.value), on_result=self._show_cj,
+                                     on_error=failed)
+        if job is None:
+            self.cj_md.content = "Select a CJ in the Wing tab and design a CCM first."
+            return None
+        self.cj_job = job
+        return job
+
+    def _show_cj(self, res: dict) -> None:
+        self.cj_result = res
+        j, f = res["joint"], res["fit"]
+        ks = np.asarray(j["ks_nm_per_rad"], float)
+        sel = self.app.wing.selected
+        self.cj_md.content = (f"**Compliant joint → Wing CJ {sel + 1 if sel is not None else '?'}**: "
+                              f"kφφ {ks[0, 0]:.4g}, kθθ {ks[1, 1]:.4g}, kψψ {ks[2, 2]:.4g} N·m/rad, "
+                              f"ka {f['ka_rel']:.3g}, φsc {np.degrees(f['phi_sc_rad']):.2f}° "
+                              f"(bilinear fit R² {f['r2']:.4f}, eq. 3.26), mass {1e3 * j['mass_kg']:.2f} g")
 
     def _draw(self) -> None:
         import trimesh

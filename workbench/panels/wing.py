@@ -249,29 +249,39 @@ class WingPanel:
             return self.layout.with_placements(pl)
         self._try(build, select=i)
 
-    def _use_ccm(self) -> None:
+    def _use_ccm(self, mesh: str = "default", steps: int = 10, on_result=None, on_error=None):
+        """Run "make compliant joint" (bridge.cj_job: the designer's CCM through the FE and
+        solvers.fe.cj) as a job; its CJ replaces the selected placement's. ``on_result(result)``
+        is called with the job's result after the CJ is placed (the FE tab shows its numbers),
+        ``on_error(job)`` when the job did not finish. Returns the job, or None when nothing can be done."""
         fn = bridge.cj_job_available()
         if not fn:
             self.app.notify("Not available yet", "turning the designer's CCM into a CJ needs the FE solver "
                             "(solvers.fe), which is not in this build", color="yellow")
-            return
+            return None
         i = self.selected
         design = self.app.session.design
         if i is None or design is None:
             self.app.notify("Nothing to replace", "select a CJ and design a CCM first", color="yellow")
-            return
+            return None
 
         def done(job) -> None:
             if job.state.value != "done":
+                if on_error is not None:
+                    on_error(job)
                 return
             from geometry.joint import CompliantJoint
-            cj = CompliantJoint.from_dict(job.result)
+            res = job.result
+            cj = CompliantJoint.from_dict(res["joint"] if "joint" in res else res)
             def build():
                 pl = list(self.layout.placements)
                 pl[i] = self.wm.CJPlacement(pl[i].spar, pl[i].center_frac, cj)
                 return self.layout.with_placements(pl)
             self._try(build, select=i)
-        self.app.submit(bridge.cj_from_design_job, design, name="CJ from the designer's CCM (FE)", on_done=done)
+            if on_result is not None:
+                on_result(res)
+        return self.app.submit(bridge.cj_job, design, mesh, int(steps), name="CJ from the designer's CCM (FE)",
+                               on_done=done)
 
     # ------------------------------------------------------------------ display
     def _refresh(self, select: int | None = None) -> None:
