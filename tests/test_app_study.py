@@ -203,3 +203,40 @@ def test_study_built_in_the_gui_is_saved_validated_and_confined(tmp_path):
             p.save_as("mine.json")
     finally:
         app.stop()
+
+
+@needs
+def test_front_colour_legend_is_the_colour_by_objectives_range(tmp_path):
+    """The scene's colour bar of the APOF spheres: its objective and range are the colour-by
+    objective's over the shown front, and its ends are the colours of the extreme spheres."""
+    from workbench.app import WorkbenchApp
+    from workbench.panels.study import LEGEND_STEPS
+    folder = copy_examples(tmp_path)
+    _run(folder, "zl", population=16, generations=3)
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        p = app.study
+        p.load_file("zl.study.json")
+        wait_until(lambda: p.state is not None and len(p.front) > 2 and p.legend is not None, "the front and legend")
+        for name in ("f2", "f1"):
+            p.color_by.value = name
+            wait_until(lambda: p.legend is not None and p.legend["objective"] == name, f"legend for {name}")
+            vals = {int(r["id"]): float(r["outputs"][name]) for r in p.front}
+            lg = p.legend
+            assert (lg["low"], lg["high"]) == (min(vals.values()), max(vals.values()))
+            assert lg["high"] > lg["low"]
+            assert len(lg["colors"]) == LEGEND_STEPS == sum(1 for h in p._legend_nodes if "/b" in h.name)
+            # the extreme spheres wear the bar's end colours (viridis of 0 and 1)
+            hi_id, lo_id = max(vals, key=vals.get), min(vals, key=vals.get)
+            if p.selected_id not in (hi_id, lo_id):
+                assert tuple(p._nodes[hi_id].color) == lg["top_color"]
+                assert tuple(p._nodes[lo_id].color) == lg["bottom_color"]
+            texts = {h.name.rsplit("/", 1)[-1]: h.text for h in p._legend_nodes if "/b" not in h.name}
+            assert texts["name"] == f"colour: {name}"
+            assert texts["high"] == f"{lg['high']:.4g}" and texts["low"] == f"{lg['low']:.4g}"
+        # a filter narrows the front, and the legend's range follows it
+        p._filter_boxes["f1"][1].value = repr(sorted(r["outputs"]["f1"] for r in p.front)[len(p.front) // 2])
+        wait_until(lambda: p.legend is not None and p.legend["high"] == max(r["outputs"]["f1"] for r in p.front),
+                   "the legend after filtering")
+    finally:
+        app.stop()

@@ -36,6 +36,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 POLL_S = 0.5
 FRONT_BOX_M = 0.3     # the front is drawn in a 0.3 m cube of the scene (objective axes scaled to it)
+LEGEND_STEPS = 16     # boxes of the scene's colour bar
 
 
 def _num_or_none(text: str, field: str) -> Optional[float]:
@@ -81,6 +82,8 @@ class StudyPanel:
         self.loaded_ids: list[int] = []          # designs loaded by a selection (tests read it)
         self._ref_point = None
         self._nodes: dict[int, object] = {}
+        self._legend_nodes: list = []
+        self.legend: Optional[dict] = None   # the drawn colour bar: objective, low, high, colours (tests read it)
         self._front_key = None
         self._plot = None
         self._lock = threading.RLock()
@@ -441,6 +444,7 @@ class StudyPanel:
                 h.remove()
             self._nodes = {}
             if not front:
+                self._draw_legend(None, 0.0, 0.0)
                 return
             x = self._unit(self._axis_values(self.ax_x.value)) * FRONT_BOX_M
             y = self._unit(self._axis_values(self.ax_y.value)) * FRONT_BOX_M
@@ -458,7 +462,42 @@ class StudyPanel:
                                          position=(float(x[k]), float(y[k]), float(z[k])), subdivisions=2)
                     h.on_click(lambda ev, rid=rid: self.select(rid))
                     self._nodes[rid] = h
+                cv = self._axis_values(self.color_by.value)
+                if self.color_by.value == "(none)" or not len(cv):
+                    self._draw_legend(None, 0.0, 0.0)
+                else:
+                    self._draw_legend(self.color_by.value, float(cv.min()), float(cv.max()))
             self._plots(front)
+
+    def _draw_legend(self, name: Optional[str], low: float, high: float) -> None:
+        """The colour bar of the front's spheres in the scene, beside the 0.3 m cube: LEGEND_STEPS
+        viridis boxes from ``low`` (bottom) to ``high`` (top) of objective ``name`` (raw output),
+        labelled with the name and both ends. ``name`` None removes it."""
+        for h in self._legend_nodes:
+            h.remove()
+        self._legend_nodes = []
+        self.legend = None
+        if name is None:
+            return
+        sc = self.app.server.scene
+        n, h_m = LEGEND_STEPS, FRONT_BOX_M / LEGEND_STEPS
+        x0, y0 = FRONT_BOX_M + 0.06, 0.0
+        cols = []
+        for k in range(n):
+            u = (k + 0.5) / n
+            col = _viridis(u)
+            cols.append(col)
+            self._legend_nodes.append(sc.add_box(f"/front/legend/b{k}", color=col, dimensions=(0.012, 0.012, h_m),
+                                                 position=(x0, y0, -(k + 0.5) * h_m)))   # up is −z
+        same = high <= low
+        lo_txt = f"{low:.4g}" if not same else f"{low:.4g} (all equal)"
+        self._legend_nodes.append(sc.add_label("/front/legend/name", f"colour: {name}",
+                                               position=(x0, y0, -FRONT_BOX_M - 0.03)))
+        self._legend_nodes.append(sc.add_label("/front/legend/high", f"{high:.4g}", position=(x0 + 0.015, y0,
+                                                                                              -FRONT_BOX_M)))
+        self._legend_nodes.append(sc.add_label("/front/legend/low", lo_txt, position=(x0 + 0.015, y0, 0.0)))
+        self.legend = {"objective": name, "low": low, "high": high, "colors": tuple(cols),
+                       "bottom_color": _viridis(0.0), "top_color": _viridis(1.0)}
 
     def _plots(self, front: list) -> None:
         import plotly.graph_objects as go
@@ -475,7 +514,10 @@ class StudyPanel:
             rr, cc = k // cols + 1, k % cols + 1
             fig.add_trace(go.Scatter(x=[r["outputs"][a] for r in front], y=[r["outputs"][b] for r in front],
                                      mode="markers", text=[f"design {r['id']}" for r in front],
-                                     marker=dict(size=6, color=cvals, colorscale="Viridis"), showlegend=False),
+                                     marker=dict(size=6, color=cvals, colorscale="Viridis",
+                                                 showscale=k == 0 and cvals is not None,
+                                                 colorbar=dict(title=dict(text=self.color_by.value), len=0.8)),
+                                     showlegend=False),
                           row=rr, col=cc)
             sel = [r for r in front if r["id"] == self.selected_id]
             if sel:
