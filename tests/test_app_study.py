@@ -182,25 +182,108 @@ def test_study_built_in_the_gui_is_saved_validated_and_confined(tmp_path):
         p = app.study
         p.load_file("zdt1.study.json")
         p.population.value = 10
-        p.variables.value = json.dumps([{"name": "x1", "lower": 0, "upper": 1}, {"name": "x2", "lower": 0, "upper": 0.5}])
+        p._var_rows["x3"][0].value = p._var_rows["x4"][0].value = False      # drop x3, x4
+        p._var_rows["x2"][2].value = "0.5"
         path = p.save_as("mine.study.json")
         spec, arch = load_study(path)
-        assert spec.population == 10 and [v.upper for v in spec.variables] == [1, 0.5]
+        assert spec.population == 10 and [(v.name, v.upper) for v in spec.variables] == [("x1", 1), ("x2", 0.5)]
         assert arch.parent == folder.resolve() or arch.parent == folder
         assert "mine.study.json" in p.file.options
-        p.variables.value = '[{"name": "x1", "lower": 1, "upper": 0}]'
-        with pytest.raises(ValueError):
+        p._var_rows["x2"][1].value = "2"                 # lower > upper
+        with pytest.raises(ValueError, match="x2"):
             p.save_as("bad.study.json")
         assert not (folder / "bad.study.json").exists()
-        p.variables.value = "[not json"
+        p._var_rows["x2"][1].value = "abc"
+        with pytest.raises(ValueError, match="x2: lower"):
+            p.save_as("bad.study.json")
+        p._var_rows["x2"][1].value = "0"
+        p.family_params.value = "[1"
         with pytest.raises(ValueError, match="JSON"):
             p.save_as("bad.study.json")
-        p.variables.value = '[{"name": "x1", "lower": 0, "upper": 1}]'
+        p.family_params.value = "{}"
         with pytest.raises(ValueError):
             p.save_as("../escape.study.json")
         assert not (folder.parent / "escape.study.json").exists()
         with pytest.raises(ValueError, match="study.json"):
             p.save_as("mine.json")
+        with pytest.raises(ValueError, match="already"):
+            p.add_variable("x1")
+        p.add_variable("x7")
+        assert p.built_doc()["variables"][-1] == {"name": "x7", "lower": 0.0, "upper": 1.0}
+    finally:
+        app.stop()
+
+
+def _fill_from(p, doc):
+    """Type ``doc`` into the Study tab's builder control by control (as a user would)."""
+    p.family.value = doc["family"]
+    p.study_name.value = doc["name"]
+    p.family_params.value = json.dumps(doc.get("family_params", {}))
+    want = {v["name"]: v for v in doc["variables"]}
+    for n, (use, lo, hi) in p._var_rows.items():
+        use.value = n in want
+        if n in want:
+            lo.value, hi.value = repr(want[n]["lower"]), repr(want[n]["upper"])
+    objs = {o["output"]: o for o in doc["objectives"]}
+    pens = {q["output"]: q for q in doc.get("penalties", [])}
+    for o, (role, sense, sc, cut, w) in p._out_rows.items():
+        role.value = "objective" if o in objs else "penalty" if o in pens else "off"
+        row = objs.get(o) or pens.get(o)
+        if row:
+            sense.value = "maximise" if row.get("duality", 1) == -1 else "minimise"
+            sc.value = repr(row.get("scaling", 1))
+            cut.value = "" if row.get("cutoff") is None else repr(row["cutoff"])
+            w.value = repr(row.get("weight", 0))
+    p.linear.value = "\n".join(" + ".join(f"{c}*{k}" for k, c in lc["coefficients"].items()) + f" <= {lc['upper']}"
+                               for lc in doc.get("constraints", {}).get("linear", []))
+    for c, h in p._nonlin_rows.items():
+        h.value = c in doc.get("constraints", {}).get("nonlinear", [])
+    p.population.value = doc["budget"]["population"]
+    p.generations.value = doc["budget"]["generations"]
+    p.seed.value = doc["seed"]
+    p.stall.value = doc["convergence"]["stall_generations"]
+    p.spread_tol.value = repr(doc["convergence"]["spread_tolerance"])
+
+
+@needs
+@pytest.mark.parametrize("example", ["btscm.study.json", "dsnm-config1.study.json"])
+def test_gui_built_study_equals_the_same_study_loaded_from_file(tmp_path, example):
+    """A study typed into the builder's controls (no study file in the folder to start from)
+    validates through solvers.optimize's study-file schema and parses to the same StudySpec as
+    the example file; loading the file fills the controls so that building again gives it back."""
+    import shutil
+    from solvers.optimize import load_study, parse_study
+    from workbench.app import WorkbenchApp
+    from _apputil import ROOT
+    folder = tmp_path / "s"
+    folder.mkdir()
+    shutil.copy(ROOT / "sessions" / "benchtop-csa40.json", folder)
+    doc = json.loads((ROOT / "sessions" / example).read_text())
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        p = app.study
+        assert p.file.options == ("(none)",)
+        _fill_from(p, doc)
+        if example.startswith("dsnm"):          # dsnm_cj takes any variable names: add them by name
+            for v in doc["variables"]:
+                p.add_variable(v["name"])
+            _fill_from(p, doc)
+        path = p.save_as(example)
+        file_spec, _ = load_study(ROOT / "sessions" / example)
+        gui_spec = parse_study(json.loads(path.read_text()))
+        assert gui_spec == file_spec
+        assert gui_spec.linear == file_spec.linear and gui_spec.objectives == file_spec.objectives
+        # and a penalty typed in the GUI lands in the spec's penalties
+        out = next(o for o, r in p._out_rows.items() if r[0].value == "off")
+        p._out_rows[out][0].value = "penalty"
+        with pytest.raises(ValueError, match="cutoff"):
+            p.built_doc()
+        p._out_rows[out][3].value = "2.5"
+        assert parse_study(p.built_doc()).penalties[-1].output == out
+        # the other way: the file loaded fills the controls, and building again gives the same study
+        shutil.copy(ROOT / "sessions" / example, folder / ("f-" + example))
+        p.load_file("f-" + example)
+        assert parse_study(p.built_doc()) == file_spec
     finally:
         app.stop()
 

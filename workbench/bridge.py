@@ -467,6 +467,114 @@ def study_doc_with(doc: dict, *, population: int | None = None, generations: int
     return d
 
 
+_TERM = None
+
+
+def parse_linear_constraints(text: str) -> list:
+    """Linear constraints typed one per line as ``-1 rc_mm + 0.5*rt_mm <= -1`` → the study
+    file's ``constraints.linear`` list ({coefficients: {var: c}, upper}). Raises ValueError
+    naming the line."""
+    import re
+    global _TERM
+    if _TERM is None:
+        _TERM = re.compile(r"([+-]?)((?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)?\*?([A-Za-z_]\w*)")
+    out = []
+    for k, line in enumerate((text or "").splitlines(), 1):
+        s = line.replace(" ", "").replace("\u2212", "-").replace("≤", "<=")
+        if not s:
+            continue
+        if s.count("<=") != 1:
+            raise ValueError(f"linear constraint line {k} = {line.strip()!r}: write it as  a*x + b*y <= c")
+        lhs, rhs = s.split("<=")
+        try:
+            upper = float(rhs)
+        except ValueError:
+            raise ValueError(f"linear constraint line {k}: right-hand side {rhs!r} is not a number") from None
+        pos, coef = 0, {}
+        for m in _TERM.finditer(lhs):
+            if m.start() != pos or (pos > 0 and not m.group(1)):
+                break
+            c = float(m.group(2)) if m.group(2) else 1.0
+            coef[m.group(3)] = coef.get(m.group(3), 0.0) + (-c if m.group(1) == "-" else c)
+            pos = m.end()
+        if pos != len(lhs) or not coef:
+            raise ValueError(f"linear constraint line {k} = {line.strip()!r}: the left side must be terms like "
+                             f"-1*rc_mm + 0.5*rt_mm")
+        out.append({"coefficients": coef, "upper": upper})
+    return out
+
+
+def linear_constraints_text(linear: list) -> str:
+    """Inverse of :func:`parse_linear_constraints` (exact: floats by repr)."""
+    rows = []
+    for c in linear or []:
+        terms = " + ".join(f"{float(v)!r}*{k}" for k, v in c["coefficients"].items()).replace("+ -", "- ")
+        rows.append(f"{terms} <= {float(c['upper'])!r}")
+    return "\n".join(rows)
+
+
+def study_doc_from_form(form: dict, template: Optional[dict] = None) -> dict:
+    """The study file dict of the Study tab's builder, validated by ``solvers.optimize.parse_study``.
+
+    form: name, family, family_params (dict), variables [(name, lower, upper)], objectives
+    [{output, scaling, duality, cutoff (None: ∞), weight}], penalties [{output, scaling,
+    cutoff}], nonlinear [family constraint names], linear (text, :func:`parse_linear_constraints`),
+    population, generations, max_evaluations (None), seed, stall_generations, spread_tolerance
+    (None: no convergence rule), archive (None: NAME.archive.jsonl). Fields the builder does not
+    show (description, operators, surrogate, duplicate_tolerance) come from ``template``.
+    """
+    t = dict(template or {})
+    name = str(form["name"]).strip()
+    d: dict = {"schema": "study/1", "name": name}
+    if t.get("description"):
+        d["description"] = t["description"]
+    d["family"] = form["family"]
+    if form.get("family_params"):
+        d["family_params"] = dict(form["family_params"])
+    d["variables"] = [{"name": n, "lower": float(lo), "upper": float(hi)} for n, lo, hi in form["variables"]]
+    d["objectives"] = [dict(o) for o in form["objectives"]]
+    if form.get("penalties"):
+        d["penalties"] = [dict(p) for p in form["penalties"]]
+    cons = {}
+    lin = parse_linear_constraints(form.get("linear", ""))
+    if lin:
+        cons["linear"] = lin
+    if form.get("nonlinear"):
+        cons["nonlinear"] = list(form["nonlinear"])
+    if cons:
+        d["constraints"] = cons
+    b = {"population": int(form["population"]), "generations": int(form["generations"])}
+    if form.get("max_evaluations") is not None:
+        b["max_evaluations"] = int(form["max_evaluations"])
+    d["budget"] = b
+    d["convergence"] = (None if form.get("spread_tolerance") is None else
+                        {"stall_generations": int(form["stall_generations"]),
+                         "spread_tolerance": float(form["spread_tolerance"])})
+    for k in ("duplicate_tolerance", "operators", "surrogate"):
+        if k in t:
+            d[k] = json_copy(t[k])
+    d["seed"] = int(form["seed"])
+    d["archive"] = form.get("archive") or f"{name or 'study'}.archive.jsonl"
+    optimize_module().parse_study(d, where="study (built in the GUI)")
+    return d
+
+
+def study_template(folder: str | Path, family: str, current: Optional[dict] = None) -> Optional[dict]:
+    """A study to pre-fill the builder for ``family``: the current study if it is of that
+    family, else the first study file of that family in ``folder``, else None."""
+    if current is not None and current.get("family") == family:
+        return current
+    from solvers.io import read_json
+    for n in study_files(folder):
+        try:
+            doc = read_json(Path(folder) / n)
+        except (ValueError, OSError):
+            continue
+        if isinstance(doc, dict) and doc.get("family") == family:
+            return doc
+    return None
+
+
 def json_copy(obj: Any) -> Any:
     import json
     return json.loads(json.dumps(obj))

@@ -52,6 +52,26 @@ def _num_or_none(text: str, field: str) -> Optional[float]:
     return v
 
 
+ROLES = ("off", "objective", "penalty")
+SENSES = ("minimise", "maximise")      # duality 1, −1
+
+
+def _num(text: str, field: str) -> float:
+    v = _num_or_none(text, field)
+    if v is None:
+        raise ValueError(f"{field} is empty; type a number")
+    return v
+
+
+def _default_bounds() -> dict:
+    """Bounds (deg, mm) of the CCM variables from geometry.ccm.BOUNDS_DEG_MM (SPEC §3)."""
+    m = bridge.ccm_module()
+    b = getattr(m, "BOUNDS_DEG_MM", {}) if m is not None else {}
+    names = {"phi_c": "phi_c_deg", "phi_j": "phi_j_deg", "theta_a": "theta_a_deg", "rc": "rc_mm", "rt": "rt_mm",
+             "gap": "gap_mm", "clearance": "clearance_mm"}
+    return {names[k]: (float(v[0]), float(v[1])) for k, v in b.items() if k in names}
+
+
 def _viridis(u: float) -> tuple[int, int, int]:
     stops = np.array([(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)], float)
     u = min(1.0, max(0.0, float(u))) * (len(stops) - 1)
@@ -98,10 +118,26 @@ class StudyPanel:
         with gui.add_folder("Build / edit", expand_by_default=False):
             fams = tuple(sorted(bridge.optimize_module().FAMILIES)) if self.available else ("(none)",)
             self.family = gui.add_dropdown("Family", fams, initial_value=fams[0])
-            self.variables = gui.add_text("Variables (JSON)", initial_value="[]", multiline=True)
-            self.objectives = gui.add_text("Objectives (JSON)", initial_value="[]", multiline=True)
+            self.study_name = gui.add_text("Study name", initial_value="my")
+            self.family_params = gui.add_text("Family parameters (JSON object)", initial_value="{}")
+            self.vars_folder = gui.add_folder("Variables and bounds")
+            with self.vars_folder:
+                self.new_var = gui.add_text("New variable name", initial_value="")
+                self.add_var_btn = gui.add_button("Add variable")
+            self.outs_folder = gui.add_folder("Objectives and penalties")
+            self.cons_folder = gui.add_folder("Constraints")
+            with self.cons_folder:
+                self.linear = gui.add_text("Linear (one per line: -1*rc_mm + 0.5*rt_mm <= -1)", initial_value="",
+                                           multiline=True)
+            self.seed = gui.add_number("Seed", initial_value=1, min=0, max=2 ** 31 - 1, step=1)
+            self.max_evals = gui.add_text("Max evaluations (empty: no limit)", initial_value="")
+            self.stall = gui.add_number("Stall generations", initial_value=5, min=2, max=10000, step=1)
+            self.spread_tol = gui.add_text("Spread tolerance (empty: no convergence rule)", initial_value="0.001")
             self.save_name = gui.add_text("Save study as", initial_value="my.study.json")
             self.save_btn = gui.add_button("Save study file")
+        self._var_rows: dict[str, tuple] = {}
+        self._out_rows: dict[str, tuple] = {}
+        self._nonlin_rows: dict[str, object] = {}
         self.population = gui.add_number("Population", initial_value=40, min=4, max=100000, step=1)
         self.generations = gui.add_number("Generations", initial_value=10, min=0, max=100000, step=1)
         self.workers = gui.add_number("Workers (local processes)", initial_value=1, min=1, max=256, step=1)
@@ -128,6 +164,8 @@ class StudyPanel:
         self._filter_boxes: dict[str, tuple] = {}
 
         self.load_btn.on_click(lambda _: self.load_file(self.file.value))
+        self.family.on_update(lambda _: None if self.app.applying else self._guard(self._on_family))
+        self.add_var_btn.on_click(lambda _: self._guard(lambda: self.add_variable(self.new_var.value)))
         self.save_btn.on_click(lambda _: self._guard(lambda: self.save_as(self.save_name.value)))
         self.run_btn.on_click(lambda _: self._guard(lambda: self.run(resume=False)))
         self.resume_btn.on_click(lambda _: self._guard(lambda: self.run(resume=True)))
@@ -139,6 +177,8 @@ class StudyPanel:
         self.root = app.server.scene.add_frame("/front", show_axes=False, visible=False)
         self._thread = threading.Thread(target=self._monitor, name="study-monitor", daemon=True)
         self._thread.start()
+        if self.available:
+            self._fill_form(self.family.value, bridge.study_template(app.store.folder, self.family.value))
 
     # ------------------------------------------------------------------ helpers
     def _guard(self, fn) -> None:
@@ -177,14 +217,9 @@ class StudyPanel:
             self.state = None
             self._front_key = None
             self.selected_id = None
+        self._fill_form(spec.family, doc)
         self.app._applying += 1
         try:
-            if spec.family in self.family.options:
-                self.family.value = spec.family
-            self.variables.value = json.dumps(doc["variables"], indent=1)
-            self.objectives.value = json.dumps(doc["objectives"], indent=1)
-            self.population.value = spec.population
-            self.generations.value = spec.generations
             if path is not None:
                 self.save_name.value = path.name
         finally:
@@ -198,28 +233,148 @@ class StudyPanel:
         self._update_buttons()
         self.refresh()
 
+    # ------------------------------------------------------------------ the study builder
+    def _on_family(self) -> None:
+        fam = self.family.value
+        self._fill_form(fam, bridge.study_template(self.app.store.folder, fam, self.doc))
+
+    def _fill_form(self, family: str, doc: Optional[dict]) -> None:
+        """Show ``doc`` (a study file dict, or None: the family's bare form) in the builder's
+        controls: one row per variable (use, lower, upper), one per family output (role, sense,
+        scaling, cutoff, weight), one checkbox per family constraint."""
+        fam = bridge.optimize_module().get_family(family)
+        doc = doc or {}
+        gui = self.app.server.gui
+        for rows in (self._var_rows, self._out_rows):
+            for row in rows.values():
+                for h in row:
+                    h.remove()
+            rows.clear()
+        for h in self._nonlin_rows.values():
+            h.remove()
+        self._nonlin_rows.clear()
+        self.app._applying += 1
+        try:
+            self.family.value = family
+            self.study_name.value = str(doc.get("name", self.study_name.value if not doc else "study"))
+            self.family_params.value = json.dumps(doc.get("family_params", {}))
+            given = {v["name"]: v for v in doc.get("variables", [])}
+            names = list(given) + [n for n in (fam.variables or ()) if n not in given]
+            bounds = _default_bounds()
+            with self.vars_folder:
+                for n in names:
+                    v = given.get(n, {})
+                    lo, hi = (v["lower"], v["upper"]) if v else bounds.get(n, (0.0, 1.0))
+                    self._add_var_row(n, bool(v) or not doc, lo, hi)
+            objs = {o["output"]: o for o in doc.get("objectives", [])}
+            pens = {p["output"]: p for p in doc.get("penalties", [])}
+            outs = list(objs) + [o for o in pens if o not in objs] + [o for o in fam.outputs
+                                                                      if o not in objs and o not in pens]
+            with self.outs_folder:
+                for o in outs:
+                    if o in objs:
+                        row = objs[o]
+                        role = "objective"
+                    elif o in pens:
+                        row, role = pens[o], "penalty"
+                    else:
+                        row, role = {}, "off"
+                    cut = row.get("cutoff")
+                    r = (gui.add_dropdown(f"{o}", ROLES, initial_value=role),
+                         gui.add_dropdown(f"{o}: sense", SENSES, initial_value=SENSES[0] if int(row.get("duality", 1)) == 1
+                                          else SENSES[1]),
+                         gui.add_text(f"{o}: scaling", initial_value=repr(float(row.get("scaling", 1.0)))),
+                         gui.add_text(f"{o}: cutoff (empty: none)", initial_value="" if cut is None else repr(float(cut))),
+                         gui.add_text(f"{o}: weight", initial_value=repr(float(row.get("weight", 0.0)))))
+                    self._out_rows[o] = r
+            cons = doc.get("constraints") or {}
+            with self.cons_folder:
+                given_nl = [c for c in (cons.get("nonlinear") or []) if c in fam.constraints]
+                for c in given_nl + [c for c in fam.constraints if c not in given_nl]:
+                    self._nonlin_rows[c] = gui.add_checkbox(f"{c} ≤ 0 (family constraint)",
+                                                            initial_value=c in (cons.get("nonlinear") or []))
+            self.linear.value = bridge.linear_constraints_text(cons.get("linear", []))
+            b = doc.get("budget", {})
+            self.population.value = int(b.get("population", self.population.value))
+            self.generations.value = int(b.get("generations", self.generations.value))
+            self.max_evals.value = "" if b.get("max_evaluations") is None else str(int(b["max_evaluations"]))
+            self.seed.value = int(doc.get("seed", 1))
+            conv = doc.get("convergence", {}) if "convergence" in doc else {}
+            self.stall.value = int((conv or {}).get("stall_generations", 5))
+            self.spread_tol.value = "" if conv is None else repr(float(conv.get("spread_tolerance", 1e-3)))
+            self._template = doc
+        finally:
+            self.app._applying -= 1
+
+    def _add_var_row(self, name: str, use: bool, lo: float, hi: float) -> None:
+        gui = self.app.server.gui
+        self._var_rows[name] = (gui.add_checkbox(f"use {name}", initial_value=use),
+                                gui.add_text(f"{name}: lower", initial_value=repr(float(lo))),
+                                gui.add_text(f"{name}: upper", initial_value=repr(float(hi))))
+
+    def add_variable(self, name: str) -> None:
+        """Add a design variable row (families that accept any names, e.g. zdt1's x1..xn)."""
+        n = (name or "").strip()
+        if not n.isidentifier():
+            raise ValueError(f"variable name = {name!r} must be a name such as x5 or k_phiphi")
+        if n in self._var_rows:
+            raise ValueError(f"variable {n!r} is already in the study")
+        fam = bridge.optimize_module().get_family(self.family.value)
+        if fam.variables is not None and n not in fam.variables:
+            raise ValueError(f"variable {n!r} is not an input of family {fam.name!r}; allowed: {list(fam.variables)}")
+        with self.vars_folder:
+            lo, hi = _default_bounds().get(n, (0.0, 1.0))
+            self._add_var_row(n, True, lo, hi)
+
+    def form(self) -> dict:
+        """The builder's controls as a form dict for ``bridge.study_doc_from_form`` (numbers parsed,
+        bad text refused naming the control)."""
+        try:
+            fp = json.loads(self.family_params.value or "{}")
+        except json.JSONDecodeError as e:
+            raise ValueError(f"family parameters text is not JSON: {e}") from None
+        if not isinstance(fp, dict):
+            raise ValueError(f"family parameters = {self.family_params.value!r} must be a JSON object {{...}}")
+        variables = [(n, _num(lo.value, f"{n}: lower"), _num(hi.value, f"{n}: upper"))
+                     for n, (use, lo, hi) in self._var_rows.items() if use.value]
+        objectives, penalties = [], []
+        for o, (role, sense, sc, cut, w) in self._out_rows.items():
+            if role.value == "objective":
+                objectives.append({"output": o, "scaling": _num(sc.value, f"{o}: scaling"),
+                                   "duality": 1 if sense.value == SENSES[0] else -1,
+                                   "cutoff": _num_or_none(cut.value, f"{o}: cutoff"),
+                                   "weight": _num(w.value, f"{o}: weight")})
+            elif role.value == "penalty":
+                c = _num_or_none(cut.value, f"{o}: cutoff")
+                if c is None:
+                    raise ValueError(f"{o}: cutoff is empty; a penalty needs the cutoff above which it acts")
+                penalties.append({"output": o, "scaling": _num(sc.value, f"{o}: scaling"), "cutoff": c})
+        mx = _num_or_none(self.max_evals.value, "max evaluations")
+        return {"name": self.study_name.value, "family": self.family.value, "family_params": fp,
+                "variables": variables, "objectives": objectives, "penalties": penalties,
+                "nonlinear": [c for c, h in self._nonlin_rows.items() if h.value], "linear": self.linear.value,
+                "population": int(self.population.value), "generations": int(self.generations.value),
+                "max_evaluations": None if mx is None else int(mx), "seed": int(self.seed.value),
+                "stall_generations": int(self.stall.value),
+                "spread_tolerance": _num_or_none(self.spread_tol.value, "spread tolerance"),
+                "archive": (self.doc or {}).get("archive") if (self.doc or {}).get("name") == self.study_name.value
+                else None}
+
+    def built_doc(self) -> dict:
+        """The study file dict the builder's controls describe, validated (study-file schema)."""
+        return bridge.study_doc_from_form(self.form(), getattr(self, "_template", None) or self.doc)
+
     def _edited_doc(self) -> dict:
         if self.doc is None:
             raise ValueError("load a study file first (or save one from Build / edit)")
-        try:
-            variables = json.loads(self.variables.value)
-            objectives = json.loads(self.objectives.value)
-        except json.JSONDecodeError as e:
-            raise ValueError(f"variables/objectives text is not JSON: {e}") from None
-        return bridge.study_doc_with(self.doc, population=int(self.population.value),
-                                     generations=int(self.generations.value), family=self.family.value,
-                                     variables=variables, objectives=objectives)
+        return self.built_doc()
 
     def save_as(self, name: str) -> Path:
         """Write the edited study to the sessions folder (atomic; the name is confined there)."""
         from solvers.io import atomic_write_json, confined_path
         if not name.endswith(".study.json"):
             raise ValueError(f"study file name = {name!r} must end in .study.json")
-        if self.doc is None:
-            self.doc = {"schema": "study/1", "name": Path(name).name[:-11], "family": self.family.value,
-                        "variables": [], "objectives": [], "budget": {"population": 40, "generations": 10},
-                        "seed": 1, "archive": Path(name).name[:-11] + ".archive.jsonl"}
-        doc = self._edited_doc()
+        doc = self.built_doc()
         path = confined_path(self.app.store.folder, name)
         atomic_write_json(path, doc)
         self.file.options = bridge.study_files(self.app.store.folder)
@@ -255,7 +410,7 @@ class StudyPanel:
         doc = self._edited_doc()
         if self.study_path is None:
             raise ValueError("save the study file first (Build / edit → Save study file)")
-        if doc != self.doc:
+        if bridge.optimize_module().parse_study(doc) != self.spec:
             from solvers.io import atomic_write_json
             atomic_write_json(self.study_path, doc)
             self.set_doc(doc, self.study_path)
