@@ -189,3 +189,22 @@ def test_session_panel_open_save_and_refusal(app):
     assert not app.dirty
     from workbench.session import load_session
     assert load_session(app.store.folder / "benchtop-csa40.json") == app.session
+
+
+def test_session_tab_lists_only_session_files(tmp_path):
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path)
+    (folder / "notes.json").write_text('{"hello": 1}')
+    app = WorkbenchApp(folder / "ga10-41-wing.json", port=free_port(), autosave=False)
+    try:
+        sp = app.session_panel
+        opts = set(sp.files.options)
+        assert "ga10-41-wing.json" in opts and "benchtop-csa40.json" in opts
+        for n in ("zdt1.study.json", "btscm.study.json", "benchtop-rig.json", "notes.json"):
+            assert n not in opts and f"`{n}`" in sp.others_md.content
+        assert "study file" in sp.others_md.content and "rig description" in sp.others_md.content
+        for n in opts:              # each offered file opens
+            sp.open(n)
+            assert sp.msg.content.startswith("Opened"), sp.msg.content
+    finally:
+        app.stop()

@@ -212,3 +212,28 @@ def test_save_refuses_invalid_and_keeps_old_file(tmp_path):
     with pytest.raises(ValueError, match="dsnm.cycles"):
         store.save(bad)
     assert p.read_bytes() == before
+
+
+def test_list_offers_only_session_files_and_says_why_not_others(tmp_path):
+    """"Open file" lists session files only (every check load_session makes); study, rig,
+    damaged and invalid JSON files are left out with the reason."""
+    store = SessionStore(tmp_path)
+    store.save_as(_sample(), "good.json")
+    _write(tmp_path, json.dumps({"schema": "study/1", "family": "zdt1"}), "a.study.json")
+    _write(tmp_path, json.dumps({"schema": "rig/1", "kind": "benchtop"}), "rig.json")
+    _write(tmp_path, '{"schema": "session/1", "name": ', "truncated.json")
+    bad = _sample().to_dict()
+    bad["dsnm"] = {"cycles": -3}
+    _write(tmp_path, json.dumps(bad), "bad-field.json")
+    _write(tmp_path, "[1, 2]", "list.json")
+    names, others = store.scan()
+    assert names == store.list() == ["good.json"]
+    assert set(others) == {"a.study.json", "rig.json", "truncated.json", "bad-field.json", "list.json"}
+    assert "study file" in others["a.study.json"] and "rig" in others["rig.json"]
+    assert "not valid JSON" in others["truncated.json"]
+    assert "dsnm" in others["bad-field.json"]            # the field is named
+    # every name listed opens, every name left out is refused by open() too
+    store.open("good.json")
+    for n in ("truncated.json", "bad-field.json", "list.json"):
+        with pytest.raises(ValueError):
+            store.open(n)

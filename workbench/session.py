@@ -291,6 +291,11 @@ def save_session(session: Session, path: str | os.PathLike) -> Path:
 
 # ----------------------------------------------------------------------------- the folder
 
+#: schema families of the project's other JSON files, and where they are opened
+_OTHER_KINDS = {"study": "a study file (open it in the Study tab)",
+                "rig": "a rig description (choose it in the Recordings tab)"}
+
+
 class SessionStore:
     """A sessions folder: open, save, save-as, autosave, result files by reference.
 
@@ -324,9 +329,36 @@ class SessionStore:
         """Resolve a result reference (relative to the folder), confined."""
         return confined_path(self.folder, relative)
 
+    #: JSON files larger than this are not read when listing (a session is a few kB)
+    LIST_MAX_BYTES = 5_000_000
+
     def list(self) -> list[str]:
-        """Session file names in the folder (sorted)."""
-        return sorted(p.name for p in self.folder.glob("*.json") if p.is_file())
+        """Session file names in the folder (sorted): only the JSON files that pass the session
+        checks (strict JSON, migration, schema, design/wing classes); see :meth:`scan`."""
+        return self.scan()[0]
+
+    def scan(self) -> tuple[list[str], dict[str, str]]:
+        """(session file names, {other JSON file: why it is not a session}) of the folder, sorted.
+
+        Each ``*.json`` is read as JSON only (never executed) and checked as :func:`load_session`
+        does; study (``study/1``) and rig (``rig/1``) files are named as such."""
+        ok, other = [], {}
+        for p in sorted(self.folder.glob("*.json")):
+            if not p.is_file():
+                continue
+            try:
+                if p.stat().st_size > self.LIST_MAX_BYTES:
+                    raise ValueError(f"larger than {self.LIST_MAX_BYTES // 1_000_000} MB")
+                data = parse_session_text(p.read_text(encoding="utf-8"), p.name)
+                kind = data.get("schema") if isinstance(data, dict) else None
+                if isinstance(kind, str) and kind.split("/")[0] in _OTHER_KINDS:
+                    raise ValueError(_OTHER_KINDS[kind.split("/")[0]])
+                validate_session_dict(data)
+            except (ValueError, OSError, UnicodeDecodeError) as e:
+                other[p.name] = str(e)
+                continue
+            ok.append(p.name)
+        return ok, other
 
     # open / save ---------------------------------------------------------
     def open(self, name: str | os.PathLike) -> Session:

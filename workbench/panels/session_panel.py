@@ -20,6 +20,7 @@ class SessionPanel:
         self.save_as_btn = gui.add_button("Save as")
         files = tuple(app.store.list()) or ("(none)",)
         self.files = gui.add_dropdown("Open file", files, initial_value=files[0])
+        self.others_md = gui.add_markdown("")
         self.refresh_btn = gui.add_button("Refresh list")
         self.open_btn = gui.add_button("Open")
         self.recover_btn = gui.add_button("Recover autosave", visible=False)
@@ -42,7 +43,11 @@ class SessionPanel:
                                     and self.app.store.autosave_for(self.app.store.current.name) is not None)
 
     def refresh(self) -> None:
-        files = tuple(self.app.store.list()) or ("(none)",)
+        """List the folder's session files (schema-checked); say why other JSON files are not listed."""
+        names, others = self.app.store.scan()
+        files = tuple(names) or ("(none)",)
+        self.others_md.content = ("Not listed (not session files):\n" + "\n".join(
+            f"- `{n}`: {why[:160]}" for n, why in others.items())) if others else ""
         cur = self.app.store.current.name if self.app.store.current is not None else files[0]
         self.files.options = files
         self.files.value = cur if cur in files else files[0]
