@@ -34,3 +34,32 @@ def test_wing_fe_job_from_the_panel_matches_a_direct_run(app):
     wait_until(lambda: "wing FE" in app.dsnm.wingfe_md.content and "| f1 |" in app.dsnm.wingfe_md.content,
                "the comparison table")
     assert f"{phi:.3f}" in app.dsnm.wingfe_md.content
+
+
+def test_wing_fe_summary_is_kept_in_the_session(app):
+    """The wing FE summary is stored in the session (results.wingfe → a JSON file under
+    results/), survives save and reopen, and is marked stale once the wing changes."""
+    import json
+    from workbench.session import load_session
+    job = app.dsnm.run_wingfe(cycles=1)
+    wait_until(lambda: job.finished, "the wing FE job", timeout=600)
+    assert job.state.value == "done", job.error
+    wait_until(lambda: "wingfe" in app.session.results, "the summary stored")
+    ref = app.session.results["wingfe"]
+    assert ref["kind"] == "wingfe" and ref["file"].startswith("results/")
+    on_disk = json.loads(app.store.result_path(ref["file"]).read_text())
+    assert on_disk["objectives"] == job.result["objectives"] == ref["summary"]["objectives"]
+    assert on_disk["wing_sha256"] == bridge.wing_digest(app.session.wing)
+    app.session_panel.save_as("with-fe.json")
+    s = load_session(app.store.folder / "with-fe.json")
+    assert s.results["wingfe"]["summary"]["objectives"] == job.result["objectives"]
+    app.dsnm.wingfe_md.content = ""
+    app.session_panel.open("with-fe.json")
+    phi = job.result["objectives"]["phi_tip_deg"]
+    assert f"{phi:.3f}" in app.dsnm.wingfe_md.content and "earlier version" not in app.dsnm.wingfe_md.content
+    # another wing: the stored numbers are shown as belonging to the earlier one
+    w = dict(app.session.wing)
+    w["name"] = (w.get("name") or "") + " (edited)"
+    app.update_session(wing=w)
+    app.dsnm.show_wingfe(app.session.results["wingfe"]["summary"])
+    assert "earlier version" in app.dsnm.wingfe_md.content

@@ -201,6 +201,13 @@ def run_wingfe_job(wing: dict, cycles: int, *, progress: Progress | None = None)
             "seconds": float(r.seconds)}
 
 
+def wing_digest(wing: dict) -> str:
+    """SHA-256 of a WingLayout dict (canonical JSON): tells whether a stored result is this wing's."""
+    import hashlib
+    import json
+    return hashlib.sha256(json.dumps(wing, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
 def comparison_markdown(dsnm: Optional[dict], wingfe: dict) -> str:
     """Objectives (eq. 4.5) of the wing FE next to the last DSNM run's, as markdown (Table 6.3 style)."""
     a = (dsnm or {}).get("objectives", {})

@@ -16,6 +16,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..app import WorkbenchApp
     from ..jobs import Job
 
+WINGFE_INTRO = ("Spars as co-rotational beams with the CCM as a nonlinear joint (Ch. 6); its objectives "
+                "appear beside the DSNM's.")
+
 PLAYBACK_FPS = 40.0  # scene updates per second while playing (target ≥ 25 frames/s)
 
 
@@ -38,8 +41,7 @@ class DsnmPanel:
             self.run_btn.disabled = True
         with gui.add_folder("Wing FE (beams)", expand_by_default=False):
             self.wingfe_btn = gui.add_button("Run wing FE", disabled=not bridge.wingfe_available())
-            self.wingfe_md = gui.add_markdown("Spars as co-rotational beams with the CCM as a nonlinear "
-                                              "joint (Ch. 6); its objectives appear beside the DSNM's.")
+            self.wingfe_md = gui.add_markdown(WINGFE_INTRO)
         self.wingfe_job: Optional["Job"] = None
         with gui.add_folder("Animation"):
             self.play_btn = gui.add_button("Play", disabled=True)
@@ -78,6 +80,11 @@ class DsnmPanel:
         self.speed.value = float(min(2.0, max(0.02, session.ui.get("playback_speed", 0.1))))
         self.loop.value = bool(session.ui.get("loop", True))
         self.set_playing(False)
+        wref = session.results.get("wingfe")
+        if wref is not None:
+            self.show_wingfe(wref.get("summary"))
+        else:
+            self.wingfe_md.content = WINGFE_INTRO
         ref = session.results.get("dsnm")
         if ref is None:
             self._clear_animation()
@@ -159,12 +166,42 @@ class DsnmPanel:
             if job.state.value != "done":
                 self.wingfe_md.content = f"**Wing FE run {job.state.value}:** {job.error}"
                 return
-            dsnm = self.app.session.results.get("dsnm", {}).get("summary")
-            self.wingfe_md.content = bridge.comparison_markdown(dsnm, job.result)
+            self.store_wingfe(wing, job.result)
+            self.show_wingfe(job.result)
 
         self.wingfe_job = self.app.submit(bridge.run_wingfe_job, wing, cycles, name=f"wing FE, {cycles} cycles",
                                           on_done=done)
         return self.wingfe_job
+
+    def store_wingfe(self, wing: dict, summary: dict) -> None:
+        """Keep a wing FE summary in the session: ``results.wingfe`` → a JSON file under results/
+        (the session holds result files by reference) with the summary and the digest of the
+        wing it was computed for."""
+        from solvers.io import atomic_write_json
+        summary = {**summary, "wing_sha256": bridge.wing_digest(wing)}
+        path, rel = self.app.store.new_result_file(
+            self.app.store.current.name if self.app.store.current is not None else "untitled", "wingfe", ".json")
+        atomic_write_json(path, summary)
+        old = self.app.session.results.get("wingfe")
+        self.app.update_session(results={**self.app.session.results,
+                                         "wingfe": {"kind": "wingfe", "file": rel, "summary": summary}})
+        if old is not None and old.get("file") != rel:
+            try:
+                self.app.store.result_path(old["file"]).unlink(missing_ok=True)
+            except (ValueError, OSError):
+                pass
+
+    def show_wingfe(self, summary: Optional[dict]) -> None:
+        """The wing FE objectives beside the last DSNM run's (Table 6.3 style); says so when the
+        summary belongs to another wing than the session's."""
+        if summary is None:
+            return
+        dsnm = self.app.session.results.get("dsnm", {}).get("summary")
+        md = bridge.comparison_markdown(dsnm, summary)
+        dig = summary.get("wing_sha256")
+        if dig is not None and self.app.session.wing is not None and dig != bridge.wing_digest(self.app.session.wing):
+            md += "\n\n*(computed for an earlier version of the wing; run again for the current one)*"
+        self.wingfe_md.content = md
 
     def cancel(self) -> None:
         if self.job is not None and not self.job.finished:
