@@ -51,6 +51,57 @@ def test_load_example_recording_short_fit_shows_rmse(browser, tmp_path):
         txt = f"RMSE before {res['rmse_pct_before']:.3f} % → after {res['rmse_pct_after']:.3f} %"
         page.get_by_text(txt).first.wait_for()
         _shot(page, "tour-recordings.png")
+        # the overlay plots are the fit's: the chosen marker's recorded and model z over the cycle
+        wait_until(lambda: r.overlay_fig is not None and r.source.value == "fit", "the fit overlay")
+        ov = res["overlay"]
+        j = list(ov["labels"]).index(r.marker.value)
+        assert np.allclose(np.asarray(r.overlay_fig.data[4].y, float), 1e3 * ov["recorded_m"][:, j, 2], equal_nan=True)
+        assert np.allclose(np.asarray(r.overlay_fig.data[5].y, float), 1e3 * ov["model_m"][:, j, 2], equal_nan=True)
+        assert list(r.bars_fig.data[0].x) == list(res["rmse_pct_per_phase"])
+        page.locator(".js-plotly-plot").first.wait_for()
+        page.locator(".js-plotly-plot").first.scroll_into_view_if_needed()
+        _shot(page, "tour-recordings-overlay.png")
+        page.close()
+    finally:
+        app.stop()
+
+
+@pytest.mark.skipif(bridge._module("solvers.discrepancy") is None, reason="needs solvers.discrepancy")
+def test_diagnosis_in_the_browser_and_effect_toggle(browser, tmp_path):
+    """Diagnose a synthetic recording with a concealed 1.2° camera yaw from the browser: the
+    finding is shown, and unticking "Apply the found effect" shows the re-tuned model's RMSE."""
+    import math
+    from solvers.discrepancy.synthetic import make_case
+    from solvers.kinematics import write_c3d, write_rig
+    from workbench.app import WorkbenchApp
+    folder = copy_examples(tmp_path / "sessions")
+    case = make_case("gui", {"camera_yaw_rad": math.radians(1.2)}, {}, n_cycles=6, seed=14, dropout=0.02)
+    write_c3d(case.recording, folder / "yawed.c3d")
+    write_rig(case.rig, folder / "yawed-rig.json")
+    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    try:
+        r = app.recordings
+        page = _page(browser, app.url)
+        page.get_by_role("tab", name="Recordings").click()
+        r.rec_file.value, r.rig_file.value = "yawed.c3d", "yawed-rig.json"
+        page.get_by_role("button", name="Load recording").click()
+        page.get_by_text(re.compile(r"yawed.c3d")).first.wait_for()
+        page.get_by_text("Diagnosis", exact=True).first.click()          # open the folder
+        _fill(page, "Candidate effects", "camera_misalignment, aero_drag")
+        wait_until(lambda: r.candidates.value == "camera_misalignment, aero_drag", "candidates typed")
+        page.get_by_role("button", name="Diagnose").click()
+        page.get_by_text(re.compile(r"^Diagnosing")).first.wait_for()     # shown at once
+        wait_until(lambda: r.diag_job is not None and r.diag_job.finished, "the diagnosis job", timeout=900)
+        assert r.diag_job.state.value == "done", r.diag_job.error
+        d = r.diag_job.result
+        assert d["findings"][0]["effect"] == "camera_misalignment"
+        page.get_by_text(f"Fit RMSE {d['rmse_pct_final']:.3f} %").first.wait_for()
+        page.get_by_text(re.compile("Missing: camera-frame misalignment")).first.wait_for()
+        _shot(page, "tour-diagnosis.png")
+        page.get_by_text("Apply the found effect").first.click()
+        page.get_by_text(f"Fit RMSE {d['rmse_pct_retuned']:.3f} %").first.wait_for()
+        assert r.effect.value is False and r.displayed_rmse_pct() == pytest.approx(d["rmse_pct_retuned"])
+        _shot(page, "browser-diagnosis-effect-off.png")
         page.close()
     finally:
         app.stop()

@@ -131,7 +131,7 @@ class StudyPanel:
                                            multiline=True)
             self.seed = gui.add_number("Seed", initial_value=1, min=0, max=2 ** 31 - 1, step=1)
             self.max_evals = gui.add_text("Max evaluations (empty: no limit)", initial_value="")
-            self.stall = gui.add_number("Stall generations", initial_value=5, min=2, max=10000, step=1)
+            self.stall = gui.add_number("Stall limit (gens)", initial_value=5, min=2, max=10000, step=1)
             self.spread_tol = gui.add_text("Spread tolerance (empty: no convergence rule)", initial_value="0.001")
             self.save_name = gui.add_text("Save study as", initial_value="my.study.json")
             self.save_btn = gui.add_button("Save study file")
