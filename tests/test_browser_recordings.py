@@ -86,7 +86,6 @@ def test_diagnosis_in_the_browser_and_effect_toggle(browser, tmp_path):
         r.rec_file.value, r.rig_file.value = "yawed.c3d", "yawed-rig.json"
         page.get_by_role("button", name="Load recording").click()
         page.get_by_text(re.compile(r"yawed.c3d")).first.wait_for()
-        page.get_by_text("Diagnosis", exact=True).first.click()          # open the folder
         _fill(page, "Candidate effects", "camera_misalignment, aero_drag")
         wait_until(lambda: r.candidates.value == "camera_misalignment, aero_drag", "candidates typed")
         page.get_by_role("button", name="Diagnose").click()
