@@ -54,9 +54,17 @@ def test_load_example_recording_short_fit_shows_rmse(browser, tmp_path):
         # the overlay plots are the fit's: the chosen marker's recorded and model z over the cycle
         wait_until(lambda: r.overlay_fig is not None and r.source.value == "fit", "the fit overlay")
         ov = res["overlay"]
-        j = list(ov["labels"]).index(r.marker.value)
-        assert np.allclose(np.asarray(r.overlay_fig.data[4].y, float), 1e3 * ov["recorded_m"][:, j, 2], equal_nan=True)
-        assert np.allclose(np.asarray(r.overlay_fig.data[5].y, float), 1e3 * ov["model_m"][:, j, 2], equal_nan=True)
+        tip = ov["labels"][-1]
+        r.marker.value = tip
+        j = list(ov["labels"]).index(tip)
+
+        def shows_tip() -> bool:
+            fig = r.overlay_fig
+            return (fig.layout.title.text == f"fit: {tip}"
+                    and np.allclose(np.asarray(fig.data[4].y, float), 1e3 * ov["recorded_m"][:, j, 2], equal_nan=True)
+                    and np.allclose(np.asarray(fig.data[5].y, float), 1e3 * ov["model_m"][:, j, 2], equal_nan=True))
+        wait_until(shows_tip, "the tip marker's overlay")
+        assert np.ptp(1e3 * ov["recorded_m"][:, j, 2]) > 1.0          # the tip moves by more than a millimetre
         assert list(r.bars_fig.data[0].x) == list(res["rmse_pct_per_phase"])
         page.locator(".js-plotly-plot").first.wait_for()
         page.locator(".js-plotly-plot").first.scroll_into_view_if_needed()
