@@ -31,6 +31,7 @@ def test_fe_run_and_make_compliant_joint_in_the_browser(browser, tmp_path):
         page.get_by_text(re.compile(r"^Meshing and solving")).first.wait_for()      # shown at once
         wait_until(lambda: f.job is not None and f.job.finished, "the FE job", timeout=1800)
         assert f.job.state.value == "done", f.job.error
+        wait_until(lambda: f.result is not None and f._mesh_h is not None, "the FE result drawn")
         peak = f.result["cases"]["upstroke"]["peak_von_mises_pa"]
         page.get_by_text(re.compile(re.escape(f"{peak / 1e6:.1f} MPa"))).first.wait_for()
         page.get_by_text(re.compile(r"Colour: nodal von Mises")).first.wait_for()

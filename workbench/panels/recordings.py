@@ -353,8 +353,9 @@ def overlay_figure(tau, recorded_m, model_m, phase, phase_sel: str, phase_tau: O
                           annotation_position="top")
     sel = "" if phase is None or phase_sel == "whole cycle" else f", phase {phase_sel}"
     fig.update_xaxes(title_text="τ (fraction of the cycle)", row=3, col=1)
-    fig.update_layout(title=dict(text=f"{title}{sel}", font=dict(size=13)), height=480,
-                      margin=dict(l=55, r=10, t=40, b=40), legend=dict(orientation="h", y=1.06, x=0.5))
+    fig.update_layout(title=dict(text=f"{title}{sel}", font=dict(size=13), y=0.98), height=500,
+                      margin=dict(l=55, r=10, t=70, b=40),
+                      legend=dict(orientation="h", yanchor="bottom", y=1.04, xanchor="right", x=1.0))
     return fig
 
 
