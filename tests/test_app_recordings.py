@@ -138,8 +138,8 @@ def test_real_diagnosis_from_the_gui_and_effect_toggle_changes_fit_rmse(tmp_path
         job.wait(1200)
         assert job.state.value == "done", job.error
         d = job.result
-        wait_until(lambda: r.diagnosis is d and r.overlay_fig is not None and r.source.value == "diagnosis",
-                   "the diagnosis shown")
+        wait_until(lambda: r.diagnosis is d and r.overlay_fig is not None and r.source.value == "diagnosis"
+                   and r.overlay_fig.layout.title.text == f"diagnosis: {r.marker.value}", "the diagnosis shown")
         assert d["findings"] and d["findings"][0]["effect"] == "camera_misalignment"
         assert "camera_misalignment" in r.diag_md.content and d["note"].splitlines()[0] in r.diag_md.content
         # the fix brings the held-out RMSE to within 1.3× the noise floor (what the dissertation's §3.7 asks)
@@ -151,6 +151,7 @@ def test_real_diagnosis_from_the_gui_and_effect_toggle_changes_fit_rmse(tmp_path
         ov, j = d["overlay"], list(d["overlay"]["labels"]).index(r.marker.value)
         assert np.allclose(np.asarray(r.overlay_fig.data[1].y, float), 1e3 * ov["model_final_m"][:, j, 0])
         r.effect.value = False
+        wait_until(lambda: r.overlay_fig.data[1].name == "model re-tuned", "the re-tuned model plotted")
         assert r.displayed_rmse_pct() == pytest.approx(d["rmse_pct_retuned"])
         assert f"Fit RMSE {d['rmse_pct_retuned']:.3f} %" in r.diag_rmse_md.content
         assert r.overlay_fig.data[1].name == "model re-tuned"

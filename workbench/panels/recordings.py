@@ -83,8 +83,9 @@ class RecordingsPanel:
         self.fit_btn.on_click(lambda _: self.run_fit())
         self.diag_btn.on_click(lambda _: self.run_diagnosis())
         self.effect.on_update(lambda _: self._on_effect())
+        self._quiet = 0      # > 0 while _offer_overlay sets the overlay controls (one plot at the end)
         for h in (self.source, self.marker, self.phase):
-            h.on_update(lambda _: self._overlay_plot())
+            h.on_update(lambda _: None if self._quiet else self._overlay_plot())
         self.root = app.server.scene.add_frame("/rec", show_axes=False, position=OFFSET_M)
         self._thread = threading.Thread(target=self._playback, name="rec-playback", daemon=True)
         self._thread.start()
@@ -163,6 +164,7 @@ class RecordingsPanel:
     def _offer_overlay(self, source: str, labels: tuple) -> None:
         """Add ``source`` ("fit"/"diagnosis") to the overlay choices and show it."""
         self.app._applying += 1
+        self._quiet += 1
         try:
             opts = tuple(o for o in self.source.options if o not in ("(none)", source)) + (source,)
             self.source.options = opts
@@ -176,6 +178,7 @@ class RecordingsPanel:
                 self.marker.value = cur
         finally:
             self.app._applying -= 1
+            self._quiet -= 1
         self._overlay_plot()
 
     def run_diagnosis(self) -> Optional["Job"]:
