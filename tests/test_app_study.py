@@ -186,6 +186,7 @@ def test_study_built_in_the_gui_is_saved_validated_and_confined(tmp_path):
         p._var_rows["x2"][2].value = "0.5"
         path = p.save_as("mine.study.json")
         spec, arch = load_study(path)
+        assert arch.name == "mine.archive.jsonl"          # its own archive, not zdt1's
         assert spec.population == 10 and [(v.name, v.upper) for v in spec.variables] == [("x1", 1), ("x2", 0.5)]
         assert arch.parent == folder.resolve() or arch.parent == folder
         assert "mine.study.json" in p.file.options

@@ -370,12 +370,17 @@ class StudyPanel:
         return self.built_doc()
 
     def save_as(self, name: str) -> Path:
-        """Write the edited study to the sessions folder (atomic; the name is confined there)."""
+        """Write the edited study to the sessions folder (atomic; the name is confined there). A
+        study saved under a new file name gets its own archive (NAME.archive.jsonl), so it never
+        continues another study's archive."""
         from solvers.io import atomic_write_json, confined_path
         if not name.endswith(".study.json"):
             raise ValueError(f"study file name = {name!r} must end in .study.json")
-        doc = self.built_doc()
         path = confined_path(self.app.store.folder, name)
+        form = self.form()
+        if self.study_path is None or path.resolve() != self.study_path.resolve():
+            form["archive"] = path.name[:-len(".study.json")] + ".archive.jsonl"   # a new file: its own archive
+        doc = bridge.study_doc_from_form(form, getattr(self, "_template", None) or self.doc)
         atomic_write_json(path, doc)
         self.file.options = bridge.study_files(self.app.store.folder)
         self.file.value = path.name
