@@ -15,6 +15,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..app import WorkbenchApp
     from ..jobs import Job
 
+FE_GAP_M = 0.01            # the FE solid is drawn beside the designer's, this far apart along −y
 YIELD_CUTOFF_PA = 45e6      # Delrin cutoff of the CCM studies (Table 2.2: κ4 = 1/45 MPa)
 
 
@@ -80,6 +81,7 @@ class FePanel:
             self._draw()
             self._curves()
             self.app.show_view("CCM")
+            self._frame_both()
 
         self.job = self.app.submit(bridge.run_fe_job, design, self.case.value, self.mesh.value, int(self.steps.value),
                                    name=f"CCM FE, {self.case.value}", on_done=done)
@@ -123,16 +125,44 @@ class FePanel:
         pts = r["points_m"] + float(self.scale.value) * f["displacement_m"]
         cols = stress_colors(f["nodal_von_mises_pa"], vmax)
         self.drawn_vertices_m, self.drawn_colors = pts, cols
-        tm = trimesh.Trimesh(pts, r["faces"], vertex_colors=np.c_[cols, np.full(len(cols), 255, np.uint8)],
-                             process=False)
+        faces = np.asarray(r["faces"])
+        # both windings: the FE's boundary triangles are not consistently oriented, and one-sided
+        # rendering would show holes
+        tm = trimesh.Trimesh(pts, np.vstack([faces, faces[:, ::-1]]),
+                             vertex_colors=np.c_[cols, np.full(len(cols), 255, np.uint8)], process=False)
         if self._mesh_h is not None:
             self._mesh_h.remove()
-        # beside the designer's solid (−y by 30 mm), so the undeformed part stays in view
-        self._mesh_h = self.app.server.scene.add_mesh_trimesh("/ccm/fe", tm, position=(0.0, -0.03, 0.0))
+        # beside the designer's solid (−y by its length + 10 mm), so the undeformed part stays in view
+        self._mesh_h = self.app.server.scene.add_mesh_trimesh("/ccm/fe", tm, position=tuple(self._offset()))
         self._legend = (f"\n\nColour: nodal von Mises, blue 0 → green → yellow → red "
                         f"{vmax / 1e6:.1f} MPa (the case's peak nodal value).")
         if "Colour:" not in self.md.content:
             self.md.content += self._legend
+
+    def _offset(self) -> np.ndarray:
+        """Where the FE solid is drawn: −y by the part's length (along y) + 10 mm."""
+        pts = np.asarray(self.result["points_m"], float)
+        return np.array([0.0, -(float(np.ptp(pts[:, 1])) + FE_GAP_M), 0.0])
+
+    def _frame_both(self) -> None:
+        """Point every tab's camera at the designer's solid and the FE solid beside it."""
+        r = self.result
+        if r is None:
+            return
+        pts = np.asarray(r["points_m"], float)
+        off = self._offset()
+        lo = np.minimum(pts.min(axis=0) + off, pts.min(axis=0))
+        hi = np.maximum(pts.max(axis=0) + off, pts.max(axis=0))
+        centre = 0.5 * (lo + hi)
+        d = 1.3 * float(np.linalg.norm(hi - lo))
+        view = np.array([0.55, -0.45, -0.7])
+        pos = centre + d * view / np.linalg.norm(view)
+        for c in list(self.app.server.get_clients().values()):
+            try:
+                c.camera.position = tuple(float(v) for v in pos)
+                c.camera.look_at = tuple(float(v) for v in centre)
+            except Exception:  # a tab that left
+                pass
 
     def _curves(self) -> None:
         import plotly.graph_objects as go
