@@ -100,6 +100,24 @@ def test_material_tangent_matches_finite_differences():
         assert np.allclose((Sp - Sm)[0] / (2 * h), D[0][:, col], rtol=1e-5, atol=1e-3 * mat.E_pa * 1e-3)
 
 
+def test_compiled_assembly_equals_numpy_reference_and_tangent_is_the_force_derivative(bar):
+    """The numba element loops give the vectorised reference's f and K, and K is df/du."""
+    s = FESolver(bar, delrin())
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=(s.nn, 3)) * 2e-5 + np.column_stack([0 * s.X[:, 0], 0.02 * s.X[:, 2] ** 2, 0 * s.X[:, 0]])
+    f, K = s._internal(u)
+    f0, K0 = s._internal_numpy(u)
+    assert np.allclose(f, f0, rtol=1e-10, atol=1e-12 * np.abs(f0).max())
+    assert abs(K - K0).max() <= 1e-10 * abs(K0).max()
+    fn, Kn = s._internal(u, want_K=False)
+    assert Kn is None and np.allclose(fn, f, rtol=0, atol=1e-13 * np.abs(f).max())
+    du = rng.normal(size=u.shape) * 1e-9
+    fp, _ = s._internal(u + du, want_K=False)
+    fm, _ = s._internal(u - du, want_K=False)
+    fd = (fp - fm) / 2
+    assert np.linalg.norm(K @ du.ravel() - fd) <= 1e-5 * np.linalg.norm(fd)
+
+
 @pytest.fixture(scope="module")
 def hinge_response():
     m = hinge_mesh(size_m=0.002)

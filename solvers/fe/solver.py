@@ -27,6 +27,7 @@ from geometry.validate import check_finite, check_positive, check_range
 from solvers.progress import Progress, report
 
 from .contact import PenaltyContact
+from ._assemble import deformation_gradient, element_forces_tangent
 from .elements import QP, QW, geometry_at_qp, shape
 from .material import LinearElastic, MultilinearElastic, delrin
 from .mesh import FEMesh, as_femesh
@@ -240,7 +241,9 @@ class FESolver:
         lin = r * (3 * self.nn) + c
         order = np.unique(lin, return_inverse=True)[1].ravel()
         self._pattern = A
-        self._scatter = order
+        self._scatter = np.ascontiguousarray(order, dtype=np.int64)
+        self.dN = np.ascontiguousarray(self.dN)
+        self.wdet = np.ascontiguousarray(self.wdet)
         self._ndata = A.nnz
         # mass properties
         N = shape(QP)
@@ -271,6 +274,7 @@ class FESolver:
                                           self.material.E_pa, contact_penalty)
         self.E_scale = self.material.E_pa
         self._lu = None
+        self.gmres_restart = 40
         self.n_factor = 0
         self.n_iterative = 0
 
@@ -302,6 +306,28 @@ class FESolver:
 
     # ---- element physics
     def _internal(self, u: np.ndarray, want_K: bool = True):
+        """Internal nodal forces f (3N,) N and tangent K (3N×3N CSR) N/m at displacement
+        u (N,3) m, by the compiled element loops of :mod:`solvers.fe._assemble`."""
+        F = deformation_gradient(u, self.mesh.tets, self.dN)
+        detF = np.linalg.det(F)
+        if not np.all(detF > 0):
+            raise _Diverged("an element inverted (det F <= 0)")
+        Eg = 0.5 * (np.einsum("eqki,eqkj->eqij", F, F) - np.eye(3))
+        ne, nq = Eg.shape[:2]
+        S6, D = self.material.stress_tangent(Eg.reshape(-1, 3, 3))
+        S6 = np.ascontiguousarray(S6.reshape(ne, nq, 6))
+        D = np.ascontiguousarray(np.broadcast_to(D, (ne * nq, 6, 6)).reshape(ne, nq, 6, 6)) if want_K \
+            else np.zeros((1, 1, 6, 6))
+        fe, data = element_forces_tangent(F, S6, D, self.dN, self.wdet, self._scatter, self._ndata, want_K)
+        f = np.bincount(self.edofs.ravel(), fe.ravel(), minlength=3 * self.nn)
+        K = None
+        if want_K:
+            K = sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr), shape=self._pattern.shape)
+        return f, K
+
+    def _internal_numpy(self, u: np.ndarray, want_K: bool = True):
+        """Vectorised numpy reference of :meth:`_internal` (same f and K; kept for the test
+        that checks the compiled loops against it)."""
         ue = u[self.mesh.tets]                                                 # (ne,10,3)
         H = np.einsum("eai,eqaj->eqij", ue, self.dN)                           # du_i/dX_j
         F = H + np.eye(3)
@@ -397,13 +423,15 @@ class FESolver:
                                                    max_coarse=500)
             return ml.solve(r, tol=1e-10, accel="cg", maxiter=500)
         if self._lu is not None:
-            it = [0]
-            def cb(_):
-                it[0] += 1
-            Mop = spla.LinearOperator(K.shape, self._lu.solve)
-            x, info = spla.gmres(K, r, M=Mop, rtol=1e-9, atol=0.0, restart=30, maxiter=1,
-                                 callback=cb, callback_type="pr_norm")
-            if info == 0 and np.all(np.isfinite(x)):
+            # right preconditioning, K·LU⁻¹ y = r, x = LU⁻¹ y: GMRES then minimises the true
+            # residual (left preconditioning stopped on a tiny preconditioned residual whose
+            # true residual was 1e-7, so nearly every solve fell back to a new factorisation)
+            lu = self._lu
+            op = spla.LinearOperator(K.shape, matvec=lambda y: K @ lu.solve(y), dtype=float)
+            rn = float(np.linalg.norm(r))
+            y, info = spla.gmres(op, r, rtol=1e-9, atol=0.0, restart=self.gmres_restart, maxiter=1)
+            x = lu.solve(y)
+            if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= 1e-9 * rn:
                 self.n_iterative += 1
                 return x
         self._lu = spla.splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A")
