@@ -186,3 +186,24 @@ def test_bad_inputs_are_refused(bar):
     assert [c.name for c in standard_cases()] == ["upstroke", "downstroke"]
     up, down = standard_cases()
     assert up.moment_nm[0] > 0 > down.moment_nm[0] and up.preload_nm[2] == down.preload_nm[2] > 0
+
+
+def test_reduced_tangent_equals_the_sparse_triple_product(bar):
+    """PᵀKP by the index maps equals the explicit product (rotated tip, nonzero moment)."""
+    import scipy.sparse as sp
+    from solvers.fe.solver import _rot_derivs
+    s = FESolver(bar, delrin())
+    rng = np.random.default_rng(5)
+    q = rng.normal(size=s.ndof) * 1e-7
+    q[s.nfree + 3:] = (0.02, -0.01, 0.015)
+    r, Kr, _ = s._system(q, np.array([0.1, 0.0, 0.05]))
+    f, K = s._internal(s._full_u(q))
+    th = q[s.nfree + 3:]
+    dR, d2R = _rot_derivs(th)
+    P = s._P(th, dR)
+    ref = (P.T @ (K @ P)).tocsr()
+    Gth = np.einsum("ni,jkil,nl->jk", f.reshape(-1, 3)[s.tip_nodes], d2R, s.dtip)
+    ref = ref + sp.csr_matrix((Gth.ravel(), (np.repeat(s.nfree + 3 + np.arange(3), 3),
+                                             np.tile(s.nfree + 3 + np.arange(3), 3))), shape=ref.shape)
+    assert abs(Kr - ref).max() <= 1e-10 * abs(ref).max()
+    assert np.allclose(Kr.toarray()[s.nfree:, s.nfree:], ref.toarray()[s.nfree:, s.nfree:], rtol=1e-9, atol=1e-9)

@@ -276,6 +276,7 @@ class FESolver:
         self._lu = None
         self.gmres_restart = 40
         self.n_factor = 0
+        self.n_gmres_iter = 0
         self.n_iterative = 0
 
     # ---- kinematics of the reduced unknowns
@@ -393,12 +394,13 @@ class FESolver:
         u = self._full_u(q)
         f, K = self._internal(u, want_K)
         nc = 0
+        Kc = None
         if self.contact is not None:
             fi, fv, rr, cc, kv, st = self.contact.evaluate(self.X + u)
             nc = st.n_active
             f = f + np.bincount(fi, fv, minlength=3 * self.nn)
             if want_K and len(kv):
-                K = K + sp.csr_matrix((kv, (rr, cc)), shape=K.shape)
+                Kc = sp.csr_matrix((kv, (rr, cc)), shape=K.shape)
         dR, d2R = _rot_derivs(th)
         P = self._P(th, dR)
         r = P.T @ f
@@ -406,16 +408,77 @@ class FESolver:
         self._P_last = P
         Kr = None
         if want_K:
-            Kr = (P.T @ (K @ P)).tocsr()
             ft = f.reshape(-1, 3)[self.tip_nodes]                             # (nt,3)
             Gth = np.einsum("ni,jkil,nl->jk", ft, d2R, self.dtip)
-            Kr = Kr + sp.csr_matrix((Gth.ravel(), (np.repeat(self.nfree + 3 + np.arange(3), 3),
-                                                   np.tile(self.nfree + 3 + np.arange(3), 3))), shape=Kr.shape)
+            Kr = self._reduce(K, dR, Gth)
+            if Kc is not None:                       # contact couples nodes outside the element pattern
+                Kr = Kr + (P.T @ (Kc @ P)).tocsr()
         return r, Kr, nc
 
-    def _solve(self, K: sp.csr_matrix, r: np.ndarray) -> np.ndarray:
-        """Solve K x = r: GMRES preconditioned by the last sparse LU factor of a
-        (recent) tangent, refactorising when that takes more than 20 iterations."""
+    def _reduction_maps(self) -> None:
+        """Index maps of PᵀKP for the fixed element pattern (built once): free–free block
+        gathered from K's data, free–tip and tip–tip blocks through the tip's 3N×6 map T."""
+        A = sp.csr_matrix((np.arange(1, self._ndata + 1, dtype=float), self._pattern.indices,
+                           self._pattern.indptr), shape=self._pattern.shape)
+        tdofs = (3 * self.tip_nodes[:, None] + np.arange(3)).ravel()
+        fr = A[self.free_dofs]
+        sub = {}
+        for name, Mx in (("ff", fr[:, self.free_dofs]), ("ft", fr[:, tdofs]), ("tt", A[tdofs][:, tdofs])):
+            Mx = Mx.tocsr()
+            Mx.sort_indices()
+            sub[name] = (Mx.data.astype(np.int64) - 1, Mx.indices.copy(), Mx.indptr.copy(), Mx.shape)
+        nf = self.nfree
+        idx_ff, ind_ff, ptr_ff, _ = sub["ff"]
+        ptr_ft = sub["ft"][2]
+        rows_ft = np.where(np.diff(ptr_ft) > 0)[0]                             # free rows touching the tip
+        nrf = len(rows_ft)
+        cnt = np.diff(ptr_ff)
+        cnt_r = np.concatenate([cnt, np.full(6, nrf + 6)])
+        cnt_r[rows_ft] += 6
+        ptr = np.concatenate([[0], np.cumsum(cnt_r)]).astype(np.int64)
+        row_of = np.repeat(np.arange(nf), cnt)
+        pos_ff = ptr[row_of] + np.arange(len(idx_ff)) - ptr_ff[row_of]
+        pos_ft = (ptr[rows_ft] + cnt[rows_ft])[:, None] + np.arange(6)             # (nrf,6)
+        start = ptr[nf:nf + 6]
+        pos_tf = start[:, None] + np.arange(nrf)                                   # (6,nrf)
+        pos_tt = (start + nrf)[:, None] + np.arange(6)                             # (6,6)
+        ind = np.empty(ptr[-1], dtype=np.int32)
+        ind[pos_ff] = ind_ff
+        ind[pos_ft] = nf + np.arange(6)
+        ind[pos_tf] = rows_ft
+        ind[pos_tt] = nf + np.arange(6)
+        self._red = dict(sub=sub, rows_ft=rows_ft, ptr=ptr, ind=ind, pos_ff=pos_ff, pos_ft=pos_ft,
+                         pos_tf=pos_tf, pos_tt=pos_tt)
+
+    def _reduce(self, K: sp.csr_matrix, dR: np.ndarray, Gth: np.ndarray) -> sp.csr_matrix:
+        """Reduced tangent PᵀKP + Gθ (ndof×ndof CSR) of a full tangent K on the element
+        pattern; equal to the sparse triple product, without it (K is symmetric)."""
+        if getattr(self, "_red", None) is None:
+            self._reduction_maps()
+        m = self._red
+        sub = m["sub"]
+        nt = len(self.tip_nodes)
+        T = np.zeros((nt, 3, 6))
+        T[:, :, :3] = np.eye(3)
+        T[:, :, 3:] = np.einsum("jik,nk->nij", dR, self.dtip)
+        T = T.reshape(3 * nt, 6)
+        idx, ind, ptr, shp = sub["ft"]
+        C = sp.csr_matrix((K.data[idx], ind, ptr), shape=shp) @ T                  # (nfree,6)
+        idx, ind, ptr, shp = sub["tt"]
+        Ctt = T.T @ (sp.csr_matrix((K.data[idx], ind, ptr), shape=shp) @ T)
+        Ctt[3:, 3:] += Gth
+        data = np.empty(len(m["ind"]))
+        data[m["pos_ff"]] = K.data[sub["ff"][0]]
+        Cr = C[m["rows_ft"]]
+        data[m["pos_ft"]] = Cr
+        data[m["pos_tf"]] = Cr.T
+        data[m["pos_tt"]] = Ctt
+        return sp.csr_matrix((data, m["ind"], m["ptr"]), shape=(self.ndof, self.ndof))
+
+    def _solve(self, K: sp.csr_matrix, r: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+        """Solve K x = r to ‖Kx − r‖ ≤ rtol·‖r‖: GMRES right-preconditioned by the last
+        sparse LU factor of a (recent) tangent, refactorising when one restart cycle
+        (``gmres_restart`` iterations) does not reach the tolerance."""
         use_amg = self.linear_solver == "amg" or (self.linear_solver == "auto" and self.ndof > 60000)
         if use_amg:
             import pyamg
@@ -429,21 +492,27 @@ class FESolver:
             lu = self._lu
             op = spla.LinearOperator(K.shape, matvec=lambda y: K @ lu.solve(y), dtype=float)
             rn = float(np.linalg.norm(r))
-            y, info = spla.gmres(op, r, rtol=1e-9, atol=0.0, restart=self.gmres_restart, maxiter=1)
+            it = [0]
+
+            def count(_):
+                it[0] += 1
+            y, info = spla.gmres(op, r, rtol=rtol, atol=0.0, restart=self.gmres_restart, maxiter=1,
+                                 callback=count, callback_type="pr_norm")
+            self.n_gmres_iter += it[0]
             x = lu.solve(y)
-            if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= 1e-9 * rn:
+            if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= rtol * rn:
                 self.n_iterative += 1
                 return x
         self._lu = spla.splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A")
         self.n_factor += 1
         return self._lu.solve(r)
 
-    def _contact_step(self, K, r):
+    def _contact_step(self, K, r, rtol: float = 1e-9):
         """Newton correction with a predictive active set for contact (semi-smooth Newton):
         separated slave nodes that the linearised step would push through the master
         surface get their penalty term (linearised about the current gap) added, and the
         step is re-solved until the set stops growing (≤ 6 passes)."""
-        dq = self._solve(K, -r)
+        dq = self._solve(K, -r, rtol)
         if self.contact is None or len(self.contact.candidates[2]) == 0:
             return dq
         dofs, dg, g0, k = self.contact.candidates
@@ -463,7 +532,7 @@ class FESolver:
             C = sp.csr_matrix((vals, (rows, cols)), shape=(3 * self.nn,) * 2)
             fc = np.bincount(dofs[e].ravel(), (k[e] * g0[e])[:, None].repeat(12, 1).ravel() * dg[e].ravel(),
                              minlength=3 * self.nn)
-            dq = self._solve((K + P.T @ C @ P).tocsr(), -(r + P.T @ fc))
+            dq = self._solve((K + P.T @ C @ P).tocsr(), -(r + P.T @ fc), rtol)
         return dq
 
     def _rigid_modes(self) -> np.ndarray:
@@ -481,34 +550,40 @@ class FESolver:
     def _newton(self, q: np.ndarray, M: np.ndarray, ref: float):
         """Newton with backtracking line search. Returns (q, iterations, residual, converged, contact)."""
         r, K, nc = self._system(q, M)
-        rn0 = np.linalg.norm(r)
         for it in range(1, self.max_iter + 1):
-            dq = self._contact_step(K, r)
+            # inexact Newton: the linear residual need only be a tenth of the Newton
+            # tolerance (it then cannot decide convergence), never looser than 1e-4·‖r‖
+            rn = float(np.linalg.norm(r))
+            eta = float(np.clip(0.1 * self.tol * ref / max(rn, 1e-300), 1e-9, 1e-4))
+            dq = self._contact_step(K, r, eta)
             if not np.all(np.isfinite(dq)):
                 return q, it, np.inf, False, nc
             # full Newton steps; halve when an element inverts; a backtracking guard on the
             # energy slope G(α) = δq·r(q + α δq) when the full step makes it worse by 10×
+            # Trial points are evaluated without the tangent; it is assembled only at the
+            # accepted point when another iteration follows.
             G0 = float(dq @ r)
-            alpha, rnt = 1.0, np.inf
+            alpha, rnt, q_ok = 1.0, np.inf, None
             for trial in range(6):
                 qt = q + alpha * dq
                 try:
-                    rt, Kt, nct = self._system(qt, M)
+                    rt, _, nct = self._system(qt, M, want_K=False)
                 except _Diverged:
                     alpha *= 0.5
                     continue
-                rnt = float(np.linalg.norm(rt))
+                q_ok, rnt = qt, float(np.linalg.norm(rt))
                 G1 = float(dq @ rt)
                 if abs(G1) <= 10 * abs(G0) or G0 >= 0 or trial >= 3:
                     break
                 alpha *= 0.5
-            if not np.isfinite(rnt):
+            if q_ok is None or not np.isfinite(rnt):
                 return q, it, np.inf, False, nc
-            q, r, K, nc = qt, rt, Kt, nct
+            q, nc = q_ok, nct
             if _DEBUG:
                 print(f"  it {it} alpha {alpha:.3g} |r| {rnt:.3e} ref {ref:.3e} contact {nc}", flush=True)
             if rnt <= self.tol * ref:
                 return q, it, rnt, True, nc
+            r, K, nc = self._system(q, M)
         return q, self.max_iter, float(np.linalg.norm(r)), False, nc
 
     def run_case(self, case: LoadCase, progress: Progress | None = None, frac0: float = 0.0,
