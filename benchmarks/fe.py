@@ -3,13 +3,17 @@
 FSCM474A, upstroke and downstroke cases (SPEC §4), ≥ 8 increments each, the
 default mesh (or --mesh coarse|fine). Prints the DOF count, both wall times,
 their ratio (native / CalculiX, measured in this run) and the tip rotations
-of both engines. Run: ``python benchmarks/fe.py [--mesh coarse] [--steps 8]``.
+of both engines. Wall times on a shared machine are inflated by its load, so
+the CPU seconds of each engine are printed too (native: this process; CalculiX:
+its child processes) with the 1-minute load average.
+Run: ``python benchmarks/fe.py [--mesh coarse] [--steps 8] [--no-ccx]``.
 """
 from __future__ import annotations
 
 import argparse
 import math
 import os
+import resource
 import sys
 import time
 
@@ -33,28 +37,35 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=8)
     ap.add_argument("--material", choices=("delrin", "delrin_linear"), default="delrin_linear",
                     help="delrin_linear (default) is the one law both engines share exactly")
+    ap.add_argument("--no-ccx", action="store_true", help="native only (no ratio)")
     a = ap.parse_args()
     mesh = mesh_ccm(design_preset(a.preset), **SIZES[a.mesh])
     mat = delrin_linear() if a.material == "delrin_linear" else delrin()
     cases = standard_cases(n_steps=max(8, a.steps))
-    t0 = time.perf_counter()
-    nat = FESolver(mesh, mat).run(cases)
-    t_nat = time.perf_counter() - t0
+    t0, c0 = time.perf_counter(), time.process_time()
+    solver = FESolver(mesh, mat)
+    nat = solver.run(cases)
+    t_nat, c_nat = time.perf_counter() - t0, time.process_time() - c0
     print(f"{a.preset} mesh={a.mesh}: {mesh.n_elements} C3D10 elements, {nat.dofs} DOF (reduced), "
           f"{3 * mesh.n_nodes} nodal DOF")
-    print(f"native   : {t_nat:8.1f} s")
+    print(f"native   : {t_nat:8.1f} s wall, {c_nat:8.1f} s CPU  (load average {os.getloadavg()[0]:.2f}; "
+          f"{solver.n_factor} LU factorisations, {solver.n_iterative} GMRES solves, "
+          f"{solver.n_gmres_iter} GMRES iterations)")
     for c in nat.cases.values():
         print(f"  {c.name:10s} tip (deg) {[round(math.degrees(v), 3) for v in c.tip_rad]} {c.status}")
-    if ccx_available() is None:
+    if a.no_ccx or ccx_available() is None:
         print("CalculiX not on PATH: no ratio")
         return
-    t0 = time.perf_counter()
+    t0, ch0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
     ccx = run_calculix(mesh, cases, mat)
     t_ccx = time.perf_counter() - t0
-    print(f"calculix : {t_ccx:8.1f} s")
+    ch1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    c_ccx = (ch1.ru_utime + ch1.ru_stime) - (ch0.ru_utime + ch0.ru_stime)
+    print(f"calculix : {t_ccx:8.1f} s wall, {c_ccx:8.1f} s CPU  (load average {os.getloadavg()[0]:.2f})")
     for c in ccx.cases.values():
         print(f"  {c.name:10s} tip (deg) {[round(math.degrees(v), 3) for v in c.tip_rad]} {c.status[:80]}")
-    print(f"ratio native/calculix = {t_nat / t_ccx:.2f} (target <= 1.0)")
+    print(f"ratio native/calculix = {t_nat / t_ccx:.2f} wall, {c_nat / max(c_ccx, 1e-9):.2f} CPU "
+          f"(target <= 1.0; {nat.dofs} DOF)")
 
 
 if __name__ == "__main__":

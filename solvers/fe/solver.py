@@ -275,6 +275,7 @@ class FESolver:
         self.E_scale = self.material.E_pa
         self._lu = None
         self.gmres_restart = 40
+        self._amg_failed = False
         self.n_factor = 0
         self.n_gmres_iter = 0
         self.n_iterative = 0
@@ -480,11 +481,16 @@ class FESolver:
         sparse LU factor of a (recent) tangent, refactorising when one restart cycle
         (``gmres_restart`` iterations) does not reach the tolerance."""
         use_amg = self.linear_solver == "amg" or (self.linear_solver == "auto" and self.ndof > 60000)
-        if use_amg:
+        if use_amg and not self._amg_failed:
             import pyamg
             ml = pyamg.smoothed_aggregation_solver(K, B=self._rigid_modes(), symmetry="symmetric",
                                                    max_coarse=500)
-            return ml.solve(r, tol=1e-10, accel="cg", maxiter=500)
+            x = ml.solve(r, tol=min(rtol, 1e-10), accel="cg", maxiter=500)
+            if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= rtol * np.linalg.norm(r):
+                return x
+            self._amg_failed = True
+            # CG did not reach the tolerance (the 6 rigid tip unknowns sit badly in the
+            # aggregation): fall through to the direct path rather than return a poor step
         if self._lu is not None:
             # right preconditioning, K·LU⁻¹ y = r, x = LU⁻¹ y: GMRES then minimises the true
             # residual (left preconditioning stopped on a tiny preconditioned residual whose
