@@ -1,8 +1,10 @@
 """Mesh convergence of the CCM FE (dissertation Fig. 2.9).
 
 Meshes a reference design at a series of element sizes, runs the upstroke and
-downstroke cases and prints DOF, tip bending angle and its change relative to
-the finest mesh, plus the time of each run (the cost side of Fig. 2.9).
+downstroke cases and prints DOF, tip bending angle and peak von Mises stress
+(the two quantities of Fig. 2.9) and their change relative to the finest mesh,
+plus the wall and CPU time of each run (the cost side of Fig. 2.9). Level
+"default" is geometry.mesh's default sizing (2.4 mm global, Rt/3 hinge, 1 mm gap).
 Run: ``python benchmarks/mesh_convergence.py [--preset btscm456a] [--steps 6]``.
 """
 from __future__ import annotations
@@ -21,8 +23,8 @@ from geometry.mesh import mesh_ccm  # noqa: E402
 from solvers.fe.material import delrin  # noqa: E402
 from solvers.fe.solver import FESolver, standard_cases  # noqa: E402
 
-#: (global, hinge, gap) element sizes in mm, coarse to fine
-LEVELS = ((5.0, 2.5, 2.5), (4.0, 2.0, 2.0), (3.0, 1.5, 1.5), (2.0, 1.2, 1.0), (1.6, 1.0, 0.8))
+#: (global, hinge, gap) element sizes in mm, coarse to fine; None = the default sizing
+LEVELS = ((5.0, 2.5, 2.5), (4.0, 2.0, 2.0), (3.0, 1.5, 1.5), None, (2.0, 1.2, 1.0), (1.6, 1.0, 0.8))
 
 
 def main() -> None:
@@ -32,19 +34,24 @@ def main() -> None:
     ap.add_argument("--levels", type=int, default=len(LEVELS))
     a = ap.parse_args()
     rows = []
-    for h, hh, hg in LEVELS[:a.levels]:
-        mesh = mesh_ccm(design_preset(a.preset), size_m=h * 1e-3, hinge_size_m=hh * 1e-3, gap_size_m=hg * 1e-3)
-        t0 = time.perf_counter()
+    for lev in LEVELS[:a.levels]:
+        sizes = {} if lev is None else dict(zip(("size_m", "hinge_size_m", "gap_size_m"), (v * 1e-3 for v in lev)))
+        label = "default" if lev is None else f"{lev[0]:.1f}/{lev[1]:.1f}/{lev[2]:.1f}"
+        mesh = mesh_ccm(design_preset(a.preset), **sizes)
+        t0, c0 = time.perf_counter(), time.process_time()
         r = FESolver(mesh, delrin()).run(standard_cases(n_steps=a.steps))
-        dt = time.perf_counter() - t0
+        dt, dc = time.perf_counter() - t0, time.process_time() - c0
         up, dn = (math.degrees(r.cases[k].tip_rad[0]) for k in ("upstroke", "downstroke"))
-        rows.append((h, r.dofs, up, dn, dt, r.cases["upstroke"].converged and r.cases["downstroke"].converged))
-        print(f"size {h:4.1f} mm  {r.dofs:7d} DOF  phi_up {up:8.3f} deg  phi_down {dn:8.3f} deg  {dt:7.1f} s", flush=True)
+        svm = max(r.cases[k].peak_von_mises_pa for k in ("upstroke", "downstroke")) / 1e6
+        rows.append((label, r.dofs, up, dn, svm, r.cases["upstroke"].converged and r.cases["downstroke"].converged))
+        print(f"sizes {label:>13s} mm  {r.dofs:7d} DOF  phi_up {up:8.3f} deg  phi_down {dn:8.3f} deg  "
+              f"peak vM {svm:7.2f} MPa  {dt:7.1f} s wall {dc:7.1f} s CPU", flush=True)
+    rows.sort(key=lambda row: row[1])
     ref = rows[-1]
     print("relative to the finest mesh:")
-    for h, dofs, up, dn, dt, ok in rows:
-        print(f"  {dofs:7d} DOF  up {100 * (up / ref[2] - 1):+7.2f} %  down {100 * (dn / ref[3] - 1):+7.2f} %"
-              f"  converged={ok}")
+    for label, dofs, up, dn, svm, ok in rows:
+        print(f"  {label:>13s} {dofs:7d} DOF  up {100 * (up / ref[2] - 1):+7.2f} %  down {100 * (dn / ref[3] - 1):+7.2f} %"
+              f"  peak vM {100 * (svm / ref[4] - 1):+7.2f} %  converged={ok}")
 
 
 if __name__ == "__main__":
