@@ -54,7 +54,7 @@ def main() -> None:
     for c in nat.cases.values():
         print(f"  {c.name:10s} tip (deg) {[round(math.degrees(v), 3) for v in c.tip_rad]} {c.status}")
     if a.no_ccx or ccx_available() is None:
-        print("CalculiX not on PATH: no ratio")
+        print("CalculiX not run (--no-ccx)" if a.no_ccx else "CalculiX not on PATH: no ratio")
         return
     t0, ch0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
     ccx = run_calculix(mesh, cases, mat)
