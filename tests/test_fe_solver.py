@@ -100,6 +100,24 @@ def test_material_tangent_matches_finite_differences():
         assert np.allclose((Sp - Sm)[0] / (2 * h), D[0][:, col], rtol=1e-5, atol=1e-3 * mat.E_pa * 1e-3)
 
 
+def test_compiled_assembly_equals_numpy_reference_and_tangent_is_the_force_derivative(bar):
+    """The numba element loops give the vectorised reference's f and K, and K is df/du."""
+    s = FESolver(bar, delrin())
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=(s.nn, 3)) * 2e-5 + np.column_stack([0 * s.X[:, 0], 0.02 * s.X[:, 2] ** 2, 0 * s.X[:, 0]])
+    f, K = s._internal(u)
+    f0, K0 = s._internal_numpy(u)
+    assert np.allclose(f, f0, rtol=1e-10, atol=1e-12 * np.abs(f0).max())
+    assert abs(K - K0).max() <= 1e-10 * abs(K0).max()
+    fn, Kn = s._internal(u, want_K=False)
+    assert Kn is None and np.allclose(fn, f, rtol=0, atol=1e-13 * np.abs(f).max())
+    du = rng.normal(size=u.shape) * 1e-9
+    fp, _ = s._internal(u + du, want_K=False)
+    fm, _ = s._internal(u - du, want_K=False)
+    fd = (fp - fm) / 2
+    assert np.linalg.norm(K @ du.ravel() - fd) <= 1e-5 * np.linalg.norm(fd)
+
+
 @pytest.fixture(scope="module")
 def hinge_response():
     m = hinge_mesh(size_m=0.002)
@@ -168,3 +186,24 @@ def test_bad_inputs_are_refused(bar):
     assert [c.name for c in standard_cases()] == ["upstroke", "downstroke"]
     up, down = standard_cases()
     assert up.moment_nm[0] > 0 > down.moment_nm[0] and up.preload_nm[2] == down.preload_nm[2] > 0
+
+
+def test_reduced_tangent_equals_the_sparse_triple_product(bar):
+    """PᵀKP by the index maps equals the explicit product (rotated tip, nonzero moment)."""
+    import scipy.sparse as sp
+    from solvers.fe.solver import _rot_derivs
+    s = FESolver(bar, delrin())
+    rng = np.random.default_rng(5)
+    q = rng.normal(size=s.ndof) * 1e-7
+    q[s.nfree + 3:] = (0.02, -0.01, 0.015)
+    r, Kr, _ = s._system(q, np.array([0.1, 0.0, 0.05]))
+    f, K = s._internal(s._full_u(q))
+    th = q[s.nfree + 3:]
+    dR, d2R = _rot_derivs(th)
+    P = s._P(th, dR)
+    ref = (P.T @ (K @ P)).tocsr()
+    Gth = np.einsum("ni,jkil,nl->jk", f.reshape(-1, 3)[s.tip_nodes], d2R, s.dtip)
+    ref = ref + sp.csr_matrix((Gth.ravel(), (np.repeat(s.nfree + 3 + np.arange(3), 3),
+                                             np.tile(s.nfree + 3 + np.arange(3), 3))), shape=ref.shape)
+    assert abs(Kr - ref).max() <= 1e-10 * abs(ref).max()
+    assert np.allclose(Kr.toarray()[s.nfree:, s.nfree:], ref.toarray()[s.nfree:, s.nfree:], rtol=1e-9, atol=1e-9)
