@@ -24,7 +24,8 @@ import numpy as np
 from solvers.kinematics.cycles import CycleAverage, FourierSeries, line_angle
 from .fit import ModelCycle, ParamSpec
 
-__all__ = ["dsnm_model", "corrected_driver", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE", "CALIBRATION_SIM"]
+__all__ = ["dsnm_model", "corrected_driver", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE", "CALIBRATION_SIM",
+           "POLISH_SIM"]
 
 #: Parameters of eq. 3.32–3.33 (our names).
 DSNM_TUNABLE = ("Es", "beta_s", "ks", "ka", "phi_sc", "beta_c")
@@ -33,6 +34,14 @@ DSNM_TUNABLE = ("Es", "beta_s", "ks", "ka", "phi_sc", "beta_c")
 #: DSNM integration settings used for calibration runs (looser than the DSNM defaults:
 #: rtol 1e-4 moves the tip by ~0.03 mm, 30× below the camera noise, at half the cost).
 CALIBRATION_SIM = {"method": "LSODA", "rtol": 1e-4, "atol": 1e-6, "min_cycles": 4, "samples_per_cycle": 200}
+
+#: DSNM settings for the local polish, the driver correction and synthetic truth. The loose
+#: settings stop at the eq. 3.31 steady-state tolerance of the DSNM (0.5 mm between cycles):
+#: on CSA-40 the cycle then still carries ~0.06 mm (rms, 0.1 mm at the tip) of start-up
+#: transient, which changes with the parameters and is larger than the effect of a 10 %
+#: change of ka (0.04 mm rms). Steady to 0.02 mm and rtol 1e-5 leave ~0.002 mm (~3× the cost).
+POLISH_SIM = {"method": "LSODA", "rtol": 1e-5, "atol": 1e-7, "min_cycles": 4, "samples_per_cycle": 200,
+              "steady_tol_m": 2e-5, "max_cycles": 24}
 
 
 def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Mapping | None = None,
@@ -87,7 +96,8 @@ def corrected_driver(layout, ca: CycleAverage, params: Mapping | None = None, *,
     Fourier fit gives the twice-differentiable driver. Several markers make it
     less noisy than the first marker alone; the bending correction is small
     close to the root, so its dependence on ``params`` matters little.
-    ``iterations`` > 1 repeats the run with the corrected driver.
+    ``iterations`` > 1 repeats the run with the corrected driver. The runs use
+    :data:`POLISH_SIM` (``simulate_kw`` override it).
     """
     from solvers.kinematics.cycles import fourier_fit
 
@@ -107,9 +117,10 @@ def corrected_driver(layout, ca: CycleAverage, params: Mapping | None = None, *,
     rec_root = ca.marker(root)
     rec_angles = np.stack([line_angle(rec_root, ca.marker(s)) for s in near], axis=1)
     drv = ca.driver
+    sim = {**POLISH_SIM, **simulate_kw}
     for _ in range(max(1, int(iterations))):
         labs, pos, _info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
-                                          extra_terms=extra_terms, labels=(root, *near), **simulate_kw)
+                                          extra_terms=extra_terms, labels=(root, *near), **sim)
         model_angles = np.stack([line_angle(pos[:, 0], pos[:, 1 + j]) for j in range(len(near))], axis=1)
         delta = model_angles - drv(ca.times_s)[:, None]
         est = np.sum(w[None, :] * (rec_angles - delta), axis=1)
@@ -121,13 +132,16 @@ def corrected_driver(layout, ca: CycleAverage, params: Mapping | None = None, *,
 
 
 def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms: Sequence = (),
-               max_cycles: int = 12, driver: FourierSeries | None = None, **simulate_kw
-               ) -> Callable[[dict], ModelCycle]:
+               max_cycles: int = 12, driver: FourierSeries | None = None, polish_sim: Mapping | None = None,
+               **simulate_kw) -> Callable[[dict], ModelCycle]:
     """``model(params) -> ModelCycle`` for :func:`solvers.calibrate.calibrate` (module docstring).
 
     ``driver``: the DSNM driver (default: the recording's Fourier driver
     ``ca.driver``; pass :func:`corrected_driver` when the driver marker is not
-    on the DSNM's driving link).
+    on the DSNM's driving link). The returned callable runs with
+    :data:`CALIBRATION_SIM` (+ ``simulate_kw``); its attribute ``polish_model``
+    is the same model with the tighter :data:`POLISH_SIM` (+ ``polish_sim``),
+    which :func:`~solvers.calibrate.calibrate` uses for its local polish.
     """
     labels = tuple(s for s, _ in layout.markers if s in ca.labels)
     if not labels:
@@ -141,6 +155,15 @@ def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms:
                                          **simulate_kw)
         return ModelCycle(labs, pos, info=info)
 
+    fine_kw = {**POLISH_SIM, "max_cycles": max(max_cycles, POLISH_SIM["max_cycles"]), **simulate_kw,
+               **dict(polish_sim or {})}
+
+    def polish_model(params: dict) -> ModelCycle:
+        labs, pos, info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
+                                         extra_terms=extra_terms, labels=labels, **fine_kw)
+        return ModelCycle(labs, pos, info=info)
+
+    model.polish_model = polish_model
     return model
 
 

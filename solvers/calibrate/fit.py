@@ -246,7 +246,8 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
               fixed: Mapping[str, float] | None = None, pop_size: int = 16, generations: int = 8,
               polish: bool = True, polish_evals: int = 60, polish_method: str = "least_squares",
               polish_step: float = 0.03, seed: int = 0, root: str | None = "WR",
-              driver_pair: tuple[str, str] | None = None, progress: Progress | None = None) -> FitReport:
+              driver_pair: tuple[str, str] | None = None, progress: Progress | None = None,
+              polish_model: Callable[[dict], ModelCycle] | None = None) -> FitReport:
     """Tune ``params`` (any subset of the model's named parameters) to minimise eq. 3.34.
 
     GA: pymoo ``GA`` (pop ``pop_size``, ``generations``; the initial population is
@@ -257,6 +258,13 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
     iteration, since eq. 3.34 is a sum of squares) or ``"Powell"``. ``fixed``
     values are passed to every model call. Model failures (exceptions) score as
     a large RMSE so the search continues; the count is in the history.
+
+    ``polish_model``: the model the polish uses (default ``model.polish_model`` if
+    the model has one, as :func:`~solvers.calibrate.dsnm_model.dsnm_model` does — the
+    DSNM integrated tightly to its steady state, so that finite differences see the
+    parameters, not integration and start-up noise; else ``model``). With a separate
+    polish model, the nominal and the final RMSE are both scored with it, and the
+    result is the polish model's best point.
     """
     from pymoo.algorithms.soo.nonconvex.ga import GA
     from pymoo.core.problem import Problem
@@ -275,43 +283,58 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
         raise ValueError(f"polish_method = {polish_method!r}; choose 'least_squares' or 'Powell'")
     generations = int(check_range("generations", generations, 1, 10000))
     fixed = dict(fixed or {})
+    do_polish = bool(polish and polish_evals > 0)
+    fine_model = polish_model if polish_model is not None else getattr(model, "polish_model", None)
+    if not do_polish or fine_model is None:
+        fine_model = model
+    two_stage = fine_model is not model
     t0 = time.perf_counter()
-    cache: dict[tuple, float] = {}
     history: list = []
-    budget = pop_size * generations + (polish_evals if polish else 0) + 1
+    budget = pop_size * generations + (polish_evals + 2 if do_polish else 0) + 1
     state = {"n": 0}
 
     def values(u) -> dict:
         return {**fixed, **{s.name: s.from_unit(x) for s, x in zip(specs, u)}}
 
-    resid_cache: dict[tuple, np.ndarray] = {}
+    def runner(mdl, stage):
+        cache: dict[tuple, float] = {}
+        resid_cache: dict[tuple, np.ndarray] = {}
 
-    def run(u) -> tuple[float, np.ndarray | None]:
-        u = np.clip(np.asarray(u, float), 0.0, 1.0)
-        key = tuple(np.round(u, 9))
-        if key in cache:
-            return cache[key], resid_cache.get(key)
-        p = values(u)
-        vec = None
-        try:
-            mc = model(p)
-            r = _measures(ca, mc, root, driver_pair)["rmse_pct"]
-            vec = _residual_vector(ca, mc, root)
-            if not math.isfinite(r):
-                r, vec = 1e3, None
-        except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
-            r = 1e3
-            p = {**p, "_failed": f"{type(e).__name__}: {e}"}
-        cache[key] = r
-        if vec is not None:
-            resid_cache[key] = vec
-        history.append(({k: v for k, v in p.items()}, r))
-        state["n"] += 1
-        report(progress, state["n"] / budget, f"evaluation {state['n']}: RMSE {r:.3f} %")
-        return r, vec
+        def run(u) -> tuple[float, np.ndarray | None]:
+            u = np.clip(np.asarray(u, float), 0.0, 1.0)
+            key = tuple(np.round(u, 9))
+            if key in cache:
+                return cache[key], resid_cache.get(key)
+            p = values(u)
+            vec = None
+            try:
+                mc = mdl(p)
+                r = _measures(ca, mc, root, driver_pair)["rmse_pct"]
+                vec = _residual_vector(ca, mc, root)
+                if not math.isfinite(r):
+                    r, vec = 1e3, None
+            except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
+                r = 1e3
+                p = {**p, "_failed": f"{type(e).__name__}: {e}"}
+            cache[key] = r
+            if vec is not None:
+                resid_cache[key] = vec
+            history.append(({**p, "_stage": stage} if two_stage else dict(p), r))
+            state["n"] += 1
+            report(progress, state["n"] / budget, f"evaluation {state['n']}: RMSE {r:.3f} %")
+            return r, vec
+
+        run.cache = cache
+        return run
+
+    run = runner(model, "global")
+    frun = runner(fine_model, "polish") if two_stage else run
 
     def score(u) -> float:
         return run(u)[0]
+
+    def fscore(u) -> float:
+        return frun(u)[0]
 
     u0 = np.array([s.to_unit(s.nominal) for s in specs])
     before = score(u0)
@@ -331,21 +354,23 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
     u_best = np.clip(np.atleast_1d(res.X).astype(float), 0, 1)
     best = score(u_best)
     # the best point ever evaluated (the GA result is its best survivor)
-    kbest = min(cache, key=cache.get)
-    if cache[kbest] < best:
-        u_best, best = np.array(kbest), cache[kbest]
-    if polish and polish_evals > 0:
+    kbest = min(run.cache, key=run.cache.get)
+    if run.cache[kbest] < best:
+        u_best, best = np.array(kbest), run.cache[kbest]
+    if do_polish:
+        if two_stage:
+            before = fscore(u0)
+        n_start = state["n"]
         if polish_method == "least_squares":
             from scipy.optimize import least_squares
 
-            n_start = state["n"]
-            _, v0 = run(u_best)
+            _, v0 = frun(u_best)
             big = None if v0 is None else np.full(v0.shape, 10.0)
 
             def fun(u):
                 if state["n"] - n_start >= polish_evals:
                     raise _Budget()
-                _, v = run(u)
+                _, v = frun(u)
                 return v if v is not None else big
 
             if v0 is not None:
@@ -355,13 +380,21 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
                 except _Budget:
                     pass
         else:
-            sp_minimize(score, u_best, method="Powell", bounds=[(0.0, 1.0)] * len(specs),
-                        options={"maxfev": polish_evals, "xtol": 1e-3, "ftol": 1e-4,
-                                 "direc": np.eye(len(specs)) * 0.05})
-        kbest = min(cache, key=cache.get)
-        u_best, best = np.array(kbest), cache[kbest]
+            def fs(u):
+                if state["n"] - n_start >= polish_evals:
+                    raise _Budget()
+                return fscore(u)
+
+            try:
+                sp_minimize(fs, u_best, method="Powell", bounds=[(0.0, 1.0)] * len(specs),
+                            options={"maxfev": polish_evals, "xtol": 1e-3, "ftol": 1e-4,
+                                     "direc": np.eye(len(specs)) * 0.05})
+            except _Budget:
+                pass
+        kbest = min(frun.cache, key=frun.cache.get)
+        u_best, best = np.array(kbest), frun.cache[kbest]
     p_best = values(u_best)
-    mc = model(p_best)
+    mc = fine_model(p_best)
     m = _measures(ca, mc, root, driver_pair)
     nominal = {s.name: s.nominal for s in specs}
     bounds = {s.name: (s.lower, s.upper) for s in specs}

@@ -175,9 +175,13 @@ def synthetic_benchtop(layout, params: dict | None = None, *, driver=None, n_cyc
     markers); ``params``: the true DSNM parameters (names of ``solvers.dsnm.PARAMETER_NAMES``);
     ``driver``: a :class:`FourierSeries` (default :func:`default_driver` at the layout's
     frequency); ``extra_terms``: load terms (or factories) added to the DSNM — physics the
-    calibrated model may not have. Other arguments as :func:`synthesize`.
+    calibrated model may not have. Other arguments as :func:`synthesize`. The DSNM runs with
+    :data:`~solvers.calibrate.dsnm_model.POLISH_SIM` up to 40 cycles (a real rig is in its
+    steady state; ``simulate_kw`` override).
     """
-    from .dsnm_model import simulate_cycle
+    from .dsnm_model import POLISH_SIM, simulate_cycle
+
+    simulate_kw = {**POLISH_SIM, "max_cycles": 40, **simulate_kw}
 
     drv = driver if driver is not None else default_driver(layout.driver.frequency_hz)
     grid = np.arange(samples_per_cycle) / samples_per_cycle
