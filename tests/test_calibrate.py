@@ -119,3 +119,32 @@ def test_residual_vector_norm_is_the_eq334_rmse(recorded):
     mc = _model(ca)({"k": 0.001, "offset": 0.01})
     assert np.linalg.norm(_residual_vector(ca, mc, "WR")) == pytest.approx(
         _measures(ca, mc, "WR", None)["rmse_pct"], rel=1e-9)
+
+
+def test_polish_uses_the_models_polish_model(recorded):
+    """A model whose cheap runs carry parameter-dependent error (as a loosely integrated DSNM's
+    start-up residue) misleads a finite-difference polish; the polish runs on ``model.polish_model``
+    (exact here), and the nominal and final RMSE are scored with it."""
+    ca = recorded
+
+    def rough(p):   # the truth plus an error of up to 1 mm at the tip that jumps with p
+        mc = _spar(p["k"], p["offset"])(ca.tau)
+        ripple = 1e-3 * np.sin(3e5 * p["k"] + 7e3 * p["offset"]) * (D / 0.5)
+        mc = mc + ripple[None, :, None] * np.array([0.0, 0.0, 1.0])
+        return ModelCycle(tuple(MD), mc)
+
+    specs = [ParamSpec("k", 0.0, 0.008, 0.005), ParamSpec("offset", math.radians(-5), math.radians(5), 0.0)]
+    coarse_only = calibrate(ca, rough, specs, pop_size=10, generations=4, polish_evals=30, seed=1)
+    rough.polish_model = _model(ca)
+    rep = calibrate(ca, rough, specs, pop_size=10, generations=4, polish_evals=30, seed=1)
+    assert rep.params["k"] == pytest.approx(0.002, rel=0.02)
+    assert math.degrees(rep.params["offset"]) == pytest.approx(2.0, abs=0.1)
+    assert abs(coarse_only.params["k"] - 0.002) > 3 * abs(rep.params["k"] - 0.002)
+    stages = [h[0]["_stage"] for h in rep.history]
+    assert stages[0] == "global" and stages[-1] == "polish" and "_stage" not in coarse_only.history[0][0]
+    exact = _model(ca)
+    assert rep.rmse_pct_before == pytest.approx(evaluate(ca, exact, {"k": 0.005, "offset": 0.0}).rmse_pct_after)
+    assert rep.rmse_pct_after == pytest.approx(evaluate(ca, exact, rep.params).rmse_pct_after)
+    # an explicit polish_model argument wins over the attribute
+    rep2 = calibrate(ca, rough, specs, pop_size=10, generations=4, polish_evals=30, seed=1, polish_model=rough)
+    assert rep2.params == coarse_only.params

@@ -28,7 +28,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--polish", type=int, default=40, help="max model runs for the local polish (0 = none)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--rigid", action="store_true", help="rigid spar (no 3R equivalent joints)")
-    p.add_argument("--max-cycles", type=int, default=10, help="max DSNM cycles per run to reach steady state")
+    p.add_argument("--max-cycles", type=int, default=10,
+                   help="max DSNM cycles per GA run to reach steady state (the polish runs up to max(this, 24))")
     p.add_argument("--no-driver-correction", action="store_true",
                    help="drive the model with the recorded driver as is (no spar-bending correction)")
     p.add_argument("--report", default=None, help="also write the full FitReport summary to this JSON file")
@@ -37,6 +38,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace, progress) -> dict:
     from geometry.wing import layout_from_rig
     from solvers.calibrate import calibrate, corrected_driver, default_param_specs, dsnm_model
+    from solvers.calibrate.dsnm_model import POLISH_SIM
     from solvers.io import atomic_write_json
     from solvers.kinematics import cycle_average_for_rig, read_recording, read_rig
 
@@ -57,8 +59,9 @@ def run(args: argparse.Namespace, progress) -> dict:
     if rig.spar_beta_s is not None and "beta_s" not in [s.name for s in specs]:
         fixed["beta_s"] = rig.spar_beta_s          # the rig's spar damping, when it is not being tuned
     nominal = {**fixed, **{s.name: s.nominal for s in specs}}
-    driver = None if args.no_driver_correction else corrected_driver(layout, ca, nominal, spar_flex=not args.rigid,
-                                                                      max_cycles=args.max_cycles)
+    # the driver correction runs the DSNM to a tight steady state (POLISH_SIM), as the polish does
+    driver = None if args.no_driver_correction else corrected_driver(
+        layout, ca, nominal, spar_flex=not args.rigid, max_cycles=max(args.max_cycles, POLISH_SIM["max_cycles"]))
     model = dsnm_model(layout, ca, spar_flex=not args.rigid, max_cycles=args.max_cycles, driver=driver)
     rep = calibrate(ca, model, specs, fixed=fixed, pop_size=args.pop, generations=args.generations,
                     polish=args.polish > 0, polish_evals=args.polish, seed=args.seed, progress=progress)
