@@ -22,10 +22,10 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from solvers.kinematics.cycles import CycleAverage, FourierSeries, line_angle
-from .fit import ModelCycle, ParamSpec
+from .fit import FitReport, ModelCycle, ParamSpec, calibrate
 
 __all__ = ["dsnm_model", "corrected_driver", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE", "CALIBRATION_SIM",
-           "POLISH_SIM"]
+           "POLISH_SIM", "calibrate_dsnm", "driver_markers_reach"]
 
 #: Parameters of eq. 3.32–3.33 (our names).
 DSNM_TUNABLE = ("Es", "beta_s", "ks", "ka", "phi_sc", "beta_c")
@@ -165,6 +165,71 @@ def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms:
 
     model.polish_model = polish_model
     return model
+
+
+def driver_markers_reach(ca: CycleAverage, default_m: float = 0.07) -> float:
+    """How far from the root :func:`corrected_driver` takes markers [m]: with a CCM, every
+    marker inboard of it (the CCM's inboard marker pair ends there); else ``default_m``."""
+    if ca.ccm_pairs is not None:
+        d = ca.marker_distance_m[ca.labels.index(ca.ccm_pairs[0][1])]
+        if np.isfinite(d) and d > 0:
+            return float(d) + 1e-9
+    return float(default_m)
+
+
+def calibrate_dsnm(layout, ca: CycleAverage, params: Sequence[ParamSpec], *, fixed: Mapping | None = None,
+                   spar_flex: bool = True, extra_terms: Sequence = (), max_cycles: int = 12,
+                   correct_driver: bool = True, driver_rounds: int = 2, driver_max_distance_m: float | None = None,
+                   **calibrate_kw) -> FitReport:
+    """Calibrate the DSNM of ``layout`` to ``ca`` with the driver re-estimated at the tuned parameters.
+
+    Round 1: :func:`corrected_driver` at the nominal (+ ``fixed``) parameters, then
+    :func:`~solvers.calibrate.calibrate` (GA + polish; ``calibrate_kw`` as there). Rounds
+    2..``driver_rounds``: the driver is corrected again at the parameters just tuned and
+    the polish restarts from them (no GA). Reason: the bending correction inboard of the
+    driver markers depends on the parameters (on CSA-40, nominal vs true ks, ka, φsc change
+    it by 0.05–0.1°), and that driver error is what the spar parameters then absorb — ka
+    by up to 20 % at 0.9 mm noise. ``driver_max_distance_m`` (default
+    :func:`driver_markers_reach`: all markers inboard of the CCM) sets the markers the
+    driver is taken from; more markers, less driver noise. ``correct_driver=False``
+    drives the model with ``ca.driver`` as recorded (one round).
+
+    The report's nominal, ``rmse_pct_before`` (nominal parameters, round-1 driver),
+    evaluations (incl. the driver runs), seconds and history cover all rounds.
+    """
+    import dataclasses
+    import time
+
+    t0 = time.perf_counter()
+    fixed = dict(fixed or {})
+    specs = list(params)
+    rounds = int(driver_rounds) if correct_driver else 1
+    if rounds < 1:
+        raise ValueError(f"driver_rounds = {driver_rounds!r} must be ≥ 1")
+    reach = driver_markers_reach(ca) if driver_max_distance_m is None else float(driver_max_distance_m)
+    current = {**fixed, **{s.name: s.nominal for s in specs}}
+    first = rep = None
+    evals, history = 0, []
+    for k in range(rounds):
+        drv = None
+        if correct_driver:
+            drv = corrected_driver(layout, ca, current, spar_flex=spar_flex, extra_terms=extra_terms,
+                                   max_distance_m=reach)
+            evals += 1
+        model = dsnm_model(layout, ca, spar_flex=spar_flex, extra_terms=extra_terms, max_cycles=max_cycles,
+                           driver=drv)
+        if k == 0:
+            rep = calibrate(ca, model, specs, fixed=fixed, **calibrate_kw)
+            first = rep
+        else:
+            kw = {**calibrate_kw, "generations": 0}
+            start = [dataclasses.replace(s, nominal=min(max(rep.params[s.name], s.lower), s.upper)) for s in specs]
+            rep = calibrate(ca, model, start, fixed=fixed, **kw)
+        evals += rep.evaluations
+        history += [({**p, "_round": k + 1}, r) for p, r in rep.history]
+        current = {**fixed, **rep.params}
+    return dataclasses.replace(rep, nominal=dict(first.nominal), rmse_pct_before=first.rmse_pct_before,
+                               evaluations=evals, seconds=time.perf_counter() - t0, history=history)
 
 
 def default_param_specs(rig, names: Sequence[str] | None = None) -> list[ParamSpec]:

@@ -251,7 +251,7 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
     """Tune ``params`` (any subset of the model's named parameters) to minimise eq. 3.34.
 
     GA: pymoo ``GA`` (pop ``pop_size``, ``generations``; the initial population is
-    the nominal point plus Latin-hypercube samples), then a local polish from the
+    the nominal point plus Latin-hypercube samples; ``generations=0`` skips it), then a local polish from the
     best point with at most ``polish_evals`` further model runs: ``"least_squares"``
     (scipy trust-region reflective on the eq. 3.34 residual vector, forward
     differences of ``polish_step`` in unit-cube coordinates — a few model runs per
@@ -281,7 +281,7 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
     pop_size = int(check_range("pop_size", pop_size, 4, 10000))
     if polish_method not in ("least_squares", "Powell"):
         raise ValueError(f"polish_method = {polish_method!r}; choose 'least_squares' or 'Powell'")
-    generations = int(check_range("generations", generations, 1, 10000))
+    generations = int(check_range("generations", generations, 0, 10000))
     fixed = dict(fixed or {})
     do_polish = bool(polish and polish_evals > 0)
     fine_model = polish_model if polish_model is not None else getattr(model, "polish_model", None)
@@ -347,11 +347,14 @@ def calibrate(ca: CycleAverage, model: Callable[[dict], ModelCycle], params: Seq
             out["F"] = np.array([[score(x)] for x in X])
 
     from scipy.stats import qmc
-    X0 = qmc.LatinHypercube(d=len(specs), seed=seed).random(pop_size - 1)
-    X0 = np.vstack([u0[None, :], X0])
-    algo = GA(pop_size=pop_size, sampling=Population.new("X", X0), eliminate_duplicates=True)
-    res = pymoo_minimize(_P(), algo, ("n_gen", generations), seed=seed, verbose=False)
-    u_best = np.clip(np.atleast_1d(res.X).astype(float), 0, 1)
+    if generations > 0:
+        X0 = qmc.LatinHypercube(d=len(specs), seed=seed).random(pop_size - 1)
+        X0 = np.vstack([u0[None, :], X0])
+        algo = GA(pop_size=pop_size, sampling=Population.new("X", X0), eliminate_duplicates=True)
+        res = pymoo_minimize(_P(), algo, ("n_gen", generations), seed=seed, verbose=False)
+        u_best = np.clip(np.atleast_1d(res.X).astype(float), 0, 1)
+    else:                       # no global stage: polish from the nominal point
+        u_best = u0
     best = score(u_best)
     # the best point ever evaluated (the GA result is its best survivor)
     kbest = min(run.cache, key=run.cache.get)
