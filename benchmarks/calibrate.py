@@ -1,15 +1,18 @@
 """Benchmark: five-parameter calibration on a 10-cycle benchtop recording (issue 7, "Speed").
 
-    python benchmarks/calibrate.py [--pop 8] [--generations 3] [--polish 24]
+    python benchmarks/calibrate.py [--pop 8] [--generations 3] [--polish 24] [--rounds 2]
 
 A synthetic CSA-40 benchtop recording (DSNM with known Es, βs, ks, ka, φsc; 0.9 mm
 noise, 400 Hz, dropouts, jitter) is calibrated over those five parameters by
-GA + polish. Prints the evaluations used, the wall time, the mean time per
-evaluation, one plain DSNM run (default settings, same model) timed in the same
-run, and their ratio — the calibration's overhead per model run (cycle
-averaging, eq. 3.34, the optimiser) and the effect of the calibration
+``calibrate_dsnm`` (GA on loosely integrated DSNM runs, polish on tightly integrated
+ones, the driver re-corrected at the tuned parameters ``--rounds`` − 1 times).
+Prints the evaluations used (GA / polish / driver runs), wall and CPU time, the
+mean time per evaluation, one plain DSNM run (default settings, same model) timed
+in the same run, and their ratio — the calibration's overhead per model run
+(cycle averaging, eq. 3.34, the optimiser) and the effect of the calibration
 integration settings. Target: ≤ 10 min on 2 cores (the dissertation's MATLAB GA
-ran for hours).
+ran for hours). Wall times on a loaded machine are inflated: the CPU time of
+this (single-threaded) process is printed too.
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from geometry.wing import layout_preset  # noqa: E402
-from solvers.calibrate import ParamSpec, calibrate, corrected_driver, dsnm_model  # noqa: E402
+from solvers.calibrate import ParamSpec, calibrate_dsnm  # noqa: E402
 from solvers.calibrate.synthetic import default_driver, synthetic_benchtop  # noqa: E402
 from solvers.dsnm import simulate  # noqa: E402
 from solvers.kinematics.cycles import cycle_average  # noqa: E402
@@ -38,6 +41,7 @@ def main(argv=None) -> int:
     ap.add_argument("--generations", type=int, default=3)
     ap.add_argument("--polish", type=int, default=24)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--rounds", type=int, default=2, help="driver rounds of calibrate_dsnm (1 = no re-correction)")
     a = ap.parse_args(argv)
     lay = layout_preset("csa-40")
     E0 = lay.les.modulus_pa
@@ -51,22 +55,25 @@ def main(argv=None) -> int:
     specs = [ParamSpec("Es", 0.5 * E0, 1.5 * E0, E0), ParamSpec("beta_s", 1e-5, 1e-2, 1e-3, log=True),
              ParamSpec("ks", 0.6, 5.0, 1.7, log=True), ParamSpec("ka", 1.0, 8.0, 3.88),
              ParamSpec("phi_sc", math.radians(-10), math.radians(-1), math.radians(-5))]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     simulate(lay, params=truth, driver=drv.as_driver(), frequency_hz=drv.frequency_hz)
-    t_one = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    cdrv = corrected_driver(lay, ca, {s.name: s.nominal for s in specs})
-    rep = calibrate(ca, dsnm_model(lay, ca, driver=cdrv), specs, pop_size=a.pop, generations=a.generations,
-                    polish_evals=a.polish, seed=a.seed,
-                    progress=lambda f, m: print(f"\r{100 * f:5.1f}% {m[:60]:<60}", end="", file=sys.stderr))
-    wall = time.perf_counter() - t0
+    t_one, c_one = time.perf_counter() - t0, time.process_time() - c0
+    t0, c0 = time.perf_counter(), time.process_time()
+    rep = calibrate_dsnm(lay, ca, specs, driver_rounds=a.rounds, pop_size=a.pop, generations=a.generations,
+                         polish_evals=a.polish, seed=a.seed,
+                         progress=lambda f, m: print(f"\r{100 * f:5.1f}% {m[:60]:<60}", end="", file=sys.stderr))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     print(file=sys.stderr)
-    per = wall / rep.evaluations
+    n_ga = sum(1 for p, _ in rep.history if p.get("_stage") == "global")
+    n_po = sum(1 for p, _ in rep.history if p.get("_stage") == "polish")
+    per, cper = wall / rep.evaluations, cpu / rep.evaluations
     print(f"recording: {ca.n_cycles} cycles, {t_syn} frames at 400 Hz, {len(ca.labels)} markers")
-    print(f"evaluations: {rep.evaluations} (+1 for the driver correction)")
-    print(f"calibration wall time: {wall:.1f} s  (target <= 600 s)")
-    print(f"time per evaluation: {per:.2f} s; one DSNM run at default settings: {t_one:.2f} s; "
-          f"ratio per-evaluation / DSNM run = {per / t_one:.2f}")
+    print(f"evaluations: {rep.evaluations} ({n_ga} GA, {n_po} polish, {rep.evaluations - n_ga - n_po} driver "
+          f"corrections; {a.rounds} driver rounds)")
+    print(f"calibration wall time: {wall:.1f} s, CPU time {cpu:.1f} s  (target <= 600 s)")
+    print(f"time per evaluation: {per:.2f} s wall, {cper:.2f} s CPU; one DSNM run at default settings: "
+          f"{t_one:.2f} s wall, {c_one:.2f} s CPU; ratio per-evaluation / DSNM run = {per / t_one:.2f} (wall), "
+          f"{cper / c_one:.2f} (CPU)")
     print(f"RMSE: nominal {rep.rmse_pct_before:.3f} % -> tuned {rep.rmse_pct_after:.3f} % "
           f"(noise floor {rep.noise_floor_pct:.3f} %)")
     for k, v in rep.params.items():

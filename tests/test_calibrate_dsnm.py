@@ -10,11 +10,15 @@ import numpy as np
 import pytest
 
 from geometry.wing import layout_preset
-from solvers.calibrate import ParamSpec, calibrate, corrected_driver, dsnm_model, evaluate
+from solvers.calibrate import ParamSpec, calibrate, calibrate_dsnm, corrected_driver, dsnm_model, evaluate
 from solvers.calibrate.synthetic import default_driver, synthetic_benchtop
 from solvers.kinematics.cycles import cycle_average
 
 pytestmark = pytest.mark.slow
+
+
+def _rms(d):
+    return float(np.sqrt(np.mean(np.sum(d ** 2, axis=-1))))
 
 
 def _near(ca, phases, width=0.08):
@@ -51,24 +55,51 @@ def test_table_3_4_story_on_a_flexible_spar():
 
 def test_calibration_recovers_ccm_parameters():
     """CSA-40 benchtop (§3.7.3) with known ks, ka, φsc (the FE-nominal values are off as Table 3.5
-    reports: ks under-, ka over-predicted, φsc too far by 3°): GA + polish recovers ks within 10 %
-    and the contact angle within 1° from a noisy 20-cycle recording. ka (the post-contact extra
-    stiffness; contact is shallow) is only determined to ~15 % at 0.9 mm noise: repeated runs gave
-    +13 %, +18 %, −15 % (40 cycles); noise-free data put the minimum at the truth. So ka is checked
-    to 20 % here — short of the issue's 10 % (see the kinematics report)."""
+    reports: ks under-, ka over-predicted, φsc too far by 3°): GA + polish recovers ks and ka within
+    10 % and the contact angle within 1° from a noisy (0.9 mm, 400 Hz, dropouts, jitter) 60-cycle
+    recording (the solid-spar run of §3.7.1 recorded 107 cycles).
+
+    ka is the weakest parameter (contact is shallow: the CJ passes φsc by 0.4° for 28 % of the
+    cycle; 10 % in ka moves the markers 0.04 mm rms). Three things were needed (docs/decisions.md):
+    the polish on a DSNM integrated to a tight steady state (the loose runs' start-up residue is
+    0.06 mm); the driver re-corrected at the tuned parameters (the nominal-parameter correction
+    is off by 0.05–0.1°, which ka absorbed: −22 % on one 20-cycle recording); more cycles (at 20
+    cycles the noise alone leaves ka ±7 %)."""
     lay = layout_preset("csa-40")
     truth = {"ks": 2.3, "ka": 3.2, "phi_sc": math.radians(-2.0)}
     nominal = {"ks": 1.7, "ka": 3.88, "phi_sc": math.radians(-5.0)}
-    syn = synthetic_benchtop(lay, truth, driver=default_driver(4.2), n_cycles=20, seed=4)
+    syn = synthetic_benchtop(lay, truth, driver=default_driver(4.2), n_cycles=60, seed=5)
     cj = lay.placements[0]
     ca = cycle_average(syn.recording, ("WR", lay.markers[1][0]), dict(lay.markers), reference_length_m=0.5,
                        ccm_center_m=cj.center_frac * lay.les_reach_m, ccm_length_m=cj.cj.length_m)
-    drv = corrected_driver(lay, ca, nominal)
     specs = [ParamSpec("ks", 1.0, 3.5, nominal["ks"], log=True), ParamSpec("ka", 1.5, 6.0, nominal["ka"]),
              ParamSpec("phi_sc", math.radians(-8), math.radians(-0.5), nominal["phi_sc"])]
-    rep = calibrate(ca, dsnm_model(lay, ca, driver=drv), specs, pop_size=8, generations=2, polish_evals=40, seed=0)
+    rep = calibrate_dsnm(lay, ca, specs, driver_rounds=2, pop_size=8, generations=2, polish_evals=40, seed=0)
     assert rep.params["ks"] == pytest.approx(truth["ks"], rel=0.10)
-    assert rep.params["ka"] == pytest.approx(truth["ka"], rel=0.20)
+    assert rep.params["ka"] == pytest.approx(truth["ka"], rel=0.10)
     assert abs(math.degrees(rep.params["phi_sc"] - truth["phi_sc"])) < 1.0
     assert rep.rmse_pct_after < 0.5 * rep.rmse_pct_before
     assert rep.ccm_rmse_deg is not None and rep.ccm_rmse_deg < 2.0     # Table 3.5: 1.3–2.0° after tuning
+    # the tuned model is as close to the recording as the truth is (the minimum is not an artefact)
+    truth_rep = evaluate(ca, dsnm_model(lay, ca, driver=corrected_driver(lay, ca, truth, max_distance_m=0.13)
+                                        ).polish_model, truth)
+    assert rep.rmse_pct_after <= 1.02 * truth_rep.rmse_pct_after
+    assert {h[0]["_round"] for h in rep.history} == {1, 2}
+
+
+def test_polish_settings_resolve_ka():
+    """Why the polish runs on :data:`POLISH_SIM`: with the loose calibration settings the CSA-40
+    cycle carries more start-up residue (vs a tight reference run) than a 10 % change of ka moves
+    the markers; with the polish settings the residue is ≥ 5× below that change."""
+    from solvers.calibrate import simulate_cycle
+    from solvers.calibrate.dsnm_model import CALIBRATION_SIM, POLISH_SIM
+
+    lay = layout_preset("csa-40")
+    truth = {"ks": 2.3, "ka": 3.2, "phi_sc": math.radians(-2.0)}
+    drv, tau = default_driver(4.2), np.arange(200) / 200
+    run = lambda p, **kw: simulate_cycle(lay, drv, tau, params=p, **kw)[1]  # noqa: E731
+    ref = run(truth, rtol=1e-8, atol=1e-10, steady_tol_m=1e-7, max_cycles=60)
+    signal = _rms(run({**truth, "ka": 1.1 * truth["ka"]}, **POLISH_SIM) - ref)
+    loose = _rms(run(truth, **CALIBRATION_SIM) - ref)
+    fine = _rms(run(truth, **POLISH_SIM) - ref)
+    assert loose > signal > 5 * fine

@@ -3,7 +3,8 @@
 Reads the recording (.c3d / .csv) and the rig (schema rig/1), averages the
 cycles, builds the DSNM from the rig driven by the recording's own driver, and
 tunes the chosen parameters (default: Es, beta_s without a CCM; ks, ka, phi_sc,
-beta_c with one) by GA + local polish, minimising eq. 3.34.
+beta_c with one) by GA + local polish, minimising eq. 3.34, with the driver
+re-corrected at the tuned parameters (``solvers.calibrate.calibrate_dsnm``).
 JSON: rmse_pct_before, rmse_pct_after, params, driver_rmse_deg, cycles (+ details).
 """
 from __future__ import annotations
@@ -32,13 +33,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="max DSNM cycles per GA run to reach steady state (the polish runs up to max(this, 24))")
     p.add_argument("--no-driver-correction", action="store_true",
                    help="drive the model with the recorded driver as is (no spar-bending correction)")
+    p.add_argument("--driver-rounds", type=int, default=2,
+                   help="re-correct the driver at the tuned parameters and re-polish, this many rounds in all "
+                        "(default 2; 1 = correct at the nominal parameters only)")
     p.add_argument("--report", default=None, help="also write the full FitReport summary to this JSON file")
 
 
 def run(args: argparse.Namespace, progress) -> dict:
     from geometry.wing import layout_from_rig
-    from solvers.calibrate import calibrate, corrected_driver, default_param_specs, dsnm_model
-    from solvers.calibrate.dsnm_model import POLISH_SIM
+    from solvers.calibrate import calibrate_dsnm, default_param_specs
     from solvers.io import atomic_write_json
     from solvers.kinematics import cycle_average_for_rig, read_recording, read_rig
 
@@ -51,6 +54,7 @@ def run(args: argparse.Namespace, progress) -> dict:
     check_range("--generations", args.generations, 1, 1000)
     check_range("--polish", args.polish, 0, 10000)
     check_range("--max-cycles", args.max_cycles, 3, 200)
+    rounds = int(check_range("--driver-rounds", getattr(args, "driver_rounds", 2), 1, 10))  # callers may omit it
     ca = cycle_average_for_rig(rec, rig)
     names = None if not args.params else [s.strip() for s in args.params.split(",") if s.strip()]
     specs = default_param_specs(rig, names)
@@ -58,13 +62,11 @@ def run(args: argparse.Namespace, progress) -> dict:
     fixed = {}
     if rig.spar_beta_s is not None and "beta_s" not in [s.name for s in specs]:
         fixed["beta_s"] = rig.spar_beta_s          # the rig's spar damping, when it is not being tuned
-    nominal = {**fixed, **{s.name: s.nominal for s in specs}}
-    # the driver correction runs the DSNM to a tight steady state (POLISH_SIM), as the polish does
-    driver = None if args.no_driver_correction else corrected_driver(
-        layout, ca, nominal, spar_flex=not args.rigid, max_cycles=max(args.max_cycles, POLISH_SIM["max_cycles"]))
-    model = dsnm_model(layout, ca, spar_flex=not args.rigid, max_cycles=args.max_cycles, driver=driver)
-    rep = calibrate(ca, model, specs, fixed=fixed, pop_size=args.pop, generations=args.generations,
-                    polish=args.polish > 0, polish_evals=args.polish, seed=args.seed, progress=progress)
+    rep = calibrate_dsnm(layout, ca, specs, fixed=fixed, spar_flex=not args.rigid, max_cycles=args.max_cycles,
+                         correct_driver=not args.no_driver_correction,
+                         driver_rounds=rounds if args.polish > 0 else 1,
+                         pop_size=args.pop, generations=args.generations, polish=args.polish > 0,
+                         polish_evals=args.polish, seed=args.seed, progress=progress)
     out = rep.summary()
     out["params_display"] = {k: {"value": v * _UNITS.get(k, ("", 1.0))[1], "unit": _UNITS.get(k, ("", 1.0))[0]}
                              for k, v in rep.params.items()}
