@@ -103,3 +103,23 @@ def test_polish_settings_resolve_ka():
     loose = _rms(run(truth, **CALIBRATION_SIM) - ref)
     fine = _rms(run(truth, **POLISH_SIM) - ref)
     assert loose > signal > 5 * fine
+
+
+def test_driver_update_is_the_run_with_the_driver_corrected_at_those_parameters():
+    """dsnm_model(driver_update=True) with the driver corrected at other (nominal) parameters gives,
+    to first order, the run with the driver corrected at the run's own parameters."""
+    lay = layout_preset("csa-40")
+    truth = {"ks": 2.3, "ka": 3.2, "phi_sc": math.radians(-2.0)}
+    nominal = {"ks": 1.7, "ka": 3.88, "phi_sc": math.radians(-5.0)}
+    syn = synthetic_benchtop(lay, truth, driver=default_driver(4.2), n_cycles=10, seed=3)
+    cj = lay.placements[0]
+    ca = cycle_average(syn.recording, ("WR", lay.markers[1][0]), dict(lay.markers), reference_length_m=0.5,
+                       ccm_center_m=cj.center_frac * lay.les_reach_m, ccm_length_m=cj.cj.length_m)
+    reach = 0.13
+    d_nom = corrected_driver(lay, ca, nominal, max_distance_m=reach)
+    d_true = corrected_driver(lay, ca, truth, max_distance_m=reach)
+    own = dsnm_model(lay, ca, driver=d_true).polish_model(truth).positions_m
+    stale = dsnm_model(lay, ca, driver=d_nom).polish_model(truth).positions_m
+    upd = dsnm_model(lay, ca, driver=d_nom, driver_update=True, driver_max_distance_m=reach).polish_model(truth)
+    assert _rms(stale - own) > 5 * _rms(upd.positions_m - own)
+    assert upd.info["driver_update_rms_deg"] > 0.01

@@ -99,40 +99,72 @@ def corrected_driver(layout, ca: CycleAverage, params: Mapping | None = None, *,
     ``iterations`` > 1 repeats the run with the corrected driver. The runs use
     :data:`POLISH_SIM` (``simulate_kw`` override it).
     """
-    from solvers.kinematics.cycles import fourier_fit
-
-    if ca.driver_pair is None:
+    dc = _DriverCorrection.of(layout, ca, max_distance_m)
+    if dc is None:
         return ca.driver
-    root = ca.driver_pair[0]
-    st = dict(layout.markers)
-    if root not in st or root not in ca.labels:
-        return ca.driver
-    near = [s for s in ca.labels if s in st and s != root and 0 < st[s] <= max_distance_m]
-    if not near:
-        near = [ca.driver_pair[1]] if ca.driver_pair[1] in st else []
-    if not near:
-        return ca.driver
-    d = np.array([st[s] for s in near])
-    w = d ** 2 / np.sum(d ** 2)
-    rec_root = ca.marker(root)
-    rec_angles = np.stack([line_angle(rec_root, ca.marker(s)) for s in near], axis=1)
     drv = ca.driver
     sim = {**POLISH_SIM, **simulate_kw}
     for _ in range(max(1, int(iterations))):
         labs, pos, _info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
-                                          extra_terms=extra_terms, labels=(root, *near), **sim)
-        model_angles = np.stack([line_angle(pos[:, 0], pos[:, 1 + j]) for j in range(len(near))], axis=1)
+                                          extra_terms=extra_terms, labels=dc.labels, **sim)
+        drv = dc.estimate(labs, pos, drv)
+    return drv
+
+
+class _DriverCorrection:
+    """The recorded angles of the lines root → near markers, and the driver estimate of
+    :func:`corrected_driver` from one model cycle (positions on the ``ca.tau`` grid)."""
+
+    def __init__(self, ca: CycleAverage, root: str, near: Sequence[str], dist_m: np.ndarray):
+        self.ca, self.root, self.near = ca, root, tuple(near)
+        self.labels = (root, *near)
+        self.w = dist_m ** 2 / np.sum(dist_m ** 2)
+        rec_root = ca.marker(root)
+        self.rec_angles = np.stack([line_angle(rec_root, ca.marker(s)) for s in near], axis=1)
+
+    @classmethod
+    def of(cls, layout, ca: CycleAverage, max_distance_m: float):
+        if ca.driver_pair is None:
+            return None
+        root = ca.driver_pair[0]
+        st = dict(layout.markers)
+        if root not in st or root not in ca.labels:
+            return None
+        near = [s for s in ca.labels if s in st and s != root and 0 < st[s] <= max_distance_m]
+        if not near:
+            near = [ca.driver_pair[1]] if ca.driver_pair[1] in st else []
+        if not near:
+            return None
+        return cls(ca, root, near, np.array([st[s] for s in near], float))
+
+    def estimate(self, labels: Sequence[str], pos: np.ndarray, drv: FourierSeries) -> FourierSeries:
+        from solvers.kinematics.cycles import fourier_fit
+
+        ca, labels = self.ca, list(labels)
+        r = pos[:, labels.index(self.root)]
+        model_angles = np.stack([line_angle(r, pos[:, labels.index(s)]) for s in self.near], axis=1)
         delta = model_angles - drv(ca.times_s)[:, None]
-        est = np.sum(w[None, :] * (rec_angles - delta), axis=1)
+        est = np.sum(self.w[None, :] * (self.rec_angles - delta), axis=1)
         # keep the harmonics the pooled-sample BIC chose: the grid values are averages with
         # correlated noise, on which BIC would admit spurious high harmonics (they excite the spar)
         a, b, _K = fourier_fit(ca.tau, est, harmonics=max(1, ca.driver.harmonics))
-        drv = FourierSeries(ca.frequency_hz, a, b)
-    return drv
+        return FourierSeries(ca.frequency_hz, a, b)
+
+
+def _rotate_about_x(pos: np.ndarray, labels: Sequence[str], root: str, angle: np.ndarray) -> np.ndarray:
+    """Positions (n, m, 3) turned about the x axis through the root marker by angle(t) [rad]."""
+    r0 = pos[:, list(labels).index(root)][:, None, :]
+    rel = pos - r0
+    c, s_ = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    out = rel.copy()
+    out[..., 1] = c * rel[..., 1] - s_ * rel[..., 2]
+    out[..., 2] = s_ * rel[..., 1] + c * rel[..., 2]
+    return out + r0
 
 
 def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms: Sequence = (),
                max_cycles: int = 12, driver: FourierSeries | None = None, polish_sim: Mapping | None = None,
+               driver_update: bool = False, driver_max_distance_m: float | None = None,
                **simulate_kw) -> Callable[[dict], ModelCycle]:
     """``model(params) -> ModelCycle`` for :func:`solvers.calibrate.calibrate` (module docstring).
 
@@ -142,26 +174,46 @@ def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms:
     :data:`CALIBRATION_SIM` (+ ``simulate_kw``); its attribute ``polish_model``
     is the same model with the tighter :data:`POLISH_SIM` (+ ``polish_sim``),
     which :func:`~solvers.calibrate.calibrate` uses for its local polish.
+
+    ``driver_update``: re-estimate the driver from every run, as :func:`corrected_driver`
+    would at these parameters (markers within ``driver_max_distance_m``, default
+    :func:`driver_markers_reach`), and turn the model's markers about x through the root
+    by (new − used driver)(t). To first order in that difference (~0.1°) this is the run
+    with the driver corrected at ``params``, so the parameters cannot absorb a driver
+    correction made at other parameters. The driver used should be close (e.g.
+    :func:`corrected_driver` at the nominal or previously tuned parameters).
     """
     labels = tuple(s for s, _ in layout.markers if s in ca.labels)
     if not labels:
         raise ValueError(f"the layout's markers {[s for s, _ in layout.markers]} are not in the recording "
                          f"({list(ca.labels)})")
     drv = driver if driver is not None else ca.driver
+    dc = None
+    if driver_update:
+        reach = driver_markers_reach(ca) if driver_max_distance_m is None else float(driver_max_distance_m)
+        dc = _DriverCorrection.of(layout, ca, reach)
+        if dc is not None:
+            labels = tuple(dict.fromkeys((*labels, *dc.labels)))
+
+    def finish(labs, pos, info) -> ModelCycle:
+        if dc is None:
+            return ModelCycle(labs, pos, info=info)
+        new = dc.estimate(labs, pos, drv)
+        delta = new(ca.times_s) - drv(ca.times_s)
+        info = {**info, "driver_update_rms_deg": math.degrees(float(np.sqrt(np.mean(delta ** 2))))}
+        return ModelCycle(labs, _rotate_about_x(pos, labs, dc.root, delta), info=info)
 
     def model(params: dict) -> ModelCycle:
-        labs, pos, info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
-                                         extra_terms=extra_terms, labels=labels, max_cycles=max_cycles,
-                                         **simulate_kw)
-        return ModelCycle(labs, pos, info=info)
+        return finish(*simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
+                                      extra_terms=extra_terms, labels=labels, max_cycles=max_cycles,
+                                      **simulate_kw))
 
     fine_kw = {**POLISH_SIM, "max_cycles": max(max_cycles, POLISH_SIM["max_cycles"]), **simulate_kw,
                **dict(polish_sim or {})}
 
     def polish_model(params: dict) -> ModelCycle:
-        labs, pos, info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
-                                         extra_terms=extra_terms, labels=labels, **fine_kw)
-        return ModelCycle(labs, pos, info=info)
+        return finish(*simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
+                                      extra_terms=extra_terms, labels=labels, **fine_kw))
 
     model.polish_model = polish_model
     return model
@@ -180,7 +232,7 @@ def driver_markers_reach(ca: CycleAverage, default_m: float = 0.07) -> float:
 def calibrate_dsnm(layout, ca: CycleAverage, params: Sequence[ParamSpec], *, fixed: Mapping | None = None,
                    spar_flex: bool = True, extra_terms: Sequence = (), max_cycles: int = 12,
                    correct_driver: bool = True, driver_rounds: int = 2, driver_max_distance_m: float | None = None,
-                   **calibrate_kw) -> FitReport:
+                   driver_update: bool = True, **calibrate_kw) -> FitReport:
     """Calibrate the DSNM of ``layout`` to ``ca`` with the driver re-estimated at the tuned parameters.
 
     Round 1: :func:`corrected_driver` at the nominal (+ ``fixed``) parameters, then
@@ -191,7 +243,10 @@ def calibrate_dsnm(layout, ca: CycleAverage, params: Sequence[ParamSpec], *, fix
     it by 0.05–0.1°), and that driver error is what the spar parameters then absorb — ka
     by up to 20 % at 0.9 mm noise. ``driver_max_distance_m`` (default
     :func:`driver_markers_reach`: all markers inboard of the CCM) sets the markers the
-    driver is taken from; more markers, less driver noise. ``correct_driver=False``
+    driver is taken from; more markers, less driver noise. ``driver_update`` (default on):
+    every model run re-estimates the driver at its own parameters to first order
+    (:func:`dsnm_model`), so the search compares each parameter set with its own corrected
+    driver; the rounds then only keep that first-order step small. ``correct_driver=False``
     drives the model with ``ca.driver`` as recorded (one round).
 
     The report's nominal, ``rmse_pct_before`` (nominal parameters, round-1 driver),
@@ -217,7 +272,8 @@ def calibrate_dsnm(layout, ca: CycleAverage, params: Sequence[ParamSpec], *, fix
                                    max_distance_m=reach)
             evals += 1
         model = dsnm_model(layout, ca, spar_flex=spar_flex, extra_terms=extra_terms, max_cycles=max_cycles,
-                           driver=drv)
+                           driver=drv, driver_update=bool(driver_update and correct_driver),
+                           driver_max_distance_m=reach)
         if k == 0:
             rep = calibrate(ca, model, specs, fixed=fixed, **calibrate_kw)
             first = rep
