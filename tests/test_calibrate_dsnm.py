@@ -105,9 +105,10 @@ def test_polish_settings_resolve_ka():
     assert loose > signal > 5 * fine
 
 
-def test_driver_update_is_the_run_with_the_driver_corrected_at_those_parameters():
-    """dsnm_model(driver_update=True) with the driver corrected at other (nominal) parameters gives,
-    to first order, the run with the driver corrected at the run's own parameters."""
+def test_driver_update_makes_the_polish_model_independent_of_the_driver_it_starts_from():
+    """dsnm_model(driver_update=True): the polish model corrects the driver at its own parameters,
+    so its cycle hardly depends on the parameters the given driver was corrected at (the driver
+    correction is a contraction: a second pass changes the driver by ~0.01–0.02° after 0.22°)."""
     lay = layout_preset("csa-40")
     truth = {"ks": 2.3, "ka": 3.2, "phi_sc": math.radians(-2.0)}
     nominal = {"ks": 1.7, "ka": 3.88, "phi_sc": math.radians(-5.0)}
@@ -118,8 +119,10 @@ def test_driver_update_is_the_run_with_the_driver_corrected_at_those_parameters(
     reach = 0.13
     d_nom = corrected_driver(lay, ca, nominal, max_distance_m=reach)
     d_true = corrected_driver(lay, ca, truth, max_distance_m=reach)
-    own = dsnm_model(lay, ca, driver=d_true).polish_model(truth).positions_m
-    stale = dsnm_model(lay, ca, driver=d_nom).polish_model(truth).positions_m
-    upd = dsnm_model(lay, ca, driver=d_nom, driver_update=True, driver_max_distance_m=reach).polish_model(truth)
-    assert _rms(stale - own) > 5 * _rms(upd.positions_m - own)
-    assert upd.info["driver_update_rms_deg"] > 0.01
+    stale = [dsnm_model(lay, ca, driver=d).polish_model(truth) for d in (d_nom, d_true)]
+    upd = [dsnm_model(lay, ca, driver=d, driver_update=True, driver_max_distance_m=reach).polish_model(truth)
+           for d in (d_nom, d_true)]
+    gap_stale = _rms(stale[0].positions_m - stale[1].positions_m)
+    gap_upd = _rms(upd[0].positions_m - upd[1].positions_m)
+    assert gap_upd < 0.35 * gap_stale
+    assert upd[0].info["driver_update_rms_deg"] > upd[1].info["driver_update_rms_deg"]

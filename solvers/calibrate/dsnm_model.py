@@ -175,13 +175,13 @@ def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms:
     is the same model with the tighter :data:`POLISH_SIM` (+ ``polish_sim``),
     which :func:`~solvers.calibrate.calibrate` uses for its local polish.
 
-    ``driver_update``: re-estimate the driver from every run, as :func:`corrected_driver`
-    would at these parameters (markers within ``driver_max_distance_m``, default
-    :func:`driver_markers_reach`), and turn the model's markers about x through the root
-    by (new − used driver)(t). To first order in that difference (~0.1°) this is the run
-    with the driver corrected at ``params``, so the parameters cannot absorb a driver
-    correction made at other parameters. The driver used should be close (e.g.
-    :func:`corrected_driver` at the nominal or previously tuned parameters).
+    ``driver_update``: in the polish model, every evaluation re-estimates the driver as
+    :func:`corrected_driver` would at its parameters (markers within
+    ``driver_max_distance_m``, default :func:`driver_markers_reach`) from a first run with
+    ``driver``, and runs again with that driver — so the parameters cannot absorb a driver
+    correction made at other parameters (twice the cost per polish evaluation). A rigid
+    turn of the markers by the driver change was tried instead and recovered only a
+    third of the difference: the flexible wing responds dynamically to the change.
     """
     labels = tuple(s for s, _ in layout.markers if s in ca.labels)
     if not labels:
@@ -195,25 +195,27 @@ def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms:
         if dc is not None:
             labels = tuple(dict.fromkeys((*labels, *dc.labels)))
 
-    def finish(labs, pos, info) -> ModelCycle:
-        if dc is None:
-            return ModelCycle(labs, pos, info=info)
-        new = dc.estimate(labs, pos, drv)
-        delta = new(ca.times_s) - drv(ca.times_s)
-        info = {**info, "driver_update_rms_deg": math.degrees(float(np.sqrt(np.mean(delta ** 2))))}
-        return ModelCycle(labs, _rotate_about_x(pos, labs, dc.root, delta), info=info)
-
     def model(params: dict) -> ModelCycle:
-        return finish(*simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
-                                      extra_terms=extra_terms, labels=labels, max_cycles=max_cycles,
-                                      **simulate_kw))
+        labs, pos, info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
+                                         extra_terms=extra_terms, labels=labels, max_cycles=max_cycles,
+                                         **simulate_kw)
+        return ModelCycle(labs, pos, info=info)
 
     fine_kw = {**POLISH_SIM, "max_cycles": max(max_cycles, POLISH_SIM["max_cycles"]), **simulate_kw,
                **dict(polish_sim or {})}
 
     def polish_model(params: dict) -> ModelCycle:
-        return finish(*simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
-                                      extra_terms=extra_terms, labels=labels, **fine_kw))
+        labs, pos, info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
+                                         extra_terms=extra_terms, labels=labels, **fine_kw)
+        if dc is None:
+            return ModelCycle(labs, pos, info=info)
+        new = dc.estimate(labs, pos, drv)
+        delta = new(ca.times_s) - drv(ca.times_s)
+        labs, pos, info2 = simulate_cycle(layout, new, ca.tau, params=params, spar_flex=spar_flex,
+                                          extra_terms=extra_terms, labels=labels, **fine_kw)
+        info2 = {**info2, "driver_update_rms_deg": math.degrees(float(np.sqrt(np.mean(delta ** 2)))),
+                 "seconds": info["seconds"] + info2["seconds"]}
+        return ModelCycle(labs, pos, info=info2)
 
     model.polish_model = polish_model
     return model
