@@ -1,11 +1,12 @@
 """Benchmark: five-parameter calibration on a 10-cycle benchtop recording (issue 7, "Speed").
 
-    python benchmarks/calibrate.py [--pop 8] [--generations 3] [--polish 24] [--rounds 2]
+    python benchmarks/calibrate.py [--pop 8] [--generations 3] [--polish 24] [--rounds 1]
 
 A synthetic CSA-40 benchtop recording (DSNM with known Es, βs, ks, ka, φsc; 0.9 mm
 noise, 400 Hz, dropouts, jitter) is calibrated over those five parameters by
 ``calibrate_dsnm`` (GA on loosely integrated DSNM runs, polish on tightly integrated
-ones, the driver re-corrected at the tuned parameters ``--rounds`` − 1 times).
+ones, each polish evaluation two DSNM runs: the driver corrected at its own parameters, then
+the run; ``--rounds`` − 1 further polishes with the driver re-centred at the tuned parameters).
 Prints the evaluations used (GA / polish / driver runs), wall and CPU time, the
 mean time per evaluation, one plain DSNM run (default settings, same model) timed
 in the same run, and their ratio — the calibration's overhead per model run
@@ -41,7 +42,7 @@ def main(argv=None) -> int:
     ap.add_argument("--generations", type=int, default=3)
     ap.add_argument("--polish", type=int, default=24)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--rounds", type=int, default=2, help="driver rounds of calibrate_dsnm (1 = no re-correction)")
+    ap.add_argument("--rounds", type=int, default=1, help="driver rounds of calibrate_dsnm")
     a = ap.parse_args(argv)
     lay = layout_preset("csa-40")
     E0 = lay.les.modulus_pa

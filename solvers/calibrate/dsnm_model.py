@@ -233,7 +233,7 @@ def driver_markers_reach(ca: CycleAverage, default_m: float = 0.07) -> float:
 
 def calibrate_dsnm(layout, ca: CycleAverage, params: Sequence[ParamSpec], *, fixed: Mapping | None = None,
                    spar_flex: bool = True, extra_terms: Sequence = (), max_cycles: int = 12,
-                   correct_driver: bool = True, driver_rounds: int = 2, driver_max_distance_m: float | None = None,
+                   correct_driver: bool = True, driver_rounds: int = 1, driver_max_distance_m: float | None = None,
                    driver_update: bool = True, **calibrate_kw) -> FitReport:
     """Calibrate the DSNM of ``layout`` to ``ca`` with the driver re-estimated at the tuned parameters.
 

@@ -33,9 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="max DSNM cycles per GA run to reach steady state (the polish runs up to max(this, 24))")
     p.add_argument("--no-driver-correction", action="store_true",
                    help="drive the model with the recorded driver as is (no spar-bending correction)")
-    p.add_argument("--driver-rounds", type=int, default=2,
-                   help="re-correct the driver at the tuned parameters and re-polish, this many rounds in all "
-                        "(default 2; 1 = correct at the nominal parameters only)")
+    p.add_argument("--driver-rounds", type=int, default=1,
+                   help="rounds of GA/polish, the driver re-corrected at the tuned parameters before each "
+                        "further round (default 1: the polish corrects the driver at every point anyway)")
     p.add_argument("--report", default=None, help="also write the full FitReport summary to this JSON file")
 
 
@@ -54,7 +54,7 @@ def run(args: argparse.Namespace, progress) -> dict:
     check_range("--generations", args.generations, 1, 1000)
     check_range("--polish", args.polish, 0, 10000)
     check_range("--max-cycles", args.max_cycles, 3, 200)
-    rounds = int(check_range("--driver-rounds", getattr(args, "driver_rounds", 2), 1, 10))  # callers may omit it
+    rounds = int(check_range("--driver-rounds", getattr(args, "driver_rounds", 1), 1, 10))  # callers may omit it
     ca = cycle_average_for_rig(rec, rig)
     names = None if not args.params else [s.strip() for s in args.params.split(",") if s.strip()]
     specs = default_param_specs(rig, names)
