@@ -235,21 +235,19 @@ def calibrate_dsnm(layout, ca: CycleAverage, params: Sequence[ParamSpec], *, fix
                    spar_flex: bool = True, extra_terms: Sequence = (), max_cycles: int = 12,
                    correct_driver: bool = True, driver_rounds: int = 1, driver_max_distance_m: float | None = None,
                    driver_update: bool = True, **calibrate_kw) -> FitReport:
-    """Calibrate the DSNM of ``layout`` to ``ca`` with the driver re-estimated at the tuned parameters.
+    """Calibrate the DSNM of ``layout`` to ``ca``, the driver corrected at the parameters tried.
 
-    Round 1: :func:`corrected_driver` at the nominal (+ ``fixed``) parameters, then
-    :func:`~solvers.calibrate.calibrate` (GA + polish; ``calibrate_kw`` as there). Rounds
-    2..``driver_rounds``: the driver is corrected again at the parameters just tuned and
-    the polish restarts from them (no GA). Reason: the bending correction inboard of the
-    driver markers depends on the parameters (on CSA-40, nominal vs true ks, ka, φsc change
-    it by 0.05–0.1°), and that driver error is what the spar parameters then absorb — ka
-    by up to 20 % at 0.9 mm noise. ``driver_max_distance_m`` (default
+    :func:`corrected_driver` at the nominal (+ ``fixed``) parameters drives the GA
+    (:func:`~solvers.calibrate.calibrate`, ``calibrate_kw`` as there); the polish model
+    corrects the driver again at each point's own parameters (``driver_update``, see
+    :func:`dsnm_model`). Reason: the bending correction inboard of the driver markers
+    depends on the parameters (on CSA-40, nominal vs true ks, ka, φsc change it by
+    0.05–0.1°), and a driver corrected at other parameters is absorbed by the spar
+    parameters — ka by up to 20 % at 0.9 mm noise. ``driver_max_distance_m`` (default
     :func:`driver_markers_reach`: all markers inboard of the CCM) sets the markers the
-    driver is taken from; more markers, less driver noise. ``driver_update`` (default on):
-    every model run re-estimates the driver at its own parameters to first order
-    (:func:`dsnm_model`), so the search compares each parameter set with its own corrected
-    driver; the rounds then only keep that first-order step small. ``correct_driver=False``
-    drives the model with ``ca.driver`` as recorded (one round).
+    driver is taken from; more markers, less driver noise. ``driver_rounds`` > 1 repeats
+    the polish (no GA) from the tuned parameters with the driver re-corrected there.
+    ``correct_driver=False`` drives the model with ``ca.driver`` as recorded (one round).
 
     The report's nominal, ``rmse_pct_before`` (nominal parameters, round-1 driver),
     evaluations (incl. the driver runs), seconds and history cover all rounds.
