@@ -149,17 +149,3 @@ def test_polish_uses_the_models_polish_model(recorded):
     rep2 = calibrate(ca, rough, specs, pop_size=10, generations=4, polish_evals=30, seed=1, polish_model=rough)
     assert rep2.params == coarse_only.params
 
-
-def test_rotate_about_x_turns_the_line_angle():
-    from solvers.calibrate.dsnm_model import _rotate_about_x
-    from solvers.kinematics.cycles import line_angle
-
-    rng = np.random.default_rng(0)
-    pos = rng.normal(size=(7, 3, 3))
-    ang = np.linspace(-0.1, 0.2, 7)
-    out = _rotate_about_x(pos, ("WR", "A", "B"), "WR", ang)
-    for j in (1, 2):
-        d = line_angle(out[:, 0], out[:, j]) - line_angle(pos[:, 0], pos[:, j])
-        assert np.allclose((d + np.pi) % (2 * np.pi) - np.pi, ang)
-        assert np.allclose(np.linalg.norm(out[:, j] - out[:, 0], axis=-1), np.linalg.norm(pos[:, j] - pos[:, 0], axis=-1))
-    assert np.allclose(out[:, :, 0], pos[:, :, 0]) and np.allclose(out[:, 0], pos[:, 0])

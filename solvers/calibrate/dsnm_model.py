@@ -151,17 +151,6 @@ class _DriverCorrection:
         return FourierSeries(ca.frequency_hz, a, b)
 
 
-def _rotate_about_x(pos: np.ndarray, labels: Sequence[str], root: str, angle: np.ndarray) -> np.ndarray:
-    """Positions (n, m, 3) turned about the x axis through the root marker by angle(t) [rad]."""
-    r0 = pos[:, list(labels).index(root)][:, None, :]
-    rel = pos - r0
-    c, s_ = np.cos(angle)[:, None], np.sin(angle)[:, None]
-    out = rel.copy()
-    out[..., 1] = c * rel[..., 1] - s_ * rel[..., 2]
-    out[..., 2] = s_ * rel[..., 1] + c * rel[..., 2]
-    return out + r0
-
-
 def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms: Sequence = (),
                max_cycles: int = 12, driver: FourierSeries | None = None, polish_sim: Mapping | None = None,
                driver_update: bool = False, driver_max_distance_m: float | None = None,
