@@ -55,3 +55,11 @@ def test_fit_missing_files_exit_2(files, capsys):
     bad.write_text(json.dumps({**RIG, "kind": "tunnel"}))
     assert main(["fit", str(files / "rec.c3d"), "--rig", str(bad), "--json"]) == 2
     assert "kind" in json.loads(capsys.readouterr().out)["error"]
+
+
+def test_fit_free_flight_rig_names_what_is_supported(files, capsys):
+    rig = files / "ffrig.json"
+    rig.write_text(json.dumps({**RIG, "kind": "free_flight"}))
+    assert main(["fit", str(files / "rec.c3d"), "--rig", str(rig), "--json"]) == 2
+    err = json.loads(capsys.readouterr().out)["error"]
+    assert "free_flight" in err and "benchtop" in err and "solvers.kinematics.freeflight" in err
