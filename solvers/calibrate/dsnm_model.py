@@ -22,9 +22,10 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from solvers.kinematics.cycles import CycleAverage, FourierSeries, line_angle
-from .fit import ModelCycle, ParamSpec
+from .fit import FitReport, ModelCycle, ParamSpec, calibrate
 
-__all__ = ["dsnm_model", "corrected_driver", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE", "CALIBRATION_SIM"]
+__all__ = ["dsnm_model", "corrected_driver", "simulate_cycle", "default_param_specs", "DSNM_TUNABLE", "CALIBRATION_SIM",
+           "POLISH_SIM", "calibrate_dsnm", "driver_markers_reach"]
 
 #: Parameters of eq. 3.32–3.33 (our names).
 DSNM_TUNABLE = ("Es", "beta_s", "ks", "ka", "phi_sc", "beta_c")
@@ -33,6 +34,14 @@ DSNM_TUNABLE = ("Es", "beta_s", "ks", "ka", "phi_sc", "beta_c")
 #: DSNM integration settings used for calibration runs (looser than the DSNM defaults:
 #: rtol 1e-4 moves the tip by ~0.03 mm, 30× below the camera noise, at half the cost).
 CALIBRATION_SIM = {"method": "LSODA", "rtol": 1e-4, "atol": 1e-6, "min_cycles": 4, "samples_per_cycle": 200}
+
+#: DSNM settings for the local polish, the driver correction and synthetic truth. The loose
+#: settings stop at the eq. 3.31 steady-state tolerance of the DSNM (0.5 mm between cycles):
+#: on CSA-40 the cycle then still carries ~0.06 mm (rms, 0.1 mm at the tip) of start-up
+#: transient, which changes with the parameters and is larger than the effect of a 10 %
+#: change of ka (0.04 mm rms). Steady to 0.02 mm and rtol 1e-5 leave ~0.002 mm (~3× the cost).
+POLISH_SIM = {"method": "LSODA", "rtol": 1e-5, "atol": 1e-7, "min_cycles": 4, "samples_per_cycle": 200,
+              "steady_tol_m": 2e-5, "max_cycles": 24}
 
 
 def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Mapping | None = None,
@@ -87,53 +96,93 @@ def corrected_driver(layout, ca: CycleAverage, params: Mapping | None = None, *,
     Fourier fit gives the twice-differentiable driver. Several markers make it
     less noisy than the first marker alone; the bending correction is small
     close to the root, so its dependence on ``params`` matters little.
-    ``iterations`` > 1 repeats the run with the corrected driver.
+    ``iterations`` > 1 repeats the run with the corrected driver. The runs use
+    :data:`POLISH_SIM` (``simulate_kw`` override it).
     """
-    from solvers.kinematics.cycles import fourier_fit
-
-    if ca.driver_pair is None:
+    dc = _DriverCorrection.of(layout, ca, max_distance_m)
+    if dc is None:
         return ca.driver
-    root = ca.driver_pair[0]
-    st = dict(layout.markers)
-    if root not in st or root not in ca.labels:
-        return ca.driver
-    near = [s for s in ca.labels if s in st and s != root and 0 < st[s] <= max_distance_m]
-    if not near:
-        near = [ca.driver_pair[1]] if ca.driver_pair[1] in st else []
-    if not near:
-        return ca.driver
-    d = np.array([st[s] for s in near])
-    w = d ** 2 / np.sum(d ** 2)
-    rec_root = ca.marker(root)
-    rec_angles = np.stack([line_angle(rec_root, ca.marker(s)) for s in near], axis=1)
     drv = ca.driver
+    sim = {**POLISH_SIM, **simulate_kw}
     for _ in range(max(1, int(iterations))):
         labs, pos, _info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
-                                          extra_terms=extra_terms, labels=(root, *near), **simulate_kw)
-        model_angles = np.stack([line_angle(pos[:, 0], pos[:, 1 + j]) for j in range(len(near))], axis=1)
-        delta = model_angles - drv(ca.times_s)[:, None]
-        est = np.sum(w[None, :] * (rec_angles - delta), axis=1)
-        # keep the harmonics the pooled-sample BIC chose: the grid values are averages with
-        # correlated noise, on which BIC would admit spurious high harmonics (they excite the spar)
-        a, b, _K = fourier_fit(ca.tau, est, harmonics=max(1, ca.driver.harmonics))
-        drv = FourierSeries(ca.frequency_hz, a, b)
+                                          extra_terms=extra_terms, labels=dc.labels, **sim)
+        drv = dc.estimate(labs, pos, drv)
     return drv
 
 
+class _DriverCorrection:
+    """The recorded angles of the lines root → near markers, and the driver estimate of
+    :func:`corrected_driver` from one model cycle (positions on the ``ca.tau`` grid)."""
+
+    def __init__(self, ca: CycleAverage, root: str, near: Sequence[str], dist_m: np.ndarray):
+        self.ca, self.root, self.near = ca, root, tuple(near)
+        self.labels = (root, *near)
+        self.w = dist_m ** 2 / np.sum(dist_m ** 2)
+        rec_root = ca.marker(root)
+        self.rec_angles = np.stack([line_angle(rec_root, ca.marker(s)) for s in near], axis=1)
+
+    @classmethod
+    def of(cls, layout, ca: CycleAverage, max_distance_m: float):
+        if ca.driver_pair is None:
+            return None
+        root = ca.driver_pair[0]
+        st = dict(layout.markers)
+        if root not in st or root not in ca.labels:
+            return None
+        near = [s for s in ca.labels if s in st and s != root and 0 < st[s] <= max_distance_m]
+        if not near:
+            near = [ca.driver_pair[1]] if ca.driver_pair[1] in st else []
+        if not near:
+            return None
+        return cls(ca, root, near, np.array([st[s] for s in near], float))
+
+    def estimate(self, labels: Sequence[str], pos: np.ndarray, drv: FourierSeries) -> FourierSeries:
+        from solvers.kinematics.cycles import fourier_fit
+
+        ca, labels = self.ca, list(labels)
+        r = pos[:, labels.index(self.root)]
+        model_angles = np.stack([line_angle(r, pos[:, labels.index(s)]) for s in self.near], axis=1)
+        delta = model_angles - drv(ca.times_s)[:, None]
+        est = np.sum(self.w[None, :] * (self.rec_angles - delta), axis=1)
+        # keep the harmonics the pooled-sample BIC chose: the grid values are averages with
+        # correlated noise, on which BIC would admit spurious high harmonics (they excite the spar)
+        a, b, _K = fourier_fit(ca.tau, est, harmonics=max(1, ca.driver.harmonics))
+        return FourierSeries(ca.frequency_hz, a, b)
+
+
 def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms: Sequence = (),
-               max_cycles: int = 12, driver: FourierSeries | None = None, **simulate_kw
-               ) -> Callable[[dict], ModelCycle]:
+               max_cycles: int = 12, driver: FourierSeries | None = None, polish_sim: Mapping | None = None,
+               driver_update: bool = False, driver_max_distance_m: float | None = None,
+               **simulate_kw) -> Callable[[dict], ModelCycle]:
     """``model(params) -> ModelCycle`` for :func:`solvers.calibrate.calibrate` (module docstring).
 
     ``driver``: the DSNM driver (default: the recording's Fourier driver
     ``ca.driver``; pass :func:`corrected_driver` when the driver marker is not
-    on the DSNM's driving link).
+    on the DSNM's driving link). The returned callable runs with
+    :data:`CALIBRATION_SIM` (+ ``simulate_kw``); its attribute ``polish_model``
+    is the same model with the tighter :data:`POLISH_SIM` (+ ``polish_sim``),
+    which :func:`~solvers.calibrate.calibrate` uses for its local polish.
+
+    ``driver_update``: in the polish model, every evaluation re-estimates the driver as
+    :func:`corrected_driver` would at its parameters (markers within
+    ``driver_max_distance_m``, default :func:`driver_markers_reach`) from a first run with
+    ``driver``, and runs again with that driver — so the parameters cannot absorb a driver
+    correction made at other parameters (twice the cost per polish evaluation). A rigid
+    turn of the markers by the driver change was tried instead and recovered only a
+    third of the difference: the flexible wing responds dynamically to the change.
     """
     labels = tuple(s for s, _ in layout.markers if s in ca.labels)
     if not labels:
         raise ValueError(f"the layout's markers {[s for s, _ in layout.markers]} are not in the recording "
                          f"({list(ca.labels)})")
     drv = driver if driver is not None else ca.driver
+    dc = None
+    if driver_update:
+        reach = driver_markers_reach(ca) if driver_max_distance_m is None else float(driver_max_distance_m)
+        dc = _DriverCorrection.of(layout, ca, reach)
+        if dc is not None:
+            labels = tuple(dict.fromkeys((*labels, *dc.labels)))
 
     def model(params: dict) -> ModelCycle:
         labs, pos, info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
@@ -141,7 +190,91 @@ def dsnm_model(layout, ca: CycleAverage, *, spar_flex: bool = True, extra_terms:
                                          **simulate_kw)
         return ModelCycle(labs, pos, info=info)
 
+    fine_kw = {**POLISH_SIM, "max_cycles": max(max_cycles, POLISH_SIM["max_cycles"]), **simulate_kw,
+               **dict(polish_sim or {})}
+
+    def polish_model(params: dict) -> ModelCycle:
+        labs, pos, info = simulate_cycle(layout, drv, ca.tau, params=params, spar_flex=spar_flex,
+                                         extra_terms=extra_terms, labels=labels, **fine_kw)
+        if dc is None:
+            return ModelCycle(labs, pos, info=info)
+        new = dc.estimate(labs, pos, drv)
+        delta = new(ca.times_s) - drv(ca.times_s)
+        labs, pos, info2 = simulate_cycle(layout, new, ca.tau, params=params, spar_flex=spar_flex,
+                                          extra_terms=extra_terms, labels=labels, **fine_kw)
+        info2 = {**info2, "driver_update_rms_deg": math.degrees(float(np.sqrt(np.mean(delta ** 2)))),
+                 "seconds": info["seconds"] + info2["seconds"]}
+        return ModelCycle(labs, pos, info=info2)
+
+    model.polish_model = polish_model
     return model
+
+
+def driver_markers_reach(ca: CycleAverage, default_m: float = 0.07) -> float:
+    """How far from the root :func:`corrected_driver` takes markers [m]: with a CCM, every
+    marker inboard of it (the CCM's inboard marker pair ends there); else ``default_m``."""
+    if ca.ccm_pairs is not None:
+        d = ca.marker_distance_m[ca.labels.index(ca.ccm_pairs[0][1])]
+        if np.isfinite(d) and d > 0:
+            return float(d) + 1e-9
+    return float(default_m)
+
+
+def calibrate_dsnm(layout, ca: CycleAverage, params: Sequence[ParamSpec], *, fixed: Mapping | None = None,
+                   spar_flex: bool = True, extra_terms: Sequence = (), max_cycles: int = 12,
+                   correct_driver: bool = True, driver_rounds: int = 1, driver_max_distance_m: float | None = None,
+                   driver_update: bool = True, **calibrate_kw) -> FitReport:
+    """Calibrate the DSNM of ``layout`` to ``ca``, the driver corrected at the parameters tried.
+
+    :func:`corrected_driver` at the nominal (+ ``fixed``) parameters drives the GA
+    (:func:`~solvers.calibrate.calibrate`, ``calibrate_kw`` as there); the polish model
+    corrects the driver again at each point's own parameters (``driver_update``, see
+    :func:`dsnm_model`). Reason: the bending correction inboard of the driver markers
+    depends on the parameters (on CSA-40, nominal vs true ks, ka, φsc change it by
+    0.05–0.1°), and a driver corrected at other parameters is absorbed by the spar
+    parameters — ka by up to 20 % at 0.9 mm noise. ``driver_max_distance_m`` (default
+    :func:`driver_markers_reach`: all markers inboard of the CCM) sets the markers the
+    driver is taken from; more markers, less driver noise. ``driver_rounds`` > 1 repeats
+    the polish (no GA) from the tuned parameters with the driver re-corrected there.
+    ``correct_driver=False`` drives the model with ``ca.driver`` as recorded (one round).
+
+    The report's nominal, ``rmse_pct_before`` (nominal parameters, round-1 driver),
+    evaluations (incl. the driver runs), seconds and history cover all rounds.
+    """
+    import dataclasses
+    import time
+
+    t0 = time.perf_counter()
+    fixed = dict(fixed or {})
+    specs = list(params)
+    rounds = int(driver_rounds) if correct_driver else 1
+    if rounds < 1:
+        raise ValueError(f"driver_rounds = {driver_rounds!r} must be ≥ 1")
+    reach = driver_markers_reach(ca) if driver_max_distance_m is None else float(driver_max_distance_m)
+    current = {**fixed, **{s.name: s.nominal for s in specs}}
+    first = rep = None
+    evals, history = 0, []
+    for k in range(rounds):
+        drv = None
+        if correct_driver:
+            drv = corrected_driver(layout, ca, current, spar_flex=spar_flex, extra_terms=extra_terms,
+                                   max_distance_m=reach)
+            evals += 1
+        model = dsnm_model(layout, ca, spar_flex=spar_flex, extra_terms=extra_terms, max_cycles=max_cycles,
+                           driver=drv, driver_update=bool(driver_update and correct_driver),
+                           driver_max_distance_m=reach)
+        if k == 0:
+            rep = calibrate(ca, model, specs, fixed=fixed, **calibrate_kw)
+            first = rep
+        else:
+            kw = {**calibrate_kw, "generations": 0}
+            start = [dataclasses.replace(s, nominal=min(max(rep.params[s.name], s.lower), s.upper)) for s in specs]
+            rep = calibrate(ca, model, start, fixed=fixed, **kw)
+        evals += rep.evaluations
+        history += [({**p, "_round": k + 1}, r) for p, r in rep.history]
+        current = {**fixed, **rep.params}
+    return dataclasses.replace(rep, nominal=dict(first.nominal), rmse_pct_before=first.rmse_pct_before,
+                               evaluations=evals, seconds=time.perf_counter() - t0, history=history)
 
 
 def default_param_specs(rig, names: Sequence[str] | None = None) -> list[ParamSpec]:
