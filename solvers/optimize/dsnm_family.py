@@ -4,7 +4,9 @@ Variables (names carry units; a CJ index 1.. may follow, e.g. ``k_phiphi_2``, fo
 Configurations 2–3): ``l_L1_pct`` [and ``l_L2_pct``, ``l_D1_pct``] — CJ centre stations
 (% of R from the body for the LES, Table 4.3; % of the DS from its tip for the DS);
 per CJ ``k_phiphi``, ``k_thetatheta``, ``k_psipsi``, ``k_thetaphi``, ``k_psiphi`` (N·m/rad),
-``ka_phiphi_pct`` (%), ``phi_sc_deg`` (deg). Outputs f1–f4 of eq. 4.5 from
+``ka_phiphi_pct`` (%), ``phi_sc_deg`` (deg); the last two may instead be fixed for every CJ
+by ``family_params`` of the same name (Configurations 2–3, §4.4.2: φsc = 2.4°, ka = 400 %),
+else they come from the CJ preset. CJs are numbered LES first, then DS. Outputs f1–f4 of eq. 4.5 from
 ``solvers.dsnm`` (``Trajectory.objectives``).
 
 params: ``cycles`` (fixed cycle count; None = steady-state rule eq. 3.31),
@@ -28,16 +30,28 @@ __all__ = ["evaluate", "layout_for"]
 _K = ("k_phiphi", "k_thetatheta", "k_psipsi", "k_thetaphi", "k_psiphi", "ka_phiphi_pct", "phi_sc_deg")
 
 
-def _cj_fields(inputs: Mapping[str, float], idx: int) -> dict[str, float]:
+#: CJ values that Configurations 2–3 fix instead of designing (§4.4.2): taken from the study's
+#: family_params, else from the CJ preset
+_FIXABLE = ("ka_phiphi_pct", "phi_sc_deg")
+
+
+def _cj_fields(inputs: Mapping[str, float], idx: int, params: Mapping[str, Any] | None = None,
+               base=None) -> dict[str, float]:
     suf = "" if idx == 1 else f"_{idx}"
+    params = params or {}
     out = {}
     for k in _K:
         key = k + suf
         if key not in inputs and idx == 1 and k + "_1" in inputs:
             key = k + "_1"
-        if key not in inputs:
+        if key in inputs:
+            out[k] = float(inputs[key])
+        elif k in _FIXABLE and k in params:
+            out[k] = float(params[k])
+        elif k in _FIXABLE and base is not None:
+            out[k] = 100.0 * float(base.ka_rel[0][0]) if k == "ka_phiphi_pct" else math.degrees(base.phi_sc_rad)
+        else:
             raise ValueError(f"variable {k + suf!r} is missing for CJ {idx}; inputs are {sorted(inputs)}")
-        out[k] = float(inputs[key])
     return out
 
 
@@ -46,11 +60,14 @@ def layout_for(inputs: Mapping[str, float], params: Mapping[str, Any]):
     from geometry.wing import CJPlacement, layout_preset, les_frac_from_half_span_pct, ds_frac_from_tip_pct
     base = cj_preset(str(params.get("cj_preset", "ga10-41")))
     places = []
-    stations = sorted((k for k in inputs if re.fullmatch(r"l_[LD]\d+_pct", k)), key=lambda s: (s[2], int(s[3:-4])))
+    # CJ numbering: LES CJs first (L1, L2, …), then DS CJs (§4.4.3 calls the DS CJ of
+    # Configuration 3 "CJ 3", variables with suffix _3)
+    stations = sorted((k for k in inputs if re.fullmatch(r"l_[LD]\d+_pct", k)),
+                      key=lambda s: (s[2] != "L", int(s[3:-4])))
     if not stations:
         raise ValueError("a DSNM CJ study needs at least one station variable l_L1_pct")
     for n, key in enumerate(stations, start=1):
-        f = _cj_fields(inputs, n)
+        f = _cj_fields(inputs, n, params, base)
         phi_sc = f["phi_sc_deg"]
         if abs(phi_sc) < 0.01:
             phi_sc = 0.01
