@@ -6,8 +6,9 @@ from ``fscm_standin`` to ``fscm_fe`` by its ``family`` alone. Chain:
 (branch ``fe``; imported lazily, so studies on other families work without it).
 
 params: ``case`` "upstroke" | "downstroke", ``moment_nm`` (0.635), ``sweep_moment_nm``
-(0.1), ``n_steps`` (10), ``gap_mm`` (0.75), ``size_mm`` (global mesh size; default the
-mesher's), ``backend`` ("native" | "calculix").
+(0.1), ``n_steps`` (10), ``gap_mm`` (0.75), ``size_mm`` / ``hinge_size_mm`` /
+``gap_size_mm`` (global, half-ring and gap-face mesh sizes; default the mesher's),
+``backend`` ("native" | "calculix").
 """
 from __future__ import annotations
 
@@ -28,8 +29,10 @@ def evaluate(inputs: Mapping[str, float], params: Mapping[str, Any], kind: str) 
                   theta_a_rad=math.radians(float(inputs.get("theta_a_deg", 0.0))),
                   rc_m=float(inputs["rc_mm"]) * 1e-3, rt_m=float(inputs["rt_mm"]) * 1e-3,
                   gap_m=float(params.get("gap_mm", 0.75)) * 1e-3)
-    size = params.get("size_mm")
-    mesh = mesh_ccm(d, size_m=None if size is None else float(size) * 1e-3)
+    def mm(key):
+        v = params.get(key)
+        return None if v is None else float(v) * 1e-3
+    mesh = mesh_ccm(d, size_m=mm("size_mm"), hinge_size_m=mm("hinge_size_mm"), gap_size_m=mm("gap_size_mm"))
     case = str(params.get("case", "upstroke"))
     cases = standard_cases(float(params.get("moment_nm", 0.635)), float(params.get("sweep_moment_nm", 0.1)),
                            int(params.get("n_steps", 10)), which=case)
