@@ -1,13 +1,18 @@
 """Benchmark of design studies; prints ratios measured in this run.
 
 1. Surrogate-assisted vs plain NSGA-II on the FSCM problem (``fscm_standin``: the cheap
-   stand-in calibrated to FSCM474A, since the FE family is not wired in yet), same seed:
-   hypervolume reached against expensive evaluations. Target: the surrogate mode reaches
-   plain NSGA-II's hypervolume at 3000 evaluations with at most 1000.
+   stand-in calibrated to FSCM474A — one real FE evaluation (``fscm_fe``) takes minutes
+   here, so 3000 of them per seed would take days), same seeds, each seed's two runs
+   normalised together: hypervolume reached against expensive evaluations. Target: the
+   surrogate mode reaches plain NSGA-II's hypervolume at 3000 evaluations with at most
+   1000. Reported per seed, then mean and worst over the seeds.
 2. Process-pool speed-up on 2 workers vs serial on the same CPU-bound study
-   (ZDT1 with ``busy_s`` of CPU per evaluation). Target ≥ 1.7× on 2 free cores.
+   (ZDT1 with ``busy_s`` of CPU per evaluation). Target ≥ 1.7× on 2 free cores; the
+   CPU seconds of the process and its workers are printed too (wall times are inflated
+   when other work shares the cores).
 
-Usage: ``python benchmarks/study.py [--plain-evals 3000] [--surrogate-evals 1000] [--quick]``
+Usage: ``python benchmarks/study.py [--plain-evals 3000] [--surrogate-evals 1000] [--seeds 1 2 3]
+[--jobs 2] [--quick]``
 """
 from __future__ import annotations
 
@@ -29,21 +34,34 @@ from solvers.optimize import Study, parse_study, read_archive  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(doc: dict, folder: Path, name: str, workers: int = 1) -> tuple[list[dict], float]:
-    t0 = time.perf_counter()
+#: surrogate settings of the benchmark (see solvers/optimize/surrogate.py)
+SURROGATE = {"model": "gp", "candidates": 2000, "evaluations_per_generation": 20, "exploration": 0.5,
+             "local_fraction": 0.3}
+
+
+def _cpu() -> float:
+    import resource
+    ch = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + ch.ru_utime + ch.ru_stime
+
+
+def _run(doc: dict, folder: Path, name: str, workers: int = 1) -> tuple[list[dict], float, float]:
+    t0, c0 = time.perf_counter(), _cpu()
     Study(parse_study(doc), folder / f"{name}.jsonl", workers=workers).run()
-    return read_archive(folder / f"{name}.jsonl").records, time.perf_counter() - t0
+    return read_archive(folder / f"{name}.jsonl").records, time.perf_counter() - t0, _cpu() - c0
 
 
-def surrogate_vs_plain(plain_evals: int, sur_evals: int, folder: Path) -> dict:
+def surrogate_vs_plain(plain_evals: int, sur_evals: int, folder: str | Path, seed: int = 1) -> dict:
+    folder = Path(folder)
     base = json.loads((ROOT / "sessions" / "fscm.study.json").read_text())
     base["convergence"] = None
+    base["seed"] = seed
     pop = base["budget"]["population"]
     plain = dict(base, budget={"population": pop, "generations": plain_evals // pop - 1})
     sur = dict(base, budget={"population": pop, "generations": 10_000, "max_evaluations": sur_evals},
-               surrogate={"model": "gp", "candidates": 1000, "evaluations_per_generation": 20})
-    rp, tp = _run(plain, folder, "plain")
-    rs, ts = _run(sur, folder, "surrogate")
+               surrogate=SURROGATE)
+    rp, tp, cp = _run(plain, folder, f"plain{seed}")
+    rs, ts, cs = _run(sur, folder, f"surrogate{seed}")
     # common normalisation: ideal/nadir of the union of both unpenalised fronts
     F = np.array([r["F"] for r in rp + rs if r["status"] == "ok" and r["penalty"] == 0])
     F = F[nondominated_mask(F)]
@@ -63,12 +81,12 @@ def surrogate_vs_plain(plain_evals: int, sur_evals: int, folder: Path) -> dict:
     hs = hypervolume_history(normalised(rs), ref, every=10)
     target = hp[-1][1]
     reached = next((n for n, h in hs if h >= target), None)
-    return {"plain_evaluations": hp[-1][0], "plain_hv": target, "plain_seconds": tp,
+    return {"seed": seed, "plain_evaluations": hp[-1][0], "plain_hv": target, "plain_seconds": tp, "plain_cpu_s": cp,
             "surrogate_evaluations": hs[-1][0], "surrogate_hv": hs[-1][1], "surrogate_seconds": ts,
-            "surrogate_evals_to_reach_plain_hv": reached,
+            "surrogate_cpu_s": cs, "surrogate_evals_to_reach_plain_hv": reached,
             "evaluation_ratio_plain_over_surrogate": (hp[-1][0] / reached) if reached else None,
-            "plain_hv_at": {n: h for n, h in hp if n in (500, 1000, 2000, 3000)},
-            "surrogate_hv_at": {n: h for n, h in hs if n in (200, 500, 1000)}}
+            "plain_hv_at": {n: h for n, h in hp if n % 500 == 0},
+            "surrogate_hv_at": {n: h for n, h in hs if n % 100 == 0}}
 
 
 def pool_speedup(busy_s: float, n_evals: int, folder: Path) -> dict:
@@ -77,10 +95,12 @@ def pool_speedup(busy_s: float, n_evals: int, folder: Path) -> dict:
            "variables": [{"name": f"x{i}", "lower": 0, "upper": 1} for i in range(1, 4)],
            "objectives": [{"output": "f1"}, {"output": "f2"}], "budget": {"population": pop, "generations": 1},
            "convergence": None, "seed": 1}
-    _, t1 = _run(doc, folder, "serial", workers=1)
-    r2, t2 = _run(doc, folder, "pool", workers=2)
+    load0 = os.getloadavg()[0]
+    _, t1, c1 = _run(doc, folder, "serial", workers=1)
+    r2, t2, c2 = _run(doc, folder, "pool", workers=2)
     return {"evaluations": len(r2), "busy_s_per_evaluation": busy_s, "serial_s": t1, "pool2_s": t2,
-            "speedup_pool2_over_serial": t1 / t2, "cpu_count": os.cpu_count(),
+            "serial_cpu_s": c1, "pool2_cpu_s": c2, "speedup_pool2_over_serial": t1 / t2,
+            "cpu_count": os.cpu_count(), "load_average_1min_before": load0,
             "load_average_1min": os.getloadavg()[0]}
 
 
@@ -88,28 +108,43 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--plain-evals", type=int, default=3000)
     ap.add_argument("--surrogate-evals", type=int, default=1000)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    ap.add_argument("--jobs", type=int, default=2, help="seeds run side by side (each run serial)")
     ap.add_argument("--busy-s", type=float, default=0.25)
     ap.add_argument("--pool-evals", type=int, default=40)
+    ap.add_argument("--skip-pool", action="store_true")
     ap.add_argument("--quick", action="store_true", help="small sizes (smoke run)")
     a = ap.parse_args()
     if a.quick:
-        a.plain_evals, a.surrogate_evals, a.pool_evals, a.busy_s = 1000, 300, 16, 0.1
+        a.plain_evals, a.surrogate_evals, a.pool_evals, a.busy_s, a.seeds = 1000, 300, 16, 0.1, a.seeds[:1]
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
-        sp = pool_speedup(a.busy_s, a.pool_evals, d)
-        print(f"process pool: serial {sp['serial_s']:.2f} s, 2 workers {sp['pool2_s']:.2f} s -> "
-              f"speed-up {sp['speedup_pool2_over_serial']:.2f}x (target >= 1.7x on 2 free cores; "
-              f"load average now {sp['load_average_1min']:.1f})")
-        sv = surrogate_vs_plain(a.plain_evals, a.surrogate_evals, d)
-        reached = sv["surrogate_evals_to_reach_plain_hv"]
-        print(f"hypervolume (normalised): plain NSGA-II {sv['plain_hv']:.4f} after {sv['plain_evaluations']} "
-              f"evaluations; surrogate {sv['surrogate_hv']:.4f} after {sv['surrogate_evaluations']}")
-        if reached:
-            print(f"surrogate mode reached plain's hypervolume with {reached} evaluations -> "
-                  f"ratio {sv['evaluation_ratio_plain_over_surrogate']:.2f}x fewer (target >= 3x)")
-        else:
-            print("surrogate mode did NOT reach plain's hypervolume within its budget")
-        print(json.dumps({"pool": sp, "surrogate": sv}, indent=1, default=float))
+        sp = None
+        if not a.skip_pool:
+            sp = pool_speedup(a.busy_s, a.pool_evals, d)
+            print(f"process pool: serial {sp['serial_s']:.2f} s ({sp['serial_cpu_s']:.2f} s CPU), 2 workers "
+                  f"{sp['pool2_s']:.2f} s ({sp['pool2_cpu_s']:.2f} s CPU incl. workers) -> speed-up "
+                  f"{sp['speedup_pool2_over_serial']:.2f}x (target >= 1.7x on 2 free cores; load average "
+                  f"{sp['load_average_1min_before']:.1f} before, {sp['load_average_1min']:.1f} after)", flush=True)
+        from concurrent.futures import ProcessPoolExecutor
+        import multiprocessing
+        with ProcessPoolExecutor(max_workers=max(1, a.jobs), mp_context=multiprocessing.get_context("spawn")) as ex:
+            res = list(ex.map(surrogate_vs_plain, [a.plain_evals] * len(a.seeds), [a.surrogate_evals] * len(a.seeds),
+                              [str(d)] * len(a.seeds), a.seeds))
+        for sv in res:
+            reached = sv["surrogate_evals_to_reach_plain_hv"]
+            print(f"seed {sv['seed']}: hypervolume (normalised) plain NSGA-II {sv['plain_hv']:.4f} after "
+                  f"{sv['plain_evaluations']} evaluations; surrogate {sv['surrogate_hv']:.4f} after "
+                  f"{sv['surrogate_evaluations']} ({sv['surrogate_cpu_s']:.0f} s CPU); "
+                  + (f"reached plain's with {reached} -> {sv['evaluation_ratio_plain_over_surrogate']:.2f}x fewer"
+                     if reached else "did NOT reach plain's within its budget"), flush=True)
+        gap = [sv["surrogate_hv"] - sv["plain_hv"] for sv in res]
+        need = [sv["surrogate_evals_to_reach_plain_hv"] for sv in res]
+        print(f"over seeds {a.seeds}: surrogate HV at {a.surrogate_evals} minus plain HV at {a.plain_evals}: "
+              f"mean {np.mean(gap):+.4f}, worst {min(gap):+.4f}; evaluations the surrogate needed to reach "
+              f"plain's HV: {need} (target: all <= {a.surrogate_evals}, ratio >= 3x); load average now "
+              f"{os.getloadavg()[0]:.1f}")
+        print(json.dumps({"pool": sp, "surrogate": res}, indent=1, default=float))
 
 
 if __name__ == "__main__":

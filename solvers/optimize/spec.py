@@ -13,7 +13,8 @@
  "duplicate_tolerance": num,     # per variable, as a fraction of (upper − lower)
  "seed": int,
  "operators": {"crossover_eta": num, "crossover_prob": num, "mutation_eta": num},
- "surrogate": null | {"model": "gp"|"forest", "candidates": int, "evaluations_per_generation": int},
+ "surrogate": null | {"model": "gp"|"forest", "candidates": int, "evaluations_per_generation": int,
+               "exploration": num (β of the σ bonus, 1), "local_fraction": num (0.3)},
  "archive": "file name in the study file's folder"}
 ```
 Units are those of the variable and output names (deg, mm, N·m/rad, %), i.e. the
@@ -77,7 +78,9 @@ STUDY_SCHEMA: dict = {
         "surrogate": {"type": ["object", "null"], "additionalProperties": False, "properties": {
             "model": {"enum": ["gp", "forest"]},
             "candidates": {"type": "integer", "minimum": 2},
-            "evaluations_per_generation": {"type": "integer", "minimum": 1}}},
+            "evaluations_per_generation": {"type": "integer", "minimum": 1},
+            "exploration": {"type": "number", "minimum": 0},
+            "local_fraction": {"type": "number", "minimum": 0, "maximum": 1}}},
         "archive": {"type": "string", "minLength": 1},
     },
 }
@@ -182,7 +185,8 @@ def parse_study(doc: Any, where: str = "study") -> StudySpec:
     sur = doc.get("surrogate")
     if sur is not None:
         sur = {"model": sur.get("model", "gp"), "candidates": int(sur.get("candidates", 20 * budget["population"])),
-               "evaluations_per_generation": int(sur.get("evaluations_per_generation", max(2, budget["population"] // 5)))}
+               "evaluations_per_generation": int(sur.get("evaluations_per_generation", max(2, budget["population"] // 5))),
+               "exploration": float(sur.get("exploration", 1.0)), "local_fraction": float(sur.get("local_fraction", 0.3))}
     archive = doc.get("archive", f"{doc.get('name', 'study')}.archive.jsonl")
     return StudySpec(
         family=fam.name, variables=variables, objectives=tuple(objs), population=int(budget["population"]),
