@@ -77,8 +77,15 @@ def surrogate_vs_plain(plain_evals: int, sur_evals: int, folder: str | Path, see
         return out
 
     ref = [1.1] * F.shape[1]
-    hp = hypervolume_history(normalised(rp), ref, every=50)
-    hs = hypervolume_history(normalised(rs), ref, every=10)
+    def history(recs, every):
+        h = hypervolume_history(recs, ref, every=every)
+        n = sum(1 for r in recs if r["status"] in ("ok", "failed"))
+        if not h or h[-1][0] != n:                      # always end at the last evaluation
+            h += hypervolume_history(recs, ref, every=n)
+        return h
+
+    hp = history(normalised(rp), 50)
+    hs = history(normalised(rs), 10)
     target = hp[-1][1]
     reached = next((n for n, h in hs if h >= target), None)
     return {"seed": seed, "plain_evaluations": hp[-1][0], "plain_hv": target, "plain_seconds": tp, "plain_cpu_s": cp,
