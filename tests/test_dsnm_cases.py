@@ -208,3 +208,24 @@ def test_table_4_8_pattern_solid_vs_ga10_41():
     assert solid["x_tip_ds_pct"] < 0.5 and ga["x_tip_ds_pct"] > 2.0
     assert ga["phi_tip_deg"] > solid["phi_tip_deg"] and ga["x_tip_us_pct"] > solid["x_tip_us_pct"]
     assert 1.0 < solid["phi_tip_deg"] < 4.0                     # dissertation 2.1°
+
+
+def test_full_wing_rigid_spars_not_singular():
+    """spar_flex=False on the full wing (one rigid DS link): the collar keeps only independent rows
+    (the h_DS·d dot-2 is redundant there and dropped), so the constraint Jacobian has full row rank at
+    t = 0, DOF = 6·links − constraints, and the run holds the constraints. A solid wing is then one
+    rigid body turned by the driver (no relative tip motion); GA10-41 bends only at its CJ."""
+    from solvers.dsnm.kernel import _constraints
+    for name, dof in (("solid", 0), ("configuration-1", 3)):
+        m = build_model(layout_preset(name), spar_flex=False)
+        C = _constraints(m.y0, m.nb, m.cint, m.cdat, m.nrows, 0.0, float(m.driver(0.0)[1]), 0.0)[0]
+        sv = np.linalg.svd(C, compute_uv=False)
+        assert np.linalg.matrix_rank(C) == m.nrows and sv[-1] > 1e-3 * sv[0], (name, sv[-3:])
+        assert m.dof == dof and len([L for L in m.links if L.spar == "ds"]) == 1
+        tr = simulate(m, cycles=2)
+        assert tr.max_constraint_error < 1e-4 and tr.max_velocity_error < 1e-3, name
+        ang, x = tr.tip_relative()
+        if dof == 0:
+            assert np.max(np.abs(ang)) < 1e-3 and np.max(np.abs(x)) < 1e-6
+        else:
+            assert np.ptp(_cj_q(tr)[:, 0]) > math.radians(0.5)
