@@ -386,9 +386,12 @@ def _finish(y, nb, m, C, f, minv, lam, wl, v):
 
 @njit(cache=True)
 def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-              Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, have_sinv):
-    """ẏ and the Schur matrix S; with ``have_sinv`` the given S⁻¹ is used (S depends on
-    positions and orientations only, so it is exact for velocity perturbations)."""
+              Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, have_sinv, lam0=None):
+    """ẏ, the Schur matrix S and the multipliers λ. With ``have_sinv`` the given S⁻¹ of a base
+    state is used instead of a solve: exact for velocity perturbations (S depends on positions and
+    orientations only); with ``lam0`` (the base multipliers) one refinement step
+    λ = λ0 + S⁻¹(b − C M⁻¹ Cᵀ λ0) is taken instead, exact to first order in the perturbation of
+    S (so a finite-difference column with it equals the solved one to O(h²))."""
     C, gam, Phi, dPhi, r, A, v, wl, w = _constraints(y, nb, cint, cdat, nrows, phi_dr, dphi_dr, ddphi_dr)
     T = np.zeros((nb + 1, 3))
     for i in range(nb):
@@ -420,8 +423,24 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
         b[a] = acc - (gam[a] - 2.0 * alpha * dPhi[a] - beta * beta * Phi[a])
     S = np.zeros((m, m))
     if have_sinv:
-        lam = Sinv @ b
-        return _finish(y, nb, m, C, f, minv, lam, wl, v), S
+        if lam0 is None:
+            lam = Sinv @ b
+        else:
+            # residual b − C M⁻¹ Cᵀ λ0 without forming S (C has ≤ 12 nonzeros per row)
+            u = np.zeros(n)
+            for a in range(m):
+                la = lam0[a]
+                if la != 0.0:
+                    for k in range(n):
+                        u[k] += C[a, k] * la
+            res = b.copy()
+            for a in range(m):
+                acc = 0.0
+                for k in range(n):
+                    acc += CM[a, k] * u[k]
+                res[a] -= acc
+            lam = lam0 + Sinv @ res
+        return _finish(y, nb, m, C, f, minv, lam, wl, v), S, lam
     for i in range(nb):
         o = 6 * i
         for a in range(m):
@@ -442,15 +461,15 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
         for c in range(a):
             S[a, c] = S[c, a]
     lam = np.linalg.solve(S, b)
-    return _finish(y, nb, m, C, f, minv, lam, wl, v), S
+    return _finish(y, nb, m, C, f, minv, lam, wl, v), S, lam
 
 
 @njit(cache=True)
 def rhs(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
         Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
     """ẏ for the DSNM state y (see module docstring). Fext, Text: inertial extra loads (nb×3)."""
-    yd, S = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-                      Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
+    yd, S, lam = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+                           Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
     return yd
 
 
@@ -484,19 +503,25 @@ def spring_state(y, nb, sint, sR0):
 @njit(cache=True)
 def fd_jacobian(t, y, f0, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
                 Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
-    """Forward-difference Jacobian ∂ẏ/∂y (n×n) of :func:`rhs` at (t, y), all compiled; velocity
-    columns reuse S⁻¹ of the base point (exact: S does not depend on velocities)."""
+    """Forward-difference Jacobian ∂ẏ/∂y (n×n) of :func:`rhs` at (t, y), all compiled. No column
+    solves the Schur system again: velocity columns reuse S⁻¹ of the base point (exact: S does not
+    depend on velocities), position and orientation columns take one refinement step from the base
+    multipliers (exact to first order, see :func:`_rhs_impl`)."""
     n = y.shape[0]
     Jm = np.empty((n, n))
     yy = y.copy()
-    fb, S = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-                      Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
+    fb, S, lam0 = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+                            Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
     Sinv = np.linalg.inv(S)
     for c in range(n):
         h = 1.49e-8 * max(abs(y[c]), 1e-2)
         yy[c] = y[c] + h
-        fc, S2 = _rhs_impl(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta,
-                           sR0, Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, c >= 7 * nb)
+        if c >= 7 * nb:
+            fc, S2, l2 = _rhs_impl(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta,
+                                   sR0, Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True)
+        else:
+            fc, S2, l2 = _rhs_impl(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta,
+                                   sR0, Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True, lam0)
         for r in range(n):
             Jm[r, c] = (fc[r] - fb[r]) / h
         yy[c] = y[c]

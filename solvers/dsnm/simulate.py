@@ -19,9 +19,10 @@ from typing import Mapping, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from geometry.wing import WingLayout
+from geometry.wing import Driver, WingLayout
 from solvers.progress import Progress, report
 
+from . import bdf as _bdf
 from . import kernel
 from .model import DEFAULT_BETA_S, DriverFn, Model, build_model
 from .trajectory import Trajectory, rotation_matrices
@@ -98,6 +99,48 @@ def make_jac(model: Model, alpha: float = 20.0, beta: float = 20.0):
         return kernel.fd_jacobian(t, y, f0, *args, zeros, zeros, phi, dphi, ddphi, alpha, beta)
 
     return jac
+
+
+def _compilable(model: Model) -> bool:
+    """The compiled BDF runs models without Python load terms driven by the layout's sinusoid."""
+    return not model.terms and type(model.driver) is Driver
+
+
+def _margs(model: Model) -> tuple:
+    nb = model.nb
+    return (nb, model.mass, model.inertia, model.grav, model.cint, model.cdat, model.nrows, model.sint,
+            model.sK, model.sKa, model.sphisc, model.sqsc, model.sbeta, model.sR0, np.zeros((nb, 3)),
+            np.zeros((nb, 3)))
+
+
+def _driver_tuple(d: Driver) -> tuple:
+    return (d.amplitude_rad, 2 * math.pi * d.frequency_hz, d.phase0_rad, d.center_rad)
+
+
+def _advance_compiled(model: Model, state, t1: float, t_eval: np.ndarray, progress, t_start: float,
+                      wall_time_s: float | None, t_total: float) -> np.ndarray:
+    """Run the compiled BDF to t1 in slices of 100 steps (wall-time cap and progress between slices)."""
+    Y = np.full((len(t_eval), state.n), np.nan)
+    k = 0
+    last = time.perf_counter()
+    while True:
+        status, k = state.advance(t1, t_eval, k, Y, 100)
+        if status == 0:
+            break
+        if status == 2:
+            raise DivergenceError(f"integrator failed: step size too small; "
+                                  f"{_divergence_message(model, state.t, state.y)}")
+        if status == 3:
+            raise DivergenceError(_divergence_message(model, state.t, state.y_bad))
+        now = time.perf_counter()
+        if wall_time_s is not None and now - t_start > wall_time_s:
+            raise WallTimeExceeded(f"DSNM run exceeded its wall-time cap of {wall_time_s:g} s at t = {state.t:.5g} s")
+        if progress is not None and now - last > 0.5:
+            last = now
+            report(progress, state.t / t_total, f"t = {state.t:.3f} s")
+    if k < len(t_eval):      # the last sample sits at t1 exactly
+        Y[k:] = state.y
+    return Y
 
 
 def constraint_errors(model: Model, t: np.ndarray, Y: np.ndarray):
@@ -208,6 +251,12 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
             raise DivergenceError(_divergence_message(model, t, y))
         return yd
 
+    compiled = None
+    if method == "BDF" and _compilable(model):
+        compiled = _bdf.BdfState(model.y0, 0.0, target_cycles * T, rtol, atol, _margs(model), _driver_tuple(model.driver),
+                                 a, b)
+        if not compiled.ok:
+            raise DivergenceError(_divergence_message(model, 0.0, model.y0))
     ts_all = [np.array([0.0])]
     ys_all = [model.y0[None, :]]
     y = model.y0.copy()
@@ -219,20 +268,25 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         t0, t1 = done * T, (done + chunk) * T
         t_eval = t0 + T * np.arange(1, chunk * n + 1) / n
         t_eval[-1] = t1
-        try:
-            kw = {} if jac is None or method in ("RK45", "RK23", "DOP853") else {"jac": jac}
-            sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
-        except (np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError) as e:
-            raise DivergenceError(f"{_divergence_message(model, t0, y)} ({e})") from None
-        if not sol.success:
-            raise DivergenceError(f"integrator failed: {sol.message}; "
-                                  f"{_divergence_message(model, float(sol.t[-1]) if len(sol.t) else t0, y)}")
-        Yc = sol.y.T
+        if compiled is not None:
+            Yc = _advance_compiled(model, compiled, t1, t_eval, progress, t_start, wall_time_s, total_guess * T)
+            sol_t = t_eval
+        else:
+            try:
+                kw = {} if jac is None or method in ("RK45", "RK23", "DOP853") else {"jac": jac}
+                sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
+            except (np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError) as e:
+                raise DivergenceError(f"{_divergence_message(model, t0, y)} ({e})") from None
+            if not sol.success:
+                raise DivergenceError(f"integrator failed: {sol.message}; "
+                                      f"{_divergence_message(model, float(sol.t[-1]) if len(sol.t) else t0, y)}")
+            Yc = sol.y.T
+            sol_t = sol.t
         if not np.all(np.isfinite(Yc)):
             bad = int(np.argmax(~np.all(np.isfinite(Yc), axis=1)))
-            raise DivergenceError(_divergence_message(model, float(sol.t[bad]), Yc[max(bad - 1, 0)]))
-        _check_bounded(model, sol.t, Yc)
-        ts_all.append(sol.t)
+            raise DivergenceError(_divergence_message(model, float(sol_t[bad]), Yc[max(bad - 1, 0)]))
+        _check_bounded(model, sol_t, Yc)
+        ts_all.append(sol_t)
         ys_all.append(Yc)
         y = Yc[-1].copy()
         done += chunk
