@@ -1,13 +1,17 @@
 """DSNM speed benchmark (issue 4): ratios measured in one run on the same machine.
 
-1. Benchtop CSA-40 with 3R spar joints (9 links / 21 DOF), 10 cycles: this DSNM vs the same
-   model in Exudyn (generalized-α, fixed step chosen as the largest of a ladder that keeps
-   the tip within 0.1 mm of a converged reference), each at ≤ 0.1 mm tip accuracy.
-2. Configuration 1 (LES with GA10-41 and 3R joints, DS with collar; 13 links), 10 cycles:
-   wall time, tip accuracy vs a converged reference, peak memory, and the ratio to the
-   dissertation's ~60 s per run (Table 6.3).
+1. Configuration 1 (LES with GA10-41 and 3R joints, DS with collar; 12 moving links), 10 cycles:
+   this DSNM on a tolerance ladder (the loosest rtol whose tip stays within 0.1 mm of a converged
+   reference, rtol 1e-9, sampled at the same instants), its wall and CPU time, peak memory, and
+   the ratio to the dissertation's ~60 s per run (Table 6.3); then the same model in Exudyn
+   (solvers/dsnm/exudyn_model.py, spatial builder: generalized-α, fixed step, the largest step of
+   a ladder that keeps the tip within 0.1 mm of the same reference) and the ratio DSNM/Exudyn.
+2. Benchtop CSA-40 with 3R spar joints (9 links / 21 DOF): the same, against the planar Exudyn
+   builder.
 
-Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/dsnm.py`` (``--quick`` for 3 cycles).
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/dsnm.py`` (``--quick`` for 3 cycles; ``--no-exudyn``
+skips the Exudyn runs, which take minutes: its springs are Python user functions).
+CPU time is time.process_time() of this process (numba and Exudyn run in it, single-threaded).
 """
 from __future__ import annotations
 
@@ -18,6 +22,7 @@ import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
@@ -27,6 +32,7 @@ from geometry.wing import layout_preset  # noqa: E402
 from solvers.dsnm import build_model, simulate  # noqa: E402
 
 DISSERTATION_S = 60.0
+TOL_M = 1e-4
 _print = print
 
 
@@ -44,65 +50,69 @@ def _tip(tr, reach):
     return tr.markers([reach])[:, 0, :]
 
 
-def _ours_at_accuracy(lay, cycles, ref, ref_tip, reach, tol=1e-4):
-    """Run the DSNM on a tolerance ladder; return the first run within ``tol`` (m) of the reference tip."""
-    for rtol in (3e-4, 1e-4, 3e-5, 1e-5):
+def _ours_at_accuracy(lay, cycles, ref_tip, reach):
+    """The loosest rtol of a ladder whose tip is within TOL_M of the reference at every sample."""
+    rows = []
+    for rtol in (1e-3, 3e-4, 1e-4, 3e-5):
         tr, w, c = _timed(lambda: simulate(lay, cycles=cycles, rtol=rtol, atol=rtol * 3e-2))
-        e = np.max(np.linalg.norm(interp1d(tr.t_s, _tip(tr, reach), axis=0)(ref.t_s) - ref_tip, axis=1))
-        if e < tol:
-            break
-    return tr, w, c, e, rtol
+        e = float(np.max(np.linalg.norm(_tip(tr, reach) - ref_tip, axis=1)))
+        rows.append((rtol, w, c, e))
+        print(f"  DSNM   : rtol {rtol:.0e}  wall {w:6.2f} s  cpu {c:6.2f} s  max tip error {1e3 * e:.4f} mm")
+        if e < TOL_M:
+            return tr, rows[-1]
+    return tr, rows[-1]
 
 
-def main(cycles: int = 10) -> None:
+def _exudyn_at_accuracy(model, cycles, ref, ref_tip, reach, steps):
+    from solvers.dsnm.exudyn_model import simulate_exudyn
+    T = 1 / model.frequency_hz
+    best = None
+    for step in steps:
+        (te, pe), w, c = _timed(lambda: simulate_exudyn(model, cycles * T, step=step, stations_m=[reach]))
+        # Exudyn's samples (every step) interpolated to the reference instants: O(step²·a) ≈ 1e-6 m
+        e = float(np.max(np.linalg.norm(interp1d(te, pe[:, 0, :], axis=0)(np.clip(ref.t_s, te[0], te[-1])) - ref_tip, axis=1)))
+        print(f"  Exudyn : step {step:.0e} s  wall {w:7.2f} s  cpu {c:7.2f} s  max tip error {1e3 * e:.4f} mm")
+        best = (step, w, c, e)
+        if e < TOL_M:
+            return best
+    print(f"  Exudyn did not reach {1e3 * TOL_M:.1f} mm on the step ladder; the ratio uses its finest step")
+    return best
+
+
+def _section(name, cycles, exudyn, steps, spar_flex=True):
+    lay = layout_preset(name)
+    reach = lay.les_reach_m
+    ref, w_ref, c_ref = _timed(lambda: simulate(lay, cycles=cycles, spar_flex=spar_flex, rtol=1e-9, atol=1e-11))
+    ref_tip = _tip(ref, reach)
+    print(f"[{name}, {ref.n_links} links / {ref.dof} DOF, {cycles} cycles; reference rtol 1e-9: cpu {c_ref:.1f} s]")
+    ours, (rt, w, c, e) = _ours_at_accuracy(lay, cycles, ref_tip, reach)
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"  -> DSNM at <= {1e3 * TOL_M:.1f} mm: rtol {rt:.0e}, wall {w:.2f} s, cpu {c:.2f} s "
+          f"(max |Phi| {ours.max_constraint_error:.1e}); peak RSS of the process so far {rss:.0f} MB")
+    print(f"  RATIO DSNM/dissertation (~{DISSERTATION_S:.0f} s per run, Table 6.3): {w / DISSERTATION_S:.4f}"
+          f"   (cpu {c / DISSERTATION_S:.4f})")
+    if name == "configuration-1":
+        print(f"  target <= 2 s wall: {'met' if w <= 2.0 else 'NOT met'} (wall {w:.2f} s, cpu {c:.2f} s); "
+              f"memory < 300 MB: {'met' if rss < 300 else 'NOT met'}; load average now "
+              f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    if exudyn:
+        try:
+            import exudyn  # noqa: F401
+        except ImportError:
+            print("  Exudyn not installed (pip install exudyn); ratio skipped")
+            return
+        best = _exudyn_at_accuracy(build_model(lay, spar_flex=spar_flex), cycles, ref, ref_tip, reach, steps)
+        print(f"  RATIO DSNM/Exudyn (same model, both <= {1e3 * TOL_M:.1f} mm): wall {w / best[1]:.4f}   "
+              f"cpu {c / best[2]:.4f}   (load average {os.getloadavg()[0]:.1f})")
+
+
+def main(cycles: int = 10, exudyn: bool = True) -> None:
     # warm the compiled kernels (numba cache) so compile time stays out of the measurement
-    simulate(layout_preset("csa-40"), cycles=1, spar_flex=False)
-
-    # ---- 1. benchtop vs Exudyn --------------------------------------------------------
-    lay = layout_preset("csa-40")
-    reach = lay.les_reach_m
-    T = 1 / lay.driver.frequency_hz
-    ref = simulate(lay, cycles=cycles, method="BDF", rtol=1e-8, atol=1e-10, samples_per_cycle=400)
-    ref_tip = _tip(ref, reach)
-    ours, w_ours, c_ours, e_ours, rt = _ours_at_accuracy(lay, cycles, ref, ref_tip, reach)
-    print(f"[benchtop csa-40, {ours.n_links} links / {ours.dof} DOF, {cycles} cycles]")
-    print(f"  DSNM   : rtol {rt:.0e}  wall {w_ours:6.2f} s  cpu {c_ours:6.2f} s  max tip error {1e3 * e_ours:.4f} mm")
-    try:
-        from solvers.dsnm.exudyn_model import simulate_exudyn
-        m = build_model(lay)
-        best = None
-        for step in (4e-4, 2e-4, 1e-4, 5e-5):
-            (te, pe), w_ex, c_ex = _timed(lambda: simulate_exudyn(m, cycles * T, step=step, stations_m=[reach]))
-            e_ex = np.max(np.linalg.norm(pe[:, 0, :] - interp1d(ref.t_s, ref_tip, axis=0)(np.clip(te, 0, ref.t_s[-1])),
-                                         axis=1))
-            print(f"  Exudyn : step {step:.0e} s  wall {w_ex:6.2f} s  cpu {c_ex:6.2f} s  max tip error {1e3 * e_ex:.4f} mm")
-            if e_ex < 1e-4:
-                best = (step, w_ex, c_ex)
-                break
-        if best is None:
-            print("  Exudyn did not reach 0.1 mm on the step ladder; ratio uses its finest step")
-            best = (step, w_ex, c_ex)
-        print(f"  RATIO DSNM/Exudyn (wall, same model, <=0.1 mm): {w_ours / best[1]:.3f}   (cpu {c_ours / best[2]:.3f})")
-    except ImportError:
-        print("  Exudyn not installed (pip install exudyn); ratio skipped")
-
-    # ---- 2. Configuration 1 -----------------------------------------------------------
-    lay = layout_preset("configuration-1")
-    reach = lay.les_reach_m
-    ref = simulate(lay, cycles=cycles, method="BDF", rtol=1e-7, atol=1e-9)
-    ref_tip = _tip(ref, reach)
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    ours, w_ours, c_ours, e_ours, rt = _ours_at_accuracy(lay, cycles, ref, ref_tip, reach)
-    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(f"[configuration-1 (GA10-41 + DS collar), {ours.n_links} links / {ours.dof} DOF, {cycles} cycles]")
-    print(f"  DSNM   : rtol {rt:.0e}  wall {w_ours:6.2f} s  cpu {c_ours:6.2f} s  max tip error {1e3 * e_ours:.4f} mm  "
-          f"max |Phi| {ours.max_constraint_error:.2e}")
-    print(f"  peak RSS of the process: {rss1 / 1024:.0f} MB (grew {max(rss1 - rss0, 0) / 1024:.0f} MB in this run)")
-    print(f"  RATIO DSNM/dissertation (~{DISSERTATION_S:.0f} s per run, Table 6.3): {w_ours / DISSERTATION_S:.3f}"
-          f"   (cpu {c_ours / DISSERTATION_S:.3f})")
-    print(f"  target 2 s wall: {'met' if w_ours <= 2.0 else 'NOT met'} (cpu {c_ours:.2f} s); "
-          f"load average now {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    simulate(layout_preset("configuration-1"), cycles=1)
+    # Config 1: at 4e-4 s Exudyn's tip is already 0.17 mm off after one cycle, so its ladder starts at 2e-4 s
+    _section("configuration-1", cycles, exudyn, (2e-4, 1e-4))
+    _section("csa-40", cycles, exudyn, (4e-4, 2e-4, 1e-4, 5e-5))
 
 
 if __name__ == "__main__":
-    main(3 if "--quick" in sys.argv else 10)
+    main(3 if "--quick" in sys.argv else 10, exudyn="--no-exudyn" not in sys.argv)

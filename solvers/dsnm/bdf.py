@@ -1,20 +1,26 @@
 """Compiled variable-order BDF integrator for the DSNM (numba port of scipy's ``BDF``).
 
-The same algorithm as :class:`scipy.integrate.BDF` (variable order 1–5 NDF/BDF
+The algorithm of :class:`scipy.integrate.BDF` (variable order 1–5 NDF/BDF
 with quasi-constant step size, Shampine & Reichelt 1997 — the ode15s
 analogue the dissertation used, §3.4): the same error estimate, order and
-step selection, simplified Newton iteration and Jacobian refresh rule, and
-the same dense output. What differs is where it runs: the whole step loop,
-the model right-hand side (:func:`kernel.rhs`), the compiled finite-difference
-Jacobian (:func:`kernel.fd_jacobian`) and the LU factorisation (LAPACK getrf
-through numba) stay in machine code, so there is no Python call per RHS
-evaluation. Used by :func:`solvers.dsnm.simulate` when the driver is the
-layout's sinusoid (:class:`geometry.wing.Driver`) and no Python load terms are
-registered; otherwise scipy's BDF runs the same model.
+step selection, simplified Newton iteration, Jacobian refresh on Newton
+failure and dense output. Two changes, both from CVODE: the LU of I − c·J is
+kept while c changes by less than 10 % (Newton update scaled by
+2/(1 + c/c_LU)), and a failed Newton iteration is first retried with a fresh
+LU at the exact c before the (expensive) Jacobian is recomputed. On
+Configuration 1 this halves the CPU time at equal accuracy (benchmarks/dsnm.py).
+What also differs is where it runs: the whole step loop, the model
+right-hand side (:func:`kernel.rhs`), the compiled finite-difference Jacobian
+(:func:`kernel.fd_jacobian`) and the LU factorisation (LAPACK getrf through
+numba) stay in machine code, with no Python call per RHS evaluation. Used by
+:func:`solvers.dsnm.simulate` (method "BDF") when the driver is the layout's
+sinusoid (:class:`geometry.wing.Driver`) and no Python load terms are
+registered; otherwise scipy's BDF runs the same model (method "scipy-BDF"
+forces it).
 
 State between calls (so a run can pause for wall-time checks and progress
 reports, and resume exactly): ``st = [t, h_abs, order, n_equal_steps,
-lu_valid, nfev, njev, nlu, nsteps]``, the difference array ``D``, the
+lu_valid, nfev, njev, nlu, nsteps, c of the LU]``, the difference array ``D``, the
 Jacobian ``J`` and the LU factors.
 """
 from __future__ import annotations
@@ -34,6 +40,11 @@ MAX_ORDER = 5
 NEWTON_MAXITER = 4
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
+#: keep the LU of I − c·J while c = h/α_k changes by less than this fraction (CVODE keeps it up
+#: to 0.3; at 0.3 the Fig. 3.8 benchtop's velocity-constraint error at rtol 1e-5 rose from 0.89e-4
+#: to 1.19e-4, at 0.1 it did not); scipy refactors at every step-size change. The Newton update is
+#: scaled by 2/(1 + c/c_LU) (CVODE's correction) and a failed iteration first refactors with the exact c.
+LU_C_CHANGE = 0.1
 EPS = np.finfo(float).eps
 
 # scipy's NDF coefficients
@@ -183,12 +194,13 @@ def bdf_init(t0, y0, t_bound, rtol, atol, D, J, st, margs, drv, alpha, beta):
     st[6] = 1.0
     st[7] = 0.0
     st[8] = 0.0
+    st[9] = 1.0
     return True
 
 
 @njit(cache=True)
 def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, max_steps, y_bad,
-                margs, drv, alpha, beta):
+                margs, drv, alpha, beta, lu_keep=LU_C_CHANGE):
     """Take up to ``max_steps`` BDF steps toward ``t_bound``, writing the dense output at
     ``t_eval[k_eval:]`` into ``Y_out``. Returns (status, k_eval): 0 reached t_bound, 1 paused,
     2 step size too small, 3 non-finite state or right-hand side (its t in st[0], y in y_bad)."""
@@ -234,7 +246,6 @@ def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, 
                 t_new = t_bound
                 _change_D(D, order, abs(t_new - t) / h_abs)
                 st[3] = 0.0
-                lu_valid = False
             h = t_new - t
             h_abs = abs(h)
             y_predict = np.zeros(n)
@@ -248,10 +259,12 @@ def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, 
             converged = False
             c = h / alpha_c[order]
             while not converged:
-                if not lu_valid:
+                if not lu_valid or abs(c / st[9] - 1.0) > lu_keep:
                     _factor(LU, J, c, ipiv)
                     st[7] += 1
+                    st[9] = c
                     lu_valid = True
+                cscale = 2.0 / (1.0 + c / st[9])
                 # simplified Newton iteration (scipy solve_bdf_system)
                 dd = np.zeros(n)
                 y = y_predict.copy()
@@ -266,6 +279,8 @@ def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, 
                         y_bad[:] = y
                         return 3, k_eval
                     dy = _lu_solve(LU, ipiv, c * f - psi - dd)
+                    if cscale != 1.0:
+                        dy *= cscale
                     dy_norm = _norm(dy / scale)
                     rate = -1.0 if dy_norm_old < 0 else dy_norm / dy_norm_old
                     if rate >= 0 and (rate >= 1 or rate ** (NEWTON_MAXITER - k) / (1 - rate) * dy_norm > newton_tol):
@@ -278,6 +293,9 @@ def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, 
                     dy_norm_old = dy_norm
                 n_iter = k + 1
                 if not converged:
+                    if c != st[9]:
+                        lu_valid = False      # first refactor with the exact c (cheap), then refresh J
+                        continue
                     if current_jac:
                         break
                     f0 = _f(t_new, y_predict, margs, drv, alpha, beta)
@@ -293,7 +311,6 @@ def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, 
                 h_abs *= 0.5
                 _change_D(D, order, 0.5)
                 st[3] = 0.0
-                lu_valid = False
                 continue
             safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
             scale = atol + rtol * np.abs(y_new)
@@ -332,7 +349,6 @@ def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, 
             st[1] = h_abs * factor
             _change_D(D, order, factor)
             st[3] = 0.0
-            lu_valid = False
         st[4] = 1.0 if lu_valid else 0.0
         # dense output on (t_old, t_new] (scipy BdfDenseOutput with the post-step state)
         hh = st[1]
@@ -361,9 +377,10 @@ class BdfState:
         self.J = np.zeros((n, n))
         self.LU = np.asfortranarray(np.zeros((n, n)))
         self.ipiv = np.zeros(n, dtype=F_INT_nptype)
-        self.st = np.zeros(9)
+        self.st = np.zeros(10)
         self.y_bad = np.zeros(n)
         self.rtol, self.atol = float(rtol), float(atol)
+        self.lu_keep = LU_C_CHANGE
         self.margs, self.drv, self.alpha, self.beta = margs, tuple(float(x) for x in drv), float(alpha), float(beta)
         self.ok = bdf_init(float(t0), np.ascontiguousarray(y0, dtype=float), float(t_bound), self.rtol, self.atol,
                            self.D, self.J, self.st, margs, self.drv, self.alpha, self.beta)
@@ -379,7 +396,7 @@ class BdfState:
     def advance(self, t_bound: float, t_eval: np.ndarray, k_eval: int, Y_out: np.ndarray, max_steps: int):
         return bdf_advance(self.st, self.D, self.J, self.LU, self.ipiv, float(t_bound), self.rtol, self.atol,
                            t_eval, int(k_eval), Y_out, int(max_steps), self.y_bad, self.margs, self.drv,
-                           self.alpha, self.beta)
+                           self.alpha, self.beta, self.lu_keep)
 
     @property
     def stats(self) -> dict:

@@ -354,21 +354,52 @@ def _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T):
 
 
 @njit(cache=True)
-def _finish(y, nb, m, C, f, minv, lam, wl, v):
+def _row_links(cint, nb, m):
+    """(m, 2) link indices (−1 = ground/none) of each constraint row (rows in the order of cint)."""
+    rl = np.full((m, 2), -1, dtype=np.int64)
+    row = 0
+    for c in range(cint.shape[0]):
+        nr = 3 if cint[c, 0] == 0 else 1
+        for k in range(nr):
+            rl[row + k, 0] = cint[c, 1] if cint[c, 1] < nb else -1
+            j = cint[c, 2] if cint[c, 2] < nb else -1
+            rl[row + k, 1] = j if j != rl[row + k, 0] else -1
+        row += nr
+    return rl
+
+
+@njit(cache=True)
+def _ct_times(C, rl, lam, n):
+    """Cᵀ λ using the row-link pattern."""
+    u = np.zeros(n)
+    for a in range(C.shape[0]):
+        la = lam[a]
+        if la == 0.0:
+            continue
+        for e in range(2):
+            L = rl[a, e]
+            if L < 0:
+                continue
+            for k in range(6 * L, 6 * L + 6):
+                u[k] += C[a, k] * la
+    return u
+
+
+@njit(cache=True)
+def _finish(y, nb, m, C, rl, f, minv, lam, wl, v):
     """Accelerations from the multipliers and the Euler-parameter rates (eq. 3.5)."""
     yd = np.empty(13 * nb)
     o_p = 3 * nb
     o_v = 7 * nb
     o_w = 10 * nb
+    u = _ct_times(C, rl, lam, 6 * nb)
     for i in range(nb):
         for k in range(6):
-            acc = f[6 * i + k]
-            for a in range(m):
-                acc -= C[a, 6 * i + k] * lam[a]
+            acc = minv[6 * i + k] * (f[6 * i + k] - u[6 * i + k])
             if k < 3:
-                yd[o_v + 3 * i + k] = minv[6 * i + k] * acc
+                yd[o_v + 3 * i + k] = acc
             else:
-                yd[o_w + 3 * i + k - 3] = minv[6 * i + k] * acc
+                yd[o_w + 3 * i + k - 3] = acc
         e0 = y[o_p + 4 * i]
         e1 = y[o_p + 4 * i + 1]
         e2 = y[o_p + 4 * i + 2]
@@ -411,57 +442,54 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
             minv[6 * i + k] = 1.0 / mass[i]
             minv[6 * i + 3 + k] = 1.0 / J[i, k]
     m = nrows
+    # the (at most two) links each row touches: C has nonzeros only in their 6-column blocks
+    rl = _row_links(cint, nb, m)
     # Schur complement S = C M⁻¹ Cᵀ and b = C M⁻¹ f − (γ − 2αΦ̇ − β²Φ), exploiting zeros of C
     b = np.empty(m)
-    CM = np.empty((m, n))
+    CM = np.zeros((m, n))
     for a in range(m):
         acc = 0.0
-        for k in range(n):
-            x = C[a, k] * minv[k]
-            CM[a, k] = x
-            acc += x * f[k]
+        for e in range(2):
+            L = rl[a, e]
+            if L < 0:
+                continue
+            for k in range(6 * L, 6 * L + 6):
+                x = C[a, k] * minv[k]
+                CM[a, k] = x
+                acc += x * f[k]
         b[a] = acc - (gam[a] - 2.0 * alpha * dPhi[a] - beta * beta * Phi[a])
-    S = np.zeros((m, m))
     if have_sinv:
         if lam0 is None:
             lam = Sinv @ b
         else:
-            # residual b − C M⁻¹ Cᵀ λ0 without forming S (C has ≤ 12 nonzeros per row)
-            u = np.zeros(n)
-            for a in range(m):
-                la = lam0[a]
-                if la != 0.0:
-                    for k in range(n):
-                        u[k] += C[a, k] * la
+            # residual b − C M⁻¹ Cᵀ λ0 without forming S
+            u = _ct_times(C, rl, lam0, n)
             res = b.copy()
             for a in range(m):
                 acc = 0.0
-                for k in range(n):
-                    acc += CM[a, k] * u[k]
+                for e in range(2):
+                    L = rl[a, e]
+                    if L < 0:
+                        continue
+                    for k in range(6 * L, 6 * L + 6):
+                        acc += CM[a, k] * u[k]
                 res[a] -= acc
             lam = lam0 + Sinv @ res
-        return _finish(y, nb, m, C, f, minv, lam, wl, v), S, lam
-    for i in range(nb):
-        o = 6 * i
-        for a in range(m):
-            nz = False
-            for k in range(6):
-                if C[a, o + k] != 0.0:
-                    nz = True
-                    break
-            if not nz:
-                continue
-            for c in range(a, m):
-                acc = 0.0
-                for k in range(6):
-                    acc += CM[a, o + k] * C[c, o + k]
-                if acc != 0.0:
-                    S[a, c] += acc
+        return _finish(y, nb, m, C, rl, f, minv, lam, wl, v), np.zeros((1, 1)), lam
+    S = np.zeros((m, m))
     for a in range(m):
-        for c in range(a):
-            S[a, c] = S[c, a]
+        for c in range(a, m):
+            acc = 0.0
+            for e in range(2):
+                L = rl[a, e]
+                if L < 0 or (L != rl[c, 0] and L != rl[c, 1]):
+                    continue
+                for k in range(6 * L, 6 * L + 6):
+                    acc += CM[a, k] * C[c, k]
+            S[a, c] = acc
+            S[c, a] = acc
     lam = np.linalg.solve(S, b)
-    return _finish(y, nb, m, C, f, minv, lam, wl, v), S, lam
+    return _finish(y, nb, m, C, rl, f, minv, lam, wl, v), S, lam
 
 
 @njit(cache=True)

@@ -1,9 +1,10 @@
 """Time integration of the DSNM (§3.4): stiff adaptive integrator, fixed-step output, steady state.
 
 :func:`simulate` integrates eq. 3.30 with Baumgarte stabilisation (eq. 3.21)
-by an adaptive stiff integrator (scipy ``BDF`` by default: variable-order
-(1–5) backward differentiation formulas, the analogue of MATLAB's ode15s,
-with a compiled finite-difference Jacobian), resamples its dense output at a fixed step, and applies the
+by an adaptive stiff integrator (variable-order (1–5) backward differentiation
+formulas, the analogue of MATLAB's ode15s, with a compiled finite-difference
+Jacobian: the compiled port in :mod:`.bdf`, or scipy's ``BDF`` for custom drivers
+and load terms), resamples its dense output at a fixed step, and applies the
 steady-state rule of eq. 3.31 (run 5 cycles, then 2 at a time, until the
 largest per-link RMS distance between consecutive cycles is below 0.5 mm).
 Diverging or NaN states stop the run with :class:`DivergenceError` naming the
@@ -203,7 +204,10 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     ``PARAMETER_NAMES``: Es, Es_rel, beta_s, ks, ka, phi_sc, beta_c, optionally "cj<i>.").
     terms: extra load laws registered on the model (:class:`LoadTerm`).
     stabilize: Baumgarte stabilisation with α, β (1/s) per eq. 3.21.
-    method, rtol, atol: scipy solve_ivp settings. samples_per_cycle: fixed output step.
+    method, rtol, atol: integrator and tolerances. "BDF" runs the compiled BDF of
+    :mod:`.bdf` when the driver is the layout sinusoid and no load terms are registered (else
+    scipy's BDF); "scipy-BDF" forces scipy's; any other solve_ivp method name runs scipy's.
+    samples_per_cycle: fixed output step.
     wall_time_s: cap on the run's wall time (raises WallTimeExceeded).
     """
     t_start = time.perf_counter()
@@ -252,7 +256,9 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         return yd
 
     compiled = None
-    if method == "BDF" and _compilable(model):
+    if method == "scipy-BDF":
+        method = "BDF"
+    elif method == "BDF" and _compilable(model):
         compiled = _bdf.BdfState(model.y0, 0.0, target_cycles * T, rtol, atol, _margs(model), _driver_tuple(model.driver),
                                  a, b)
         if not compiled.ok:
