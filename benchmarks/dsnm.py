@@ -10,7 +10,8 @@
    builder.
 
 Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/dsnm.py`` (``--quick`` for 3 cycles; ``--no-exudyn``
-skips the Exudyn runs, which take minutes: its springs are Python user functions).
+skips the Exudyn runs, which take many minutes: its springs are Python user functions;
+``--exudyn-cycles=N`` runs the Exudyn comparison, DSNM re-timed, over N cycles instead).
 CPU time is time.process_time() of this process (numba and Exudyn run in it, single-threaded).
 """
 from __future__ import annotations
@@ -79,7 +80,7 @@ def _exudyn_at_accuracy(model, cycles, ref, ref_tip, reach, steps):
     return best
 
 
-def _section(name, cycles, exudyn, steps, spar_flex=True):
+def _section(name, cycles, exudyn, steps, spar_flex=True, exudyn_cycles=None):
     lay = layout_preset(name)
     reach = lay.les_reach_m
     ref, w_ref, c_ref = _timed(lambda: simulate(lay, cycles=cycles, spar_flex=spar_flex, rtol=1e-9, atol=1e-11))
@@ -101,18 +102,23 @@ def _section(name, cycles, exudyn, steps, spar_flex=True):
         except ImportError:
             print("  Exudyn not installed (pip install exudyn); ratio skipped")
             return
+        if exudyn_cycles is not None and exudyn_cycles != cycles:
+            # the same comparison over fewer cycles (fixed-step cost is linear in the cycles)
+            print(f"  [Exudyn comparison over {exudyn_cycles} cycles: DSNM re-timed on the same span]")
+            return _section(name, exudyn_cycles, exudyn, steps, spar_flex)
         best = _exudyn_at_accuracy(build_model(lay, spar_flex=spar_flex), cycles, ref, ref_tip, reach, steps)
         print(f"  RATIO DSNM/Exudyn (same model, both <= {1e3 * TOL_M:.1f} mm): wall {w / best[1]:.4f}   "
               f"cpu {c / best[2]:.4f}   (load average {os.getloadavg()[0]:.1f})")
 
 
-def main(cycles: int = 10, exudyn: bool = True) -> None:
+def main(cycles: int = 10, exudyn: bool = True, exudyn_cycles: int | None = None) -> None:
     # warm the compiled kernels (numba cache) so compile time stays out of the measurement
     simulate(layout_preset("configuration-1"), cycles=1)
     # Config 1: at 4e-4 s Exudyn's tip is already 0.17 mm off after one cycle, so its ladder starts at 2e-4 s
-    _section("configuration-1", cycles, exudyn, (2e-4, 1e-4))
-    _section("csa-40", cycles, exudyn, (4e-4, 2e-4, 1e-4, 5e-5))
+    _section("configuration-1", cycles, exudyn, (2e-4, 1e-4), exudyn_cycles=exudyn_cycles)
+    _section("csa-40", cycles, exudyn, (4e-4, 2e-4, 1e-4, 5e-5), exudyn_cycles=exudyn_cycles)
 
 
 if __name__ == "__main__":
-    main(3 if "--quick" in sys.argv else 10, exudyn="--no-exudyn" not in sys.argv)
+    ec = next((int(a.split("=", 1)[1]) for a in sys.argv if a.startswith("--exudyn-cycles=")), None)
+    main(3 if "--quick" in sys.argv else 10, exudyn="--no-exudyn" not in sys.argv, exudyn_cycles=ec)
