@@ -1,9 +1,10 @@
 """Time integration of the DSNM (§3.4): stiff adaptive integrator, fixed-step output, steady state.
 
 :func:`simulate` integrates eq. 3.30 with Baumgarte stabilisation (eq. 3.21)
-by an adaptive stiff integrator (scipy ``BDF`` by default: variable-order
-(1–5) backward differentiation formulas, the analogue of MATLAB's ode15s,
-with a compiled finite-difference Jacobian), resamples its dense output at a fixed step, and applies the
+by an adaptive stiff integrator (variable-order (1–5) backward differentiation
+formulas, the analogue of MATLAB's ode15s, with a compiled finite-difference
+Jacobian: the compiled port in :mod:`.bdf`, or scipy's ``BDF`` for custom drivers
+and load terms), resamples its dense output at a fixed step, and applies the
 steady-state rule of eq. 3.31 (run 5 cycles, then 2 at a time, until the
 largest per-link RMS distance between consecutive cycles is below 0.5 mm).
 Diverging or NaN states stop the run with :class:`DivergenceError` naming the
@@ -19,9 +20,10 @@ from typing import Mapping, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from geometry.wing import WingLayout
+from geometry.wing import Driver, WingLayout
 from solvers.progress import Progress, report
 
+from . import bdf as _bdf
 from . import kernel
 from .model import DEFAULT_BETA_S, DriverFn, Model, build_model
 from .trajectory import Trajectory, rotation_matrices
@@ -100,6 +102,48 @@ def make_jac(model: Model, alpha: float = 20.0, beta: float = 20.0):
     return jac
 
 
+def _compilable(model: Model) -> bool:
+    """The compiled BDF runs models without Python load terms driven by the layout's sinusoid."""
+    return not model.terms and type(model.driver) is Driver
+
+
+def _margs(model: Model) -> tuple:
+    nb = model.nb
+    return (nb, model.mass, model.inertia, model.grav, model.cint, model.cdat, model.nrows, model.sint,
+            model.sK, model.sKa, model.sphisc, model.sqsc, model.sbeta, model.sR0, np.zeros((nb, 3)),
+            np.zeros((nb, 3)))
+
+
+def _driver_tuple(d: Driver) -> tuple:
+    return (d.amplitude_rad, 2 * math.pi * d.frequency_hz, d.phase0_rad, d.center_rad)
+
+
+def _advance_compiled(model: Model, state, t1: float, t_eval: np.ndarray, progress, t_start: float,
+                      wall_time_s: float | None, t_total: float) -> np.ndarray:
+    """Run the compiled BDF to t1 in slices of 100 steps (wall-time cap and progress between slices)."""
+    Y = np.full((len(t_eval), state.n), np.nan)
+    k = 0
+    last = time.perf_counter()
+    while True:
+        status, k = state.advance(t1, t_eval, k, Y, 100)
+        if status == 0:
+            break
+        if status == 2:
+            raise DivergenceError(f"integrator failed: step size too small; "
+                                  f"{_divergence_message(model, state.t, state.y)}")
+        if status == 3:
+            raise DivergenceError(_divergence_message(model, state.t, state.y_bad))
+        now = time.perf_counter()
+        if wall_time_s is not None and now - t_start > wall_time_s:
+            raise WallTimeExceeded(f"DSNM run exceeded its wall-time cap of {wall_time_s:g} s at t = {state.t:.5g} s")
+        if progress is not None and now - last > 0.5:
+            last = now
+            report(progress, state.t / t_total, f"t = {state.t:.3f} s")
+    if k < len(t_eval):      # the last sample sits at t1 exactly
+        Y[k:] = state.y
+    return Y
+
+
 def constraint_errors(model: Model, t: np.ndarray, Y: np.ndarray):
     """Per-sample max |Φ| and max |Φ̇| (eq. 3.19–3.20) and the index of the worst row."""
     pe = np.empty(len(t))
@@ -160,7 +204,10 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     ``PARAMETER_NAMES``: Es, Es_rel, beta_s, ks, ka, phi_sc, beta_c, optionally "cj<i>.").
     terms: extra load laws registered on the model (:class:`LoadTerm`).
     stabilize: Baumgarte stabilisation with α, β (1/s) per eq. 3.21.
-    method, rtol, atol: scipy solve_ivp settings. samples_per_cycle: fixed output step.
+    method, rtol, atol: integrator and tolerances. "BDF" runs the compiled BDF of
+    :mod:`.bdf` when the driver is the layout sinusoid and no load terms are registered (else
+    scipy's BDF); "scipy-BDF" forces scipy's; any other solve_ivp method name runs scipy's.
+    samples_per_cycle: fixed output step.
     wall_time_s: cap on the run's wall time (raises WallTimeExceeded).
     """
     t_start = time.perf_counter()
@@ -208,6 +255,14 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
             raise DivergenceError(_divergence_message(model, t, y))
         return yd
 
+    compiled = None
+    if method == "scipy-BDF":
+        method = "BDF"
+    elif method == "BDF" and _compilable(model):
+        compiled = _bdf.BdfState(model.y0, 0.0, target_cycles * T, rtol, atol, _margs(model), _driver_tuple(model.driver),
+                                 a, b)
+        if not compiled.ok:
+            raise DivergenceError(_divergence_message(model, 0.0, model.y0))
     ts_all = [np.array([0.0])]
     ys_all = [model.y0[None, :]]
     y = model.y0.copy()
@@ -219,20 +274,25 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         t0, t1 = done * T, (done + chunk) * T
         t_eval = t0 + T * np.arange(1, chunk * n + 1) / n
         t_eval[-1] = t1
-        try:
-            kw = {} if jac is None or method in ("RK45", "RK23", "DOP853") else {"jac": jac}
-            sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
-        except (np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError) as e:
-            raise DivergenceError(f"{_divergence_message(model, t0, y)} ({e})") from None
-        if not sol.success:
-            raise DivergenceError(f"integrator failed: {sol.message}; "
-                                  f"{_divergence_message(model, float(sol.t[-1]) if len(sol.t) else t0, y)}")
-        Yc = sol.y.T
+        if compiled is not None:
+            Yc = _advance_compiled(model, compiled, t1, t_eval, progress, t_start, wall_time_s, total_guess * T)
+            sol_t = t_eval
+        else:
+            try:
+                kw = {} if jac is None or method in ("RK45", "RK23", "DOP853") else {"jac": jac}
+                sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
+            except (np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError) as e:
+                raise DivergenceError(f"{_divergence_message(model, t0, y)} ({e})") from None
+            if not sol.success:
+                raise DivergenceError(f"integrator failed: {sol.message}; "
+                                      f"{_divergence_message(model, float(sol.t[-1]) if len(sol.t) else t0, y)}")
+            Yc = sol.y.T
+            sol_t = sol.t
         if not np.all(np.isfinite(Yc)):
             bad = int(np.argmax(~np.all(np.isfinite(Yc), axis=1)))
-            raise DivergenceError(_divergence_message(model, float(sol.t[bad]), Yc[max(bad - 1, 0)]))
-        _check_bounded(model, sol.t, Yc)
-        ts_all.append(sol.t)
+            raise DivergenceError(_divergence_message(model, float(sol_t[bad]), Yc[max(bad - 1, 0)]))
+        _check_bounded(model, sol_t, Yc)
+        ts_all.append(sol_t)
         ys_all.append(Yc)
         y = Yc[-1].copy()
         done += chunk
