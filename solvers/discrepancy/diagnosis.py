@@ -19,7 +19,6 @@ from solvers.progress import Progress, report
 from .data import AXES, CycleSamples, samples_from_recording
 from .effects import NOMINAL_SPECS, REGISTRY
 from .localise import Localisation, localise
-from .model import BenchtopRig, ModelParams
 from .search import DRIVER_SPECS, FitResult, Problem, SearchResult, search
 
 __all__ = ["Finding", "Diagnosis", "diagnose", "problem_for"]
@@ -129,28 +128,31 @@ class Diagnosis:
         }
 
 
-def problem_for(recording, rig, *, sim_samples: int = 64) -> Problem:
-    """A :class:`Problem` from a kinematics ``Recording`` and a parsed ``rig/1`` :class:`Rig`."""
+def problem_for(recording, rig, *, sim_samples: int = 128, sim_kw=None) -> Problem:
+    """A DSNM-backed :class:`Problem` from a kinematics ``Recording`` and a parsed ``rig/1`` :class:`Rig`."""
+    from geometry.wing import layout_from_rig
+
     if rig.kind != "benchtop":
         raise ValueError(f"rig kind = {rig.kind!r}; diagnose supports 'benchtop' rigs (clamped body, spar only)")
     if rig.ccm is None:
-        raise ValueError("rig ccm = null; diagnose needs a rig with a CCM (its CJ is what the model re-tunes)")
+        raise ValueError("rig ccm = null; diagnose needs a rig with a CCM (its CJ is what the model re-tunes). "
+                         "For an example with a CCM and a concealed effect see sessions/benchtop-ccm-rig.json "
+                         "with sessions/benchtop-ccm-recording.c3d (scripts/make_diagnose_example.py)")
     if rig.label_map:
         recording = recording.relabel(rig.label_map)
     c = rig.ccm
     ks = np.asarray(c.ks_nm_per_rad, float)
     ka = np.asarray(c.ka_rel, float)
-    ks = float(ks if ks.ndim == 0 else ks[0, 0])
-    ka = float(ka if ka.ndim == 0 else ka[0, 0])
-    nominal = ModelParams(ks_nm_per_rad=ks, ka_rel=ka, phi_sc_rad=float(c.phi_sc_rad), beta_c_s=float(c.beta),
-                          beta_s_s=float(rig.spar_beta_s if rig.spar_beta_s is not None else 0.0014))
+    ks = float(ks if ks.ndim == 0 else ks.reshape(-1)[0])
+    ka = float(ka if ka.ndim == 0 else ka.reshape(-1)[0])
+    nominal = {"ks_nm_per_rad": ks, "ka_rel": ka, "phi_sc_rad": float(c.phi_sc_rad), "beta_c_s": float(c.beta)}
     samples = samples_from_recording(recording, rig.driver_pair(), rig.markers,
                                      reference_length_m=rig.reference_length_m)
-    g = float(np.linalg.norm(rig.gravity_m_s2))
-    brig = BenchtopRig(rig.spar_length_m, rig.spar_diameter_m, rig.spar_modulus_pa, rig.spar_density_kg_m3,
-                       c.center_frac, c.length_m, c.mass_kg,
-                       markers=tuple(zip(samples.labels, samples.distance_m.tolist())), gravity_m_s2=g)
-    return Problem(samples, brig, nominal, sim_samples=sim_samples)
+    layout = layout_from_rig(rig.to_dict())
+    if not any(st == 0.0 for _, st in layout.markers):
+        raise ValueError(f"rig markers {dict(rig.markers)}: one marker must sit at the wing root (station 0 m)")
+    beta_s = float(rig.spar_beta_s if rig.spar_beta_s is not None else 0.0014)
+    return Problem(samples, layout, nominal, beta_s=beta_s, sim_samples=sim_samples, sim_kw=sim_kw)
 
 
 def _systematic(rmse_pct: float, floor_pct: float) -> float:

@@ -1,31 +1,88 @@
-"""Candidate effects as DSNM load terms (solvers.dsnm ``Model.add_term``), registered from this room.
+"""Every candidate effect on the DSNM (solvers.dsnm, through solvers.calibrate.simulate_cycle).
 
-The search runs on the reduced benchtop model for speed; these terms put the
-same physics into the full 3-D DSNM so a finding can be re-checked there, and
-so the two implementations check each other (tests/test_discrepancy_model.py).
+An effect enters the DSNM as one of (SPEC §11, issue 8 item 2):
 
-* :class:`SparDragTerm` — blade-element drag on the spar segments:
-  dF = −½ ρ Cd d |vn| vn ds, vn the velocity component normal to the spar
-  axis (link local y), stations on spar rod only (CCM blocks excluded), forces
-  summed to each link's centre of mass with their moments.
+* a load term registered with ``Model.add_term`` (dsnm ``LoadTerm`` protocol):
+  :class:`SparDragTerm` (blade-element drag), :class:`MassDampingTerm`
+  (Rayleigh mass term), :class:`CJTorqueTerm` (an extra generalised torque at the
+  CCM's compliant joint: cubic stiffness, Coulomb friction, the spring-zero part of
+  a contact-angle offset);
+* a DSNM parameter or layout change: spar flexibility (3R joints with Es =
+  Enominal/flex), contact-angle offset (φsc shifted by q0), base/clamp compliance
+  (a compliant joint at the spar root, :func:`clamp_placement`);
+* a driver transform (driver lag: φD(t − τ));
+* an output transform (camera misalignment, in :mod:`.effects`).
+
+:class:`DSNMSetup` collects what the nominal values and the effects ask for;
+:func:`setup_for` builds it and :meth:`DSNMSetup.simulate` runs
+:func:`solvers.calibrate.simulate_cycle` with it (the calibration's forward model,
+extra physics passed as ``extra_terms`` factories). Units SI; frames: the DSNM's
+body frame (x forward, y along the spar at φD = 0, z down).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field, replace
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
 from geometry.validate import check_positive, check_range
 
-__all__ = ["SparDragTerm"]
+__all__ = ["SparDragTerm", "MassDampingTerm", "CJTorqueTerm", "DSNMSetup", "setup_for", "clamp_placement",
+           "ccm_spring_index", "CLAMP_STATION_M", "NOMINAL_TO_DSNM", "DSNM_SIM"]
+
+#: integration settings of every diagnosis run: LSODA with the compiled kernel is cheap enough
+#: (~0.1 s CPU per steady cycle on the rigid benchtop) to integrate tightly, so finite-difference
+#: sensitivities of 1e-3 relative steps are not drowned by step-size noise (rtol 1e-4 gives
+#: ~0.06 mm jumps between neighbouring parameter values, as large as a Jacobian step's effect).
+DSNM_SIM = {"method": "LSODA", "rtol": 1e-6, "atol": 1e-8, "min_cycles": 4, "steady_tol_m": 1e-6,
+            "samples_per_cycle": 200, "max_cycles": 40}
+
+#: our nominal names (effects.NOMINAL_SPECS) → the DSNM's parameter of the CCM (placement 0)
+NOMINAL_TO_DSNM = {"ks_nm_per_rad": "cj0.ks", "ka_rel": "cj0.ka", "phi_sc_rad": "cj0.phi_sc",
+                   "beta_c_s": "cj0.beta_c"}
+
+#: station of the clamp's compliant joint (m from the wing root); inboard of every compared marker
+CLAMP_STATION_M = 0.004
+
+
+class _Factory:
+    """An ``extra_terms`` factory for simulate_cycle: ``f(model, params) -> term``."""
+
+    factory = True
+
+    def __init__(self, fn: Callable):
+        self.fn = fn
+
+    def __call__(self, model, params):
+        return self.fn(model)
+
+
+def ccm_spring_index(model) -> int:
+    """Index in ``model.springs`` of the CCM's compliant joint (layout placement 0)."""
+    lay = model.layout
+    if not lay.placements:
+        raise ValueError("the layout has no CCM (placements is empty); this effect acts at the CCM's joint")
+    pl = lay.placements[0]
+    st = pl.center_frac * lay.reach_m(pl.spar) if hasattr(lay, "reach_m") else pl.center_frac * lay.les_reach_m
+    best, bd = None, math.inf
+    for k, s in enumerate(model.springs):
+        if s.kind == "cj" and s.spar == pl.spar and abs(s.station_m - st) < bd:
+            best, bd = k, abs(s.station_m - st)
+    if best is None:
+        raise ValueError("the model has no compliant joint for the CCM")
+    return best
 
 
 @dataclass
 class SparDragTerm:
     """Aerodynamic drag on spar segments for a DSNM :class:`~solvers.dsnm.Model` (SI units).
 
-    cd: drag coefficient (normal flow); air_density_kg_m3; stations_per_link: blade elements per
-    link (midpoint rule over the link's spar-rod portion). Build with :meth:`for_model`.
+    dF = −½ ρ Cd d |vn| vn ds, vn the velocity component normal to the spar axis (link local y),
+    stations on the spar rod only (CCM blocks excluded), forces summed to each link's centre of
+    mass with their moments. cd: drag coefficient (normal flow); air_density_kg_m3;
+    stations_per_link: blade elements per link (midpoint rule). Build with :meth:`for_model`.
     """
 
     link_index: np.ndarray   # (ns,) link of each station
@@ -90,3 +147,202 @@ class SparDragTerm:
         np.add.at(F, k, f)
         np.add.at(T, k, np.cross(arm, f))
         return F, T
+
+
+@dataclass
+class MassDampingTerm:
+    """Rayleigh mass-proportional damping on absolute velocities: F = −α m v, T = −α I ω
+    (I the link's inertia tensor in inertial axes, ω inertial), i.e. the generalised force −α M u̇
+    on every link (α in 1/s)."""
+
+    alpha_1_s: float
+    mass_kg: np.ndarray      # (nb,)
+    inertia_kg_m2: np.ndarray  # (nb, 3) principal, link axes
+
+    @classmethod
+    def for_model(cls, model, alpha_1_s: float) -> "MassDampingTerm":
+        check_range("mass_damping_1_s", alpha_1_s, 0.0, 200.0, "1/s")
+        return cls(float(alpha_1_s), np.asarray(model.mass, float), np.asarray(model.inertia, float))
+
+    def __call__(self, t, r, A, v, w, q, qd):
+        if self.alpha_1_s == 0.0:
+            return None
+        F = -self.alpha_1_s * self.mass_kg[:, None] * v
+        wl = np.einsum("nji,nj->ni", A, w)            # body-axis ω
+        T = -self.alpha_1_s * np.einsum("nij,nj->ni", A, self.inertia_kg_m2 * wl)
+        return F, T
+
+
+@dataclass
+class CJTorqueTerm:
+    """An extra generalised torque at one compliant joint's bending angle (eq. 3.26's φ row).
+
+    ``law(q, qd) -> Tq`` [N·m] with the kernel's sign convention: Tq acts like the spring's
+    ``ks·q`` (positive Tq restores a positive q). Applied as the kernel applies its spring
+    torques: τ = B(−Qᵀ[Tq, 0, 0]) on the outer link and −τ on the inner one.
+    """
+
+    spring: int
+    inner: int
+    outer: int
+    R0: np.ndarray
+    law: Callable[[float, float], float]
+
+    @classmethod
+    def at_ccm(cls, model, law: Callable[[float, float], float]) -> "CJTorqueTerm":
+        s = ccm_spring_index(model)
+        sp = model.springs[s]
+        return cls(s, int(sp.inner), int(sp.outer), np.asarray(model.sR0[s], float), law)
+
+    def __call__(self, t, r, A, v, w, q, qd):
+        from solvers.dsnm.kernel import joint_angles_jac
+
+        tq = float(self.law(float(q[self.spring, 0]), float(qd[self.spring, 0])))
+        if tq == 0.0:
+            return None
+        Ai = A[self.inner] if self.inner >= 0 else np.eye(3)
+        B = Ai @ self.R0
+        R = B.T @ A[self.outer]
+        _q, Q = joint_angles_jac(np.ascontiguousarray(R))
+        tau = B @ (-tq * Q[0, :])
+        T = np.zeros((A.shape[0], 3))
+        T[self.outer] += tau
+        if self.inner >= 0:
+            T[self.inner] -= tau
+        return None, T
+
+
+def clamp_placement(layout, compliance_rad_per_nm: float, beta_s: float):
+    """A compliant joint for the clamp: bending stiffness 1/c at :data:`CLAMP_STATION_M`, twist and
+    sweep 10× stiffer (as for a planar spine), no contact, damping βs (the spar's), no mass."""
+    from geometry.joint import CompliantJoint, ks_matrix
+    from geometry.wing import CJPlacement
+
+    c = check_range("clamp_compliance_rad_per_nm", compliance_rad_per_nm, 1e-5, 1.0, "rad/(N·m)")
+    k = 1.0 / c
+    cj = CompliantJoint(ks_matrix(k, 10 * k, 10 * k), np.zeros((3, 3)), -1.0, float(beta_s), 0.0, 0.002, None,
+                        "clamp")
+    return CJPlacement("les", CLAMP_STATION_M / layout.les_reach_m, cj)
+
+
+@dataclass
+class DSNMSetup:
+    """What one DSNM run needs: layout, DSNM params (PARAMETER_NAMES, 'cj0.' = the CCM), spar_flex,
+    extra load-term factories (``f(model) -> term``), the driver (FourierSeries, rad) and
+    output transforms ``(markers (K, M, 3), values) -> markers``."""
+
+    layout: object
+    params: dict
+    spar_flex: bool
+    driver: object
+    terms: list = field(default_factory=list)
+    outputs: list = field(default_factory=list)
+    beta_s: float = 0.0014
+
+    def add_term(self, fn: Callable) -> None:
+        self.terms.append(_Factory(fn))
+
+    def simulate(self, tau: np.ndarray, labels: Sequence[str], **sim_kw) -> np.ndarray:
+        """Markers (len(tau), M, 3) [m] of the steady cycle relative to the wing root 'WR' at τ."""
+        from solvers.calibrate import simulate_cycle
+
+        kw = {**DSNM_SIM, **sim_kw}
+        roots = [n for n, st in self.layout.markers if st == 0.0]
+        if not roots:
+            raise ValueError("layout markers: one marker must sit at the wing root (station 0 m)")
+        root = roots[0]
+        labs, pos, _info = simulate_cycle(self.layout, self.driver, tau, params=self.params,
+                                          spar_flex=self.spar_flex, extra_terms=self.terms,
+                                          labels=(root, *labels), **kw)
+        return pos[:, 1:] - pos[:, :1]
+
+
+def setup_for(layout, driver, values: Mapping[str, float], effects: Sequence = (), *,
+              beta_s: float = 0.0014) -> DSNMSetup:
+    """The DSNM setup for nominal ``values`` (our names, :data:`NOMINAL_TO_DSNM`) and ``effects``
+    (:class:`~.effects.Effect` objects, applied in order through their ``dsnm`` hooks)."""
+    params = {"beta_s": float(beta_s)}
+    for k, d in NOMINAL_TO_DSNM.items():
+        if k in values:
+            params[d] = float(values[k])
+    st = DSNMSetup(layout, params, False, driver, beta_s=float(beta_s))
+    for e in effects:
+        if e.dsnm is not None:
+            e.dsnm(st, values)
+        if e.output is not None:
+            st.outputs.append(e.output)
+    return st
+
+
+# ----------------------------------------------------------------------------- effect hooks
+def _hook_spar_flex(st: DSNMSetup, v: Mapping[str, float]) -> None:
+    f = float(v.get("spar_flex", 0.0))
+    if f <= 0:
+        return
+    st.spar_flex = True
+    st.params["Es"] = st.layout.les.modulus_pa / f
+
+
+def _hook_drag(st: DSNMSetup, v: Mapping[str, float]) -> None:
+    cd = float(v.get("drag_cd", 0.0))
+    if cd > 0:
+        st.add_term(lambda model: SparDragTerm.for_model(model, cd))
+
+
+def _hook_mass_damping(st: DSNMSetup, v: Mapping[str, float]) -> None:
+    a = float(v.get("mass_damping_1_s", 0.0))
+    if a > 0:
+        st.add_term(lambda model: MassDampingTerm.for_model(model, a))
+
+
+def _ks_of(model) -> float:
+    return float(model.sK[ccm_spring_index(model), 0, 0])
+
+
+def _hook_cubic(st: DSNMSetup, v: Mapping[str, float]) -> None:
+    kap = float(v.get("stiffness_cubic_1_rad2", 0.0))
+    if kap != 0:
+        def make(model):
+            ks = _ks_of(model)
+            return CJTorqueTerm.at_ccm(model, lambda q, qd: ks * kap * q ** 3)
+        st.add_term(make)
+
+
+def _hook_offset(st: DSNMSetup, v: Mapping[str, float]) -> None:
+    q0 = float(v.get("neutral_offset_rad", 0.0))
+    if q0 == 0:
+        return
+    psc = float(st.params.get("cj0.phi_sc", st.layout.placements[0].cj.phi_sc_rad))
+    new = psc + q0
+    if new == 0 or math.copysign(1.0, new) != math.copysign(1.0, psc):
+        new = math.copysign(1e-3, psc)
+    st.params["cj0.phi_sc"] = new           # the gap closes at q0 + φsc
+
+    def make(model):
+        ks = _ks_of(model)
+        return CJTorqueTerm.at_ccm(model, lambda q, qd: -ks * q0)   # ks(q − q0) = ks q − ks q0
+    st.add_term(make)
+
+
+def _hook_friction(st: DSNMSetup, v: Mapping[str, float]) -> None:
+    tf = float(v.get("friction_nm", 0.0))
+    if tf > 0:
+        st.add_term(lambda model: CJTorqueTerm.at_ccm(model, lambda q, qd: tf * math.tanh(qd / 0.2)))
+
+
+def _hook_clamp(st: DSNMSetup, v: Mapping[str, float]) -> None:
+    c = float(v.get("clamp_compliance_rad_per_nm", 0.0))
+    if c > 0:
+        st.layout = replace(st.layout, placements=tuple(st.layout.placements) +
+                            (clamp_placement(st.layout, c, st.beta_s),))
+
+
+def _hook_driver_lag(st: DSNMSetup, v: Mapping[str, float]) -> None:
+    lag = float(v.get("driver_lag_s", 0.0))
+    if lag != 0:
+        st.driver = replace(st.driver, t0_s=st.driver.t0_s + lag)   # φD(t − τ)
+
+
+HOOKS = {"spar_flexibility": _hook_spar_flex, "aero_drag": _hook_drag, "mass_damping": _hook_mass_damping,
+         "stiffness_nonlinearity": _hook_cubic, "contact_angle_offset": _hook_offset,
+         "joint_friction": _hook_friction, "clamp_compliance": _hook_clamp, "driver_lag": _hook_driver_lag}

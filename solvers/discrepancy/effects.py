@@ -1,15 +1,15 @@
 """The registry of candidate omitted effects (SPEC §11 item 2; issue 8 item 2).
 
 Each :class:`Effect` says, in words, the mechanism, the term it adds to the
-model (the DSNM's equations of motion, here its reduced benchtop plane of
-:mod:`solvers.discrepancy.model`), its parameters with bounds (each with a
+model (the DSNM's equations of motion), its parameters with bounds (each with a
 value meaning "absent" so models nest), and the residual signature it
 predicts. The search (:mod:`solvers.discrepancy.search`) only iterates over
 :data:`REGISTRY`; a new effect is added with :func:`register_effect` — no edit
-of the search. An effect acts through ``ModelParams`` fields (terms compiled
-into the reduced model) and/or an ``output`` transform of the simulated
-markers (e.g. the camera frame), so effects that act on the measurement need no
-new dynamics at all.
+of the search. An effect acts on the DSNM through its ``dsnm`` hook
+``hook(setup, values)`` (:class:`~.dsnm_terms.DSNMSetup`: add a load term, change a
+DSNM parameter or the layout, transform the driver) and/or an ``output``
+transform of the simulated markers (e.g. the camera frame), so effects that act
+on the measurement need no new dynamics at all.
 """
 from __future__ import annotations
 
@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 import numpy as np
+
+from .dsnm_terms import HOOKS
 
 __all__ = ["ParamSpec", "Effect", "REGISTRY", "register_effect", "effect", "NOMINAL_SPECS"]
 
@@ -70,7 +72,8 @@ class Effect:
     to simulated markers (measurement effects); needs_simulation: False when
     the effect only transforms the output (screening is then free); expensive:
     its simulations cost far more (3R chain), so it is refitted as a rival only when
-    its own signature already predicts a significant gain.
+    its own signature already predicts a significant gain; dsnm: ``hook(setup, values)``
+    putting the effect into a :class:`~.dsnm_terms.DSNMSetup` (None: output-only effect).
     """
 
     name: str
@@ -83,6 +86,7 @@ class Effect:
     output: Callable[[np.ndarray, Mapping[str, float]], np.ndarray] | None = None
     needs_simulation: bool = True
     expensive: bool = False
+    dsnm: Callable | None = None
 
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
@@ -106,6 +110,8 @@ def register_effect(e: Effect, *, replace: bool = False) -> Effect:
         raise ValueError(f"effect {e.name!r} is already registered; pass replace=True to override")
     if not e.params:
         raise ValueError(f"effect {e.name!r} has no parameters; an effect needs at least one")
+    if e.dsnm is None and e.output is None:
+        raise ValueError(f"effect {e.name!r} has neither a dsnm hook nor an output transform; it would change nothing")
     REGISTRY[e.name] = e
     return e
 
@@ -148,7 +154,7 @@ register_effect(Effect(
     (ParamSpec("spar_flex", "Enominal/Es", "", 0.3, 6.0, 0.0, 1.0),),
     "grows with span beyond each segment root, z, largest just after the stroke transitions "
     "(inertial loads), with a ~20 Hz ring-down",
-    rivals=("clamp_compliance",), expensive=True))
+    rivals=("clamp_compliance",), expensive=True, dsnm=HOOKS["spar_flexibility"]))
 
 register_effect(Effect(
     "aero_drag", "aerodynamic drag on the spar",
@@ -158,7 +164,7 @@ register_effect(Effect(
     "(4 stations per link), summed into the generalised forces.",
     (ParamSpec("drag_cd", "Cd", "", 0.0, 8.0, 0.0, 1.2),),
     "outboard markers, z, at mid-stroke (A, C), a phase lag that grows with |velocity|·velocity",
-    rivals=("mass_damping", "joint_friction")))
+    rivals=("mass_damping", "joint_friction"), dsnm=HOOKS["aero_drag"]))
 
 register_effect(Effect(
     "stiffness_nonlinearity", "stiffness softening/hardening at large angles",
@@ -167,7 +173,7 @@ register_effect(Effect(
     "CJ bending torque ks·(q + κ q³): κ > 0 hardening, κ < 0 softening (tangent ks(1 + 3κq²)).",
     (ParamSpec("stiffness_cubic_1_rad2", "κ", "1/rad²", -15.0, 15.0, 0.0, 3.0),),
     "outboard of the CCM, z, at the largest CJ angles (the open side, near the transitions)",
-    rivals=()))
+    rivals=(), dsnm=HOOKS["stiffness_nonlinearity"]))
 
 register_effect(Effect(
     "contact_angle_offset", "contact-angle (neutral) offset",
@@ -177,7 +183,7 @@ register_effect(Effect(
     (ParamSpec("neutral_offset_rad", "q0", "rad", -0.15, 0.15, 0.0, math.radians(1.0),
                report_scale=_DEG, report_unit="°"),),
     "outboard of the CCM, z, a shift through the whole cycle that grows with distance from the CCM",
-    rivals=()))
+    rivals=(), dsnm=HOOKS["contact_angle_offset"]))
 
 register_effect(Effect(
     "mass_damping", "mass-proportional damping",
@@ -186,7 +192,7 @@ register_effect(Effect(
     "Generalised force −α·M·u̇ (Rayleigh mass term on absolute velocities).",
     (ParamSpec("mass_damping_1_s", "α", "1/s", 0.0, 60.0, 0.0, 2.0),),
     "all markers in proportion to mass and velocity, z, at mid-stroke, linear in velocity",
-    rivals=("aero_drag",)))
+    rivals=("aero_drag",), dsnm=HOOKS["mass_damping"]))
 
 register_effect(Effect(
     "joint_friction", "joint friction in the CCM",
@@ -195,7 +201,7 @@ register_effect(Effect(
     "Coulomb torque Tf·tanh(q̇/0.2 rad/s) at the CJ.",
     (ParamSpec("friction_nm", "Tf", "N·m", 0.0, 0.1, 0.0, 0.005),),
     "outboard of the CCM, z, a step at every reversal of the CJ rate (near the transitions)",
-    rivals=("mass_damping",)))
+    rivals=("mass_damping",), dsnm=HOOKS["joint_friction"]))
 
 register_effect(Effect(
     "clamp_compliance", "base/clamp compliance",
@@ -205,7 +211,7 @@ register_effect(Effect(
     "T = (θ0 − φD)/c + βs(θ̇0 − φ̇D)/c.",
     (ParamSpec("clamp_compliance_rad_per_nm", "c", "rad/(N·m)", 1e-3, 0.2, 0.0, 0.01),),
     "all markers in proportion to span, z, largest at the stroke transitions (root moment peaks)",
-    rivals=("spar_flexibility", "driver_lag")))
+    rivals=("spar_flexibility", "driver_lag"), dsnm=HOOKS["clamp_compliance"]))
 
 register_effect(Effect(
     "driver_lag", "driver lag",
@@ -214,7 +220,7 @@ register_effect(Effect(
     "Driver input φD(t − τ) instead of φD(t).",
     (ParamSpec("driver_lag_s", "τ", "s", -0.01, 0.01, 0.0, 0.0005, report_scale=1000.0, report_unit="ms"),),
     "all markers in proportion to span, z, largest at mid-stroke (proportional to φ̇D)",
-    rivals=("clamp_compliance",)))
+    rivals=("clamp_compliance",), dsnm=HOOKS["driver_lag"]))
 
 register_effect(Effect(
     "camera_misalignment", "camera-frame misalignment",

@@ -23,6 +23,7 @@ Everything here sees only the recording and the rig — never a generator's sett
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -34,11 +35,9 @@ from solvers.progress import Progress, report
 from .data import CycleSamples
 from .effects import NOMINAL_SPECS, REGISTRY, Effect, ParamSpec
 from .localise import Localisation, localise
-from .model import BenchtopRig, Driver, ModelParams, ReducedModel
+from .dsnm_terms import setup_for
 
 __all__ = ["FitResult", "Problem", "fit", "screen", "Candidate", "search", "SearchResult", "DRIVER_SPECS"]
-
-_MODEL_FIELDS = set(ModelParams.__dataclass_fields__)
 
 #: nuisance corrections of the measured driver (centre, cos and sin of the first harmonic), rad
 DRIVER_SPECS: tuple[ParamSpec, ...] = (
@@ -79,21 +78,29 @@ class FitResult:
 
 
 class Problem:
-    """The recording (as :class:`CycleSamples`), the reduced model and the rig's nominal values."""
+    """The recording (as :class:`CycleSamples`), the rig's DSNM layout and its nominal values.
 
-    def __init__(self, samples: CycleSamples, rig: BenchtopRig, nominal: ModelParams, *,
-                 sim_samples: int = 64, nominal_specs: Sequence[ParamSpec] = NOMINAL_SPECS):
+    samples: the recorded cycles; layout: the DSNM :class:`geometry.wing.WingLayout` of the rig
+    (markers = the rig's); nominal: the rig's values of the nominal parameters (our names,
+    ``effects.NOMINAL_SPECS``: ks_nm_per_rad, ka_rel, phi_sc_rad, beta_c_s); beta_s: the spar's
+    damping (s, fixed); sim_samples: τ grid of each DSNM run (periodic spline in between);
+    sim_kw: overrides of ``dsnm_terms.DSNM_SIM``. Every prediction is one steady DSNM cycle
+    (:meth:`dsnm_terms.DSNMSetup.simulate`), cached by its values.
+    """
+
+    def __init__(self, samples: CycleSamples, layout, nominal: Mapping[str, float], *, beta_s: float = 0.0014,
+                 sim_samples: int = 128, nominal_specs: Sequence[ParamSpec] = NOMINAL_SPECS,
+                 sim_kw: Mapping | None = None):
         self.samples = samples
-        if tuple(rig.marker_names) != tuple(samples.labels):
-            rig = BenchtopRig(**{**rig.__dict__, "markers": tuple(zip(samples.labels, samples.distance_m.tolist()))})
-        self.rig = rig
-        self.nominal = nominal
-        self.driver = Driver.from_fourier(samples.driver)
-        self.model = ReducedModel(rig, self.driver, steady_tol_m=1e-7, max_cycles=40)
+        self.layout = layout
+        self.nominal = dict(nominal)
+        self.beta_s = float(beta_s)
+        self.driver = samples.driver
         self.sim_samples = int(sim_samples)
+        self.sim_kw = dict(sim_kw or {})
         # nominal specs start at the rig's values (bounds from NOMINAL_SPECS)
         self.nominal_specs = tuple(ParamSpec(s.name, s.label, s.unit, s.lower, s.upper,
-                                             float(np.clip(getattr(nominal, s.name), s.lower, s.upper)),
+                                             float(np.clip(self.nominal.get(s.name, s.absent), s.lower, s.upper)),
                                              _scale(s), s.report_scale, s.report_unit) for s in nominal_specs)
         self.train, self.held = samples.split()
         self.w = 1.0 / samples.sigma_m  # (M, 3)
@@ -103,33 +110,45 @@ class Problem:
         self._held_w = np.linalg.inv(Lh)
         self._cache: dict = {}
         self.n_evaluations = 0
+        self.sim_cpu_s = 0.0
+
+    def corrected_driver(self, dc: float, da1: float, db1: float):
+        """The recorded driver with its centre and first harmonic corrected (rad)."""
+        d = self.driver
+        a, b = np.array(d.a, float), np.array(d.b, float)
+        a[0] += dc
+        if a.size > 1:
+            a[1] += da1
+            b[1] += db1
+        return type(d)(d.frequency_hz, a, b, d.t0_s)
 
     # -- prediction ----------------------------------------------------------------------
     def _cycle(self, values: Mapping[str, float], effects: Sequence[str]):
-        """(spline of the steady cycle's markers in τ, output effects) for ``values``."""
-        mp = {k: float(v) for k, v in values.items() if k in _MODEL_FIELDS}
-        out_effects = [REGISTRY[e] for e in effects if REGISTRY[e].output is not None]
-        for e in out_effects:  # measurement effects act on the output, not the dynamics
-            for p in e.params:
-                mp.pop(p.name, None)
-        mp.pop("camera_yaw_rad", None)
-        mp.pop("camera_pitch_rad", None)
-        drv = (float(values.get("driver_dc", 0.0)), float(values.get("driver_da1", 0.0)),
-               float(values.get("driver_db1", 0.0)))
-        key = (tuple(sorted(mp.items())), drv)
+        """(spline of the steady cycle's markers in τ, its values at the samples, output effects)."""
+        effs = [REGISTRY[e] for e in effects]
+        out_only = {p.name for e in effs if e.dsnm is None for p in e.params}
+        dyn = {k: float(v) for k, v in values.items() if k not in out_only}
+        key = (tuple(sorted(dyn.items())), tuple(sorted(e.name for e in effs if e.dsnm is not None)))
+        out_effects = [e for e in effs if e.output is not None]
         hit = self._cache.get(key)
         if hit is None:
-            params = self.nominal.with_values(**mp)
+            drv = self.corrected_driver(float(values.get("driver_dc", 0.0)), float(values.get("driver_da1", 0.0)),
+                                        float(values.get("driver_db1", 0.0)))
+            st = setup_for(self.layout, drv, {**self.nominal, **dyn}, [e for e in effs if e.dsnm is not None],
+                           beta_s=self.beta_s)
+            grid = np.arange(self.sim_samples) / self.sim_samples
+            c0 = time.process_time()
             try:
-                sim = self.model.simulate(params, self.sim_samples, driver=self.driver.corrected(*drv))
-            except FloatingPointError:
-                # a parameter corner the integrator cannot handle: report a far-off prediction so the
-                # optimiser steps back (never silently a good fit)
-                bad = np.full((self.sim_samples, len(self.samples.labels), 3), 10.0)
-                sim = type("S", (), {"phase": np.arange(self.sim_samples) / self.sim_samples, "markers_m": bad})()
+                m = st.simulate(grid, self.samples.labels, **self.sim_kw)
+                if not np.all(np.isfinite(m)):
+                    raise FloatingPointError("non-finite markers")
+            except Exception:  # noqa: BLE001 — DivergenceError, a parameter corner the DSNM refuses
+                # report a far-off prediction so the optimiser steps back (never silently a good fit)
+                m = np.full((self.sim_samples, len(self.samples.labels), 3), 10.0)
+            self.sim_cpu_s += time.process_time() - c0
             self.n_evaluations += 1
-            x = np.append(sim.phase, 1.0)
-            y = np.concatenate([sim.markers_m, sim.markers_m[:1]], axis=0)
+            x = np.append(grid, 1.0)
+            y = np.concatenate([m, m[:1]], axis=0)
             cs = CubicSpline(x, y, axis=0, bc_type="periodic")
             hit = (cs, cs(self.samples.tau % 1.0))
             if len(self._cache) > 4000:
@@ -176,6 +195,26 @@ class Problem:
         return tuple(specs)
 
 
+#: forward-difference step in scaled variables (units of each parameter's probe size): the DSNM is
+#: integrated adaptively (LSODA), so its output is smooth only down to ~1e-7 relative; scipy's
+#: default step at x = 0 (1.5e-8) would difference integrator noise
+FD_STEP = 0.02
+
+
+def _fd_jac(fun, lo: np.ndarray, hi: np.ndarray, step: float = FD_STEP):
+    """Jacobian of ``fun`` by forward differences with a fixed step (backward at an upper bound)."""
+    def jac(z, *args):
+        f0 = fun(z)
+        J = np.empty((f0.size, z.size))
+        for i in range(z.size):
+            h = step if z[i] + step <= hi[i] else -step
+            zz = z.copy()
+            zz[i] += h
+            J[:, i] = (fun(zz) - f0) / h
+        return J
+    return jac
+
+
 def fit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, float] | None = None,
         *, max_nfev: int = 20) -> FitResult:
     """Least-squares refit of every nominal parameter (+ driver nuisance) and the effects' parameters.
@@ -201,7 +240,7 @@ def fit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, float
         pred = problem.predict(v, effects)
         return np.concatenate([problem.weighted(pred, problem.train), problem.prior_residual(v)])
 
-    res = least_squares(fun, x0, bounds=(lo, hi), method="trf", diff_step=3e-3, x_scale=1.0,
+    res = least_squares(fun, x0, bounds=(lo, hi), method="trf", jac=_fd_jac(fun, lo, hi), x_scale=1.0,
                         max_nfev=max_nfev, xtol=1e-5, ftol=1e-5)
     v = values_of(res.x)
     pred = problem.predict(v, effects)
@@ -441,7 +480,7 @@ def _fit_fixed(problem: Problem, values: Mapping[str, float]) -> FitResult:
 
     lo = np.array([s.lower for s in specs]) / scale
     hi = np.array([s.upper for s in specs]) / scale
-    res = least_squares(fun, np.zeros(len(specs)), bounds=(lo, hi), diff_step=3e-3, max_nfev=30)
+    res = least_squares(fun, np.zeros(len(specs)), bounds=(lo, hi), jac=_fd_jac(fun, lo, hi), max_nfev=30)
     v = {**fixed, **dict(zip(names, (res.x * scale).tolist()))}
     pred = problem.predict(v)
     rt = problem.weighted(pred, problem.train)

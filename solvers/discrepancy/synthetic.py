@@ -1,43 +1,50 @@
 """Synthetic benchtop recordings with concealed effects (issue 8 item 5; tests and benchmark).
 
-The truth is the reduced benchtop model with chosen parameters (mis-set
-nominal values and/or concealed effects); its steady cycle is laid out as a
-recording by the kinematics room's generator
-(:func:`solvers.calibrate.synthetic.synthesize`: 400 Hz, 0.9 mm noise,
-dropouts, frequency jitter, starting mid-cycle). The wing-root marker ``WR``
-sits at the origin; the driver marker ``S020`` is on the driver arm, 20 mm
+The truth is the DSNM of the rig (solvers.dsnm through solvers.calibrate's
+``simulate_cycle``) with chosen parameters: mis-set nominal values and/or
+concealed effects, put into the DSNM by the effects' own hooks
+(:mod:`.dsnm_terms`), integrated more tightly than the diagnosis does (rtol
+1e-8, steady to 1e-8 m, 400 samples per cycle). The driver is a crank-rocker
+like Fourier series (:func:`solvers.calibrate.synthetic.default_driver`, with a
+second harmonic). Its steady cycle is laid out as a recording by the kinematics
+room's generator (:func:`solvers.calibrate.synthetic.synthesize`: 400 Hz, 0.9 mm
+noise, dropouts, frequency jitter, starting mid-cycle). The wing-root marker
+``WR`` sits at the origin; the driver marker ``S020`` is on the driver arm, 20 mm
 from the root (so a clamp compliance or a driver lag acts between it and the
 spar). The diagnosis is given only the recording and the rig.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from solvers.calibrate.synthetic import periodic_interpolator, synthesize
+from solvers.calibrate.synthetic import default_driver, periodic_interpolator, synthesize
 from solvers.kinematics.rig import Rig, RigCCM
-from .model import BenchtopRig, Driver, ModelParams, ReducedModel
+from .dsnm_terms import setup_for
+from .effects import REGISTRY
 
-__all__ = ["SyntheticCase", "make_case", "nominal_rig", "rig_for", "DEFAULT_MARKERS"]
+__all__ = ["SyntheticCase", "make_case", "benchtop_rig", "DEFAULT_MARKERS", "NOMINAL", "TRUTH_SIM"]
 
 DEFAULT_MARKERS = (("S100", 0.10), ("S250", 0.25), ("S330", 0.33), ("S420", 0.42), ("S500", 0.50))
 
+#: the CSA-40 benchtop CJ of §3.6 (Table 3.3) as a user would enter it (our nominal names, SI)
+NOMINAL = {"ks_nm_per_rad": 1.7, "ka_rel": 3.88, "phi_sc_rad": math.radians(-4.0), "beta_c_s": 0.0028}
 
-def nominal_rig(markers=DEFAULT_MARKERS) -> BenchtopRig:
-    """The CSA-40 benchtop rig of §3.6 (Table 3.3), reduced-model form."""
-    return BenchtopRig(markers=tuple(markers))
+#: integration of the truth (tighter than the diagnosis' DSNM_SIM)
+TRUTH_SIM = {"method": "LSODA", "rtol": 1e-8, "atol": 1e-10, "min_cycles": 6, "steady_tol_m": 1e-8,
+             "samples_per_cycle": 400, "max_cycles": 80}
 
 
-def rig_for(b: BenchtopRig, nominal: ModelParams) -> Rig:
-    """The ``rig/1`` description a user would write for this rig (nominal CJ values)."""
+def benchtop_rig(nominal: dict | None = None, markers=DEFAULT_MARKERS, *, beta_s: float = 0.0014) -> Rig:
+    """The ``rig/1`` description a user would write for the CSA-40 benchtop (§3.6, nominal CJ values)."""
+    nv = {**NOMINAL, **(nominal or {})}
     m = {"WR": 0.0, "S020": 0.02}
-    m.update({k: v for k, v in b.markers})
-    ccm = RigCCM(b.ccm_center_frac, b.ccm_length_m, b.ccm_mass_kg, nominal.ks_nm_per_rad, nominal.ka_rel,
-                 nominal.phi_sc_rad, nominal.beta_c_s, "CSA")
-    return Rig("benchtop", b.spar_length_m, b.spar_diameter_m, b.spar_modulus_pa, b.spar_density_kg_m3, m, ccm,
-               (0.0, 0.0, b.gravity_m_s2), 400.0, {}, ("WR", "S020"), nominal.beta_s_s, None, None, "CSA-40 benchtop")
+    m.update({k: v for k, v in markers})
+    ccm = RigCCM(0.40, 0.1143, 0.0142, nv["ks_nm_per_rad"], nv["ka_rel"], nv["phi_sc_rad"], nv["beta_c_s"], "CSA")
+    return Rig("benchtop", 0.5, 0.004, 134e9, 1600.0, m, ccm, (0.0, 0.0, 9.81), 400.0, {}, ("WR", "S020"), beta_s,
+               None, None, "CSA-40 benchtop")
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,32 +54,57 @@ class SyntheticCase:
     name: str
     recording: object
     rig: Rig
-    truth: ModelParams
+    truth: dict
     concealed: dict
     truth_rmse_noise_m: float
 
 
+def _effects_of(concealed: dict) -> list:
+    out = []
+    for e in REGISTRY.values():
+        if any(p.name in concealed for p in e.params):
+            out.append(e)
+    unknown = set(concealed) - {p.name for e in out for p in e.params}
+    if unknown:
+        raise ValueError(f"concealed: {sorted(unknown)} are no effect parameters; known: "
+                         f"{sorted(p.name for e in REGISTRY.values() for p in e.params)}")
+    return out
+
+
 def make_case(name: str, concealed: dict | None = None, mis_set: dict | None = None, *, n_cycles: int = 6,
               noise_m: float = 0.9e-3, dropout: float = 0.0, jitter: float = 0.0, seed: int = 0,
-              driver: Driver | None = None, nominal: ModelParams | None = None,
-              rig: BenchtopRig | None = None) -> SyntheticCase:
+              frequency_hz: float = 4.3, nominal: dict | None = None, samples_per_cycle: int = 400
+              ) -> SyntheticCase:
     """Build a case: the truth = ``nominal`` with ``mis_set`` nominal values and ``concealed`` effect values."""
-    nominal = nominal or ModelParams()
-    rig = rig or nominal_rig()
-    driver = driver or Driver.sinusoid()
-    truth = nominal.with_values(**(mis_set or {}), **(concealed or {}))
-    model = ReducedModel(rig, driver, steady_tol_m=1e-8, max_cycles=80)
-    sim = model.simulate(truth, samples_per_cycle=256)
-    tau = sim.phase
-    drv = driver(tau / driver.frequency_hz)
+    from geometry.wing import layout_from_rig
+
+    concealed = dict(concealed or {})
+    rig = benchtop_rig(nominal)
+    nv = {**NOMINAL, **(nominal or {})}
+    bad = set(mis_set or {}) - set(NOMINAL)
+    if bad:
+        raise ValueError(f"mis_set: {sorted(bad)} are not nominal parameters; allowed: {sorted(NOMINAL)}")
+    truth = {**nv, **(mis_set or {}), **concealed}
+    layout = layout_from_rig(rig.to_dict())
+    # a sinusoidal crank (no second harmonic): the diagnosis re-tunes the measured driver's centre and first
+    # harmonic as nuisance parameters; higher measured harmonics would carry uncorrected marker noise
+    driver = default_driver(frequency_hz, second_harmonic_deg=0.0)
+    effs = _effects_of(concealed)
+    st = setup_for(layout, driver, truth, [e for e in effs if e.dsnm is not None], beta_s=rig.spar_beta_s)
+    labels = tuple(n for n, _ in DEFAULT_MARKERS)
+    tau = np.arange(samples_per_cycle) / samples_per_cycle
+    spar = st.simulate(tau, labels, **TRUTH_SIM)
+    T = 1.0 / frequency_hz
+    drv = driver(tau * T)                       # the driver arm follows φD(t) (a lag acts after it)
     arm = np.zeros((tau.size, 2, 3))
     arm[:, 1, 1] = 0.02 * np.cos(drv)
     arm[:, 1, 2] = 0.02 * np.sin(drv)
-    arm = ReducedModel._camera(arm, truth)
-    allm = np.concatenate([arm, sim.markers_m], axis=1)
-    labels = ("WR", "S020") + rig.marker_names
+    allm = np.concatenate([arm, spar], axis=1)
+    for e in effs:
+        if e.output is not None:
+            allm = e.output(allm, truth)
     cyc = periodic_interpolator(tau, allm)
     drv_f = periodic_interpolator(tau, drv)
-    syn = synthesize(cyc, labels, drv_f, frequency_hz=driver.frequency_hz, n_cycles=n_cycles, noise_m=noise_m,
-                     dropout=dropout, jitter=jitter, seed=seed, source=f"synthetic:{name}")
-    return SyntheticCase(name, syn.recording, rig_for(rig, nominal), truth, dict(concealed or {}), noise_m)
+    syn = synthesize(cyc, ("WR", "S020") + labels, drv_f, frequency_hz=frequency_hz, n_cycles=n_cycles,
+                     noise_m=noise_m, dropout=dropout, jitter=jitter, seed=seed, source=f"synthetic:{name}")
+    return SyntheticCase(name, syn.recording, rig, truth, concealed, noise_m)
