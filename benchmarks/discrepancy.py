@@ -1,13 +1,14 @@
 """Benchmark suite for the discrepancy search (issue 8 item 5).
 
-Synthetic benchtop recordings (reduced model truth → kinematics generator: 400 Hz,
+Synthetic benchtop recordings (DSNM truth with the concealed effects → kinematics generator: 400 Hz,
 0.9 mm noise, 5 % dropouts, starting mid-cycle), each with one or two concealed
 effects at realistic sizes, plus controls with nothing concealed and controls with
 only mis-set nominal parameters. The diagnosis sees only the recording and the
 rig file a user would write (nominal values); the script prints a confusion table
 (rows: concealed effect, columns: top finding), the parameter recovery, RMSE
-after vs the noise floor, and the time per diagnosis against the time of one
-forward simulation (the ratio asked for: diagnosis cost in model runs).
+after vs the noise floor, and the time per diagnosis (wall and CPU: the process's
+time.process_time, one process) against the time of one DSNM forward run of the
+same rig measured in the same run (the ratio: diagnosis cost in model runs).
 
     python benchmarks/discrepancy.py [--cycles 10] [--quick] [--seed 0]
 """
@@ -22,8 +23,8 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from solvers.discrepancy import diagnose  # noqa: E402
-from solvers.discrepancy.model import Driver, ModelParams, ReducedModel  # noqa: E402
-from solvers.discrepancy.synthetic import make_case, nominal_rig  # noqa: E402
+from solvers.discrepancy.diagnosis import problem_for  # noqa: E402
+from solvers.discrepancy.synthetic import make_case  # noqa: E402
 
 #: (name, concealed effect values (truth), mis-set nominal values, expected effect names)
 SUITE = [
@@ -63,19 +64,20 @@ def main() -> int:
     ap.add_argument("--only", default=None, help="comma-separated case names")
     a = ap.parse_args()
     cases = [c for c in SUITE if (not a.quick or c[0] in QUICK) and (a.only is None or c[0] in a.only.split(","))]
-    # one forward simulation (rigid chain, warm) as the unit of cost
-    m = ReducedModel(nominal_rig(), Driver.sinusoid(), steady_tol_m=1e-7)
-    m.simulate(ModelParams())
-    t = time.perf_counter()
-    for i in range(20):
-        m.simulate(ModelParams(ks_nm_per_rad=1.7 + 0.01 * i))
-    t_sim = (time.perf_counter() - t) / 20
+    # one DSNM forward run of the benchtop rig (steady cycle, diagnosis settings, warm) as the unit of cost
+    c = make_case("unit", {}, {}, n_cycles=a.cycles, seed=1)
+    prob = problem_for(c.recording, c.rig)
+    prob.predict(dict(prob.nominal))
+    t, cp = time.perf_counter(), time.process_time()
+    for i in range(5):
+        prob.predict({**prob.nominal, "ks_nm_per_rad": 1.7 + 0.01 * (i + 1)})
+    t_sim, c_sim = (time.perf_counter() - t) / 5, (time.process_time() - cp) / 5
     rows = []
     for i, (name, conc, mis, expect) in enumerate(cases):
         case = make_case(name, conc, mis, n_cycles=a.cycles, seed=a.seed + 17 * i, dropout=0.05, jitter=0.0)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         d = diagnose(case.recording, case.rig)
-        dt = time.perf_counter() - t0
+        dt, dc = time.perf_counter() - t0, time.process_time() - c0
         found = [f.effect for f in d.findings]
         rec = []
         for f in d.findings:
@@ -86,9 +88,9 @@ def main() -> int:
         ok_top = (not expect and not found) or (bool(expect) and bool(found) and found[0] in expect)
         ok_all = set(found) == set(expect)
         rows.append((name, expect, found, ok_top, ok_all, d.rmse_pct_final / d.noise_floor_pct, rec, dt,
-                     d.evaluations))
+                     d.evaluations, dc))
         print(f"{name:24s} concealed={','.join(expect) or '-':38s} found={','.join(found) or '-':38s} "
-              f"top_ok={ok_top!s:5s} all_ok={ok_all!s:5s} rmse/nf={rows[-1][5]:.2f} t={dt:.0f}s "
+              f"top_ok={ok_top!s:5s} all_ok={ok_all!s:5s} rmse/nf={rows[-1][5]:.2f} t={dt:.0f}s cpu={dc:.0f}s "
               f"runs={d.evaluations} {'; '.join(rec)}", flush=True)
     # confusion table: concealed (rows) × top finding (columns)
     labels = sorted({e for r in rows for e in r[1]} | {r[2][0] for r in rows if r[2]} | {"none"})
@@ -107,9 +109,11 @@ def main() -> int:
     top_rate = sum(r[3] for r in rows) / n
     all_rate = sum(r[4] for r in rows) / n
     mean_t = sum(r[7] for r in rows) / n
+    mean_c = sum(r[9] for r in rows) / n
     print(f"\ntop finding correct: {100 * top_rate:.0f} % of {n}; all effects exactly: {100 * all_rate:.0f} %")
-    print(f"mean diagnosis time {mean_t:.1f} s = {mean_t / t_sim:.0f} × one forward simulation ({1e3 * t_sim:.1f} ms); "
-          f"{a.cycles}-cycle recordings")
+    print(f"mean diagnosis time {mean_t:.1f} s wall, {mean_c:.1f} s CPU = {mean_c / c_sim:.0f} × one DSNM forward "
+          f"run ({1e3 * c_sim:.0f} ms CPU, {1e3 * t_sim:.0f} ms wall); {a.cycles}-cycle recordings; "
+          f"load average {os.getloadavg()[0]:.2f}")
     return 0
 
 

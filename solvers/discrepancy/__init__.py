@@ -11,9 +11,9 @@ SPEC §11, issue 8. Public API:
   the candidate omitted effects; add one by registering it.
 * :func:`samples_from_recording` → :class:`CycleSamples` (cycles, τ, noise floor, held-out split).
 * :class:`Problem`, :func:`fit`, :func:`screen`, :func:`search` — the selection machinery.
-* :mod:`.model` — the reduced benchtop model (planar chain, every effect as a term);
-  :mod:`.dsnm_terms` — effects as load terms for the full DSNM (``SparDragTerm``);
-  :mod:`.synthetic` — recordings with concealed effects for tests and the benchmark.
+* :mod:`.dsnm_terms` — every effect on the DSNM (load terms ``SparDragTerm``, ``MassDampingTerm``,
+  ``CJTorqueTerm``; parameter, layout and driver changes; :class:`DSNMSetup`);
+  :mod:`.synthetic` — DSNM recordings with concealed effects for tests and the benchmark.
 """
 from .effects import REGISTRY, Effect, ParamSpec, register_effect, effect
 from .localise import Localisation, localise

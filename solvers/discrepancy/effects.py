@@ -148,8 +148,8 @@ register_effect(Effect(
     "spar_flexibility", "spar flexibility (3R joints)",
     "The carbon spar bends between the root, the CCM and the tip; the model's rigid spar "
     "segments cannot lag or overshoot the driver.",
-    "Pseudo-rigid-body 3R joints in each spar segment (eq. 3.28, Table 3.1: at 12.5/47.1/86.4 % of "
-    "the segment, k = 3.25/2.84/2.95·EsI/Ls, damping βs·k); fitted as the flexibility Enominal/Es "
+    "The DSNM's pseudo-rigid-body 3R joints in each spar segment (eq. 3.28, Table 3.1: at 12.5/47.1/86.4 % "
+    "of the segment, k = 3.25/2.84/2.95·EsI/Ls, damping βs·k); fitted as the flexibility Enominal/Es "
     "in [0.3, 6] (Es from 22 to 450 GPa).",
     (ParamSpec("spar_flex", "Enominal/Es", "", 0.3, 6.0, 0.0, 1.0),),
     "grows with span beyond each segment root, z, largest just after the stroke transitions "
@@ -207,8 +207,8 @@ register_effect(Effect(
     "clamp_compliance", "base/clamp compliance",
     "The spar root turns in its clamp (or the clamp itself bends) under the root moment, so the "
     "spar does not follow the driver arm exactly.",
-    "Torsional spring-damper about x between the driver arm and the spar root: "
-    "T = (θ0 − φD)/c + βs(θ̇0 − φ̇D)/c.",
+    "A compliant joint in the DSNM 4 mm from the wing root, between the driven root piece and the "
+    "spar: bending torque (θ0 − φD)/c + βs(θ̇0 − φ̇D)/c (twist and sweep 10× stiffer, no contact).",
     (ParamSpec("clamp_compliance_rad_per_nm", "c", "rad/(N·m)", 1e-3, 0.2, 0.0, 0.01),),
     "all markers in proportion to span, z, largest at the stroke transitions (root moment peaks)",
     rivals=("spar_flexibility", "driver_lag"), dsnm=HOOKS["clamp_compliance"]))
