@@ -1,8 +1,9 @@
 """End-to-end diagnosis on synthetic benchtop recordings with concealed effects (issue 8 acceptance).
 
-The truth (reduced benchtop model with a concealed effect and mis-set nominal values)
-goes through the kinematics room's recording generator (400 Hz, 0.9 mm noise,
-dropouts); the diagnosis sees only the recording and the rig a user would write.
+The truth (the DSNM of the CSA-40 benchtop with a concealed effect and mis-set nominal
+values) goes through the kinematics room's recording generator (400 Hz, 0.9 mm noise,
+dropouts); the diagnosis (on the DSNM) sees only the recording and the rig a user would
+write. Each diagnosis is a few hundred DSNM runs, so these are slow tests (they run in CI).
 """
 from __future__ import annotations
 
@@ -39,6 +40,7 @@ def control_case():
     return case, diagnose(case.recording, case.rig)
 
 
+@pytest.mark.slow
 def test_concealed_drag_is_the_top_finding(drag_case):
     case, rec, d = drag_case
     assert d.findings, d.note()
@@ -46,6 +48,7 @@ def test_concealed_drag_is_the_top_finding(drag_case):
     assert [f.effect for f in d.findings] == ["aero_drag"], d.note()
 
 
+@pytest.mark.slow
 def test_drag_parameter_recovered_within_25_percent(drag_case):
     case, rec, d = drag_case
     cd = d.findings[0].params["drag_cd"]["si"]
@@ -54,6 +57,7 @@ def test_drag_parameter_recovered_within_25_percent(drag_case):
     assert hw is not None and 0 < hw < 2.5
 
 
+@pytest.mark.slow
 def test_drag_not_absorbed_by_damping_and_report_says_why(drag_case):
     case, rec, d = drag_case
     f = d.findings[0]
@@ -67,6 +71,7 @@ def test_drag_not_absorbed_by_damping_and_report_says_why(drag_case):
     assert "mass-proportional damping" in note and "βc" in note and "ΔBIC" in note and "held-out" in note
 
 
+@pytest.mark.slow
 def test_after_the_fix_rmse_within_1_3_noise_floor(drag_case):
     case, rec, d = drag_case
     assert d.rmse_pct_final <= 1.3 * d.noise_floor_pct
@@ -74,6 +79,7 @@ def test_after_the_fix_rmse_within_1_3_noise_floor(drag_case):
     assert d.at_noise_floor and d.unexplained is None
 
 
+@pytest.mark.slow
 def test_robust_to_dropouts_and_mid_cycle_start(drag_case):
     case, rec, d = drag_case
     assert 0.03 < rec.dropout_fraction() < 0.08
@@ -82,6 +88,7 @@ def test_robust_to_dropouts_and_mid_cycle_start(drag_case):
     assert d.held_out_cycles >= 3
 
 
+@pytest.mark.slow
 def test_controls_with_only_mis_set_parameters_get_no_finding(control_case):
     case, d = control_case
     assert d.findings == [], d.note()
@@ -93,6 +100,7 @@ def test_controls_with_only_mis_set_parameters_get_no_finding(control_case):
     assert "No omitted effect is needed" in d.note()
 
 
+@pytest.mark.slow
 def test_two_concealed_effects_both_found():
     case = make_case("two", {"drag_cd": 2.5, "camera_yaw_rad": math.radians(1.0)}, {}, n_cycles=8, seed=13,
                      dropout=0.05)
@@ -103,6 +111,7 @@ def test_two_concealed_effects_both_found():
     assert d.rmse_pct_final <= 1.3 * d.noise_floor_pct
 
 
+@pytest.mark.slow
 def test_json_follows_spec_section_9(control_case):
     case, d = control_case
     out = d.to_dict()
@@ -111,6 +120,7 @@ def test_json_follows_spec_section_9(control_case):
     json.dumps(out, allow_nan=False)
 
 
+@pytest.mark.slow
 def test_cli_diagnose(tmp_path, capsys):
     from solvers.kinematics import write_c3d, write_rig
     from workbench.cli import main
@@ -155,3 +165,21 @@ def test_a_missed_crossing_does_not_break_the_cycles():
     s = samples_from_recording(rec2, ("WR", "S020"), case.rig.markers, reference_length_m=0.5)
     assert s.n_cycles == raw.size - 1
     assert np.all(s.sigma_m < 1.1e-3), s.sigma_m
+
+
+def test_example_sessions_for_diagnose():
+    """The out-of-box example: the solid-spar rig is refused with a pointer to the CCM example, which
+    loads and whose untuned DSNM misses the recording well above the noise floor (something to find)."""
+    from pathlib import Path
+
+    from solvers.discrepancy.diagnosis import problem_for
+    from solvers.discrepancy.search import _fit_fixed, at_noise_floor
+    from solvers.kinematics import read_recording, read_rig
+
+    root = Path(__file__).resolve().parents[1] / "sessions"
+    with pytest.raises(ValueError, match="benchtop-ccm-rig.json"):
+        problem_for(read_recording(root / "benchtop-recording.c3d"), read_rig(root / "benchtop-rig.json"))
+    p = problem_for(read_recording(root / "benchtop-ccm-recording.c3d"), read_rig(root / "benchtop-ccm-rig.json"))
+    fr = _fit_fixed(p, {s.name: s.absent for s in p.nominal_specs})
+    assert p.samples.n_cycles >= 5
+    assert not at_noise_floor(fr), fr.chi2_train / fr.n_train     # the nominal model is off beyond the noise
