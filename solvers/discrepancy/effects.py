@@ -26,7 +26,7 @@ __all__ = ["ParamSpec", "Effect", "REGISTRY", "register_effect", "effect", "NOMI
 
 @dataclass(frozen=True)
 class ParamSpec:
-    """One fitted parameter. ``name`` is a ``ModelParams`` field (SI units, ``unit``);
+    """One fitted parameter. ``name`` is a nominal or effect parameter name (SI units, ``unit``);
     ``lower``/``upper`` bound the fit; ``absent`` is its no-effect value; ``probe`` a
     typical size used to compute the predicted signature (``absent + probe`` must lie in the
     bounds). ``absent`` may lie just outside the bounds when the effect cannot be simulated

@@ -55,7 +55,7 @@ def _scale(spec: ParamSpec) -> float:
 
 @dataclass(frozen=True, eq=False)
 class FitResult:
-    """One fit: which effects, fitted values (SI, by ModelParams/driver name), 95 % half widths,
+    """One fit: which effects, fitted values (SI, by parameter/driver name), 95 % half widths,
     χ² on the training cycles (data part; + prior), n, k, BIC, χ² and RMSE on held-out cycles,
     predictions at every sample (n, M, 3)."""
 
@@ -157,7 +157,7 @@ class Problem:
         return hit, out_effects
 
     def predict(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
-        """Model markers (n, M, 3) at every sample for ``values`` (ModelParams and driver names)."""
+        """Model markers (n, M, 3) at every sample for ``values`` (nominal, effect and driver names)."""
         (cs, cyc), out_effects = self._cycle(values, effects)
         for e in out_effects:
             cyc = e.output(cyc, values)
