@@ -162,3 +162,12 @@ def test_real_diagnosis_from_the_gui_and_effect_toggle_changes_fit_rmse(tmp_path
         assert np.allclose(pts, np.nan_to_num(ov["model_retuned_m"][i]), atol=1e-6)
     finally:
         app.stop()
+
+
+def test_rig_dropdown_follows_the_recording():
+    from workbench.panels.recordings import matching_rig
+    rigs = ("benchtop-ccm-rig.json", "benchtop-rig.json", "yawed-rig.json")
+    assert matching_rig("benchtop-recording.c3d", rigs) == "benchtop-rig.json"
+    assert matching_rig("benchtop-ccm-recording.c3d", rigs) == "benchtop-ccm-rig.json"
+    assert matching_rig("yawed.c3d", rigs) == "yawed-rig.json"
+    assert matching_rig("other.csv", rigs) == "benchtop-ccm-rig.json"

@@ -29,6 +29,19 @@ PHASE_CHOICES = ("whole cycle", "A-B", "B-C", "C-D", "D-A")
 OFFSET_M = (-0.3, 0.0, 0.0)   # the recording is drawn beside the wing model (rig frame shifted by this)
 
 
+def matching_rig(recording: str, rigs) -> str:
+    """The rig offered with a recording: the one sharing the longest name prefix before
+    ``-recording``/the extension (``benchtop-ccm-recording.c3d`` → ``benchtop-ccm-rig.json``),
+    else the first rig."""
+    rigs = tuple(rigs)
+    stem = recording.rsplit(".", 1)[0]
+    stem = stem[: -len("-recording")] if stem.endswith("-recording") else stem
+    for r in rigs:
+        if r.rsplit(".", 1)[0] in (f"{stem}-rig", stem):
+            return r
+    return rigs[0]
+
+
 class RecordingsPanel:
     def __init__(self, app: "WorkbenchApp") -> None:
         self.app = app
@@ -38,7 +51,9 @@ class RecordingsPanel:
         recs = bridge.recording_files(folder) or ("(none)",)
         rigs = bridge.rig_files(folder) or ("(none)",)
         self.rec_file = gui.add_dropdown("Recording", recs, initial_value=recs[0])
-        self.rig_file = gui.add_dropdown("Rig", rigs, initial_value=rigs[0])
+        self.rig_file = gui.add_dropdown("Rig", rigs, initial_value=matching_rig(recs[0], rigs))
+        self.rec_file.on_update(lambda _: setattr(self.rig_file, "value",
+                                                  matching_rig(self.rec_file.value, self.rig_file.options)))
         self.load_btn = gui.add_button("Load recording", disabled=not self.available)
         self.info = gui.add_markdown("No recording loaded." if self.available else
                                      "The recordings module (solvers.kinematics) is not available.")
