@@ -35,3 +35,19 @@ def wait_until(cond, what: str, timeout: float = 120.0, every: float = 0.05):
         if time.monotonic() - t0 > timeout:
             raise AssertionError(f"timed out waiting for: {what}")
         time.sleep(every)
+
+
+#: the concealed camera yaw of the GUI diagnosis tests (rad, 1.2°)
+YAW_RAD = 0.020943951023931952
+
+
+def write_yawed_case(folder: Path) -> tuple[str, str]:
+    """Write a 6-cycle synthetic benchtop recording with a concealed camera yaw of 1.2° and its rig
+    into ``folder`` (solvers.discrepancy.synthetic); returns (recording name, rig name)."""
+    from solvers.discrepancy.synthetic import make_case
+    from solvers.kinematics import write_c3d, write_rig
+
+    case = make_case("gui", {"camera_yaw_rad": YAW_RAD}, {}, n_cycles=6, seed=14, dropout=0.02)
+    write_c3d(case.recording, folder / "yawed.c3d")
+    write_rig(case.rig, folder / "yawed-rig.json")
+    return "yawed.c3d", "yawed-rig.json"

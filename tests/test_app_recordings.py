@@ -8,7 +8,7 @@ import shutil
 import numpy as np
 import pytest
 
-from _apputil import ROOT, copy_examples, free_port, wait_until
+from _apputil import ROOT, copy_examples, free_port, wait_until, write_yawed_case
 from workbench import bridge
 
 pytestmark = pytest.mark.skipif(bridge.kinematics_module() is None, reason="needs solvers.kinematics")
@@ -117,14 +117,9 @@ def test_real_diagnosis_from_the_gui_and_effect_toggle_changes_fit_rmse(tmp_path
     solvers.calibrate.synthetic): the finding and note are shown, and toggling the found effect
     switches the displayed fit RMSE between the Diagnosis' re-tuned and final numbers and the
     drawn model between its overlays."""
-    import math
-    from solvers.discrepancy.synthetic import make_case
-    from solvers.kinematics import write_c3d, write_rig
     from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
-    case = make_case("gui", {"camera_yaw_rad": math.radians(1.2)}, {}, n_cycles=6, seed=14, dropout=0.02)
-    write_c3d(case.recording, folder / "yawed.c3d")
-    write_rig(case.rig, folder / "yawed-rig.json")
+    write_yawed_case(folder)
     app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
     try:
         r = app.recordings

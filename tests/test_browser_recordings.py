@@ -8,7 +8,7 @@ import shutil
 import numpy as np
 import pytest
 
-from _apputil import ROOT, copy_examples, free_port, wait_until
+from _apputil import ROOT, copy_examples, free_port, wait_until, write_yawed_case
 from test_browser import _fill, _page, _shot, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
@@ -78,14 +78,9 @@ def test_load_example_recording_short_fit_shows_rmse(browser, tmp_path):
 def test_diagnosis_in_the_browser_and_effect_toggle(browser, tmp_path):
     """Diagnose a synthetic recording with a concealed 1.2° camera yaw from the browser: the
     finding is shown, and unticking "Apply the found effect" shows the re-tuned model's RMSE."""
-    import math
-    from solvers.discrepancy.synthetic import make_case
-    from solvers.kinematics import write_c3d, write_rig
     from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
-    case = make_case("gui", {"camera_yaw_rad": math.radians(1.2)}, {}, n_cycles=6, seed=14, dropout=0.02)
-    write_c3d(case.recording, folder / "yawed.c3d")
-    write_rig(case.rig, folder / "yawed-rig.json")
+    write_yawed_case(folder)
     app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
     try:
         r = app.recordings

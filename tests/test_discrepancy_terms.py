@@ -138,3 +138,64 @@ def test_every_effect_changes_the_dsnm_or_its_output():
         changed = bool(st.terms) or st.spar_flex or len(st.layout.placements) != len(_layout().placements) or \
             st.driver.t0_s != 0.0 or st.params.get("cj0.phi_sc") is not None
         assert changed, e.name
+
+
+def _moving_state(model, seed=3):
+    """The model's start state with random link velocities (so drag, damping and friction all act)."""
+    rng = np.random.default_rng(seed)
+    y = model.y0.copy()
+    nb = model.nb
+    y[7 * nb:] += rng.normal(scale=2.0, size=6 * nb)
+    return y
+
+
+@pytest.mark.parametrize("which", ["drag", "mass_damping", "cj_torque"])
+def test_compiled_terms_equal_their_python_reference(which):
+    """The kernel's compiled load terms (solvers.dsnm.KernelTerms) give the same ẏ as the terms'
+    numpy reference evaluation fed to the kernel as external loads."""
+    from solvers.dsnm import build_model, kernel
+    from solvers.dsnm.simulate import _args, _extra_loads
+    from solvers.discrepancy.dsnm_terms import CJTorqueTerm
+
+    model = build_model(_layout(), spar_flex=True)
+    term = {"drag": lambda m: SparDragTerm.for_model(m, 2.5),
+            "mass_damping": lambda m: MassDampingTerm.for_model(m, 4.0),
+            "cj_torque": lambda m: CJTorqueTerm.at_ccm(m, c0=0.01, c1=0.3, c3=2.0, tf=0.008, v0=0.2)}[which](model)
+    y = _moving_state(model)
+    nb = model.nb
+    empty = model.kterms.arrays()
+    ref = build_model(_layout(), spar_flex=True).add_term(lambda *a: term(*a))      # Python path
+    F, T = _extra_loads(ref, 0.01, y)
+    assert np.max(np.abs(F)) + np.max(np.abs(T)) > 1e-4, "the term must act in this state"
+    phi = (0.1, 2.0, -30.0)
+    y_py = kernel.rhs(0.01, y, *_args(model), F, T, *empty, *phi, 20.0, 20.0)
+    model.add_term(term)
+    assert not model.terms and model.compiled_terms == [term]
+    y_c = kernel.rhs(0.01, y, *_args(model), np.zeros((nb, 3)), np.zeros((nb, 3)), *model.kterms.arrays(), *phi,
+                     20.0, 20.0)
+    y_0 = kernel.rhs(0.01, y, *_args(model), np.zeros((nb, 3)), np.zeros((nb, 3)), *empty, *phi, 20.0, 20.0)
+    assert np.max(np.abs(y_c - y_0)) > 1e-3          # the term changes the accelerations
+    assert np.allclose(y_c, y_py, rtol=1e-10, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_compiled_terms_simulate_like_the_python_path():
+    """One steady cycle with drag + friction + cubic stiffness compiled equals the same model run with
+    the terms as Python callables (scipy differencing its own Jacobian) to integrator accuracy."""
+    drv = FourierSeries(4.3, np.array([0.0, 0.5]), np.zeros(2))
+    vals = {"ks_nm_per_rad": 1.7, "ka_rel": 3.88, "phi_sc_rad": math.radians(-4.0), "beta_c_s": 0.0028,
+            "drag_cd": 2.0, "friction_nm": 0.008, "stiffness_cubic_1_rad2": 4.0}
+    effs = [REGISTRY[e] for e in ("aero_drag", "joint_friction", "stiffness_nonlinearity")]
+    st = setup_for(_layout(), drv, vals, effs)
+    tau = np.arange(64) / 64
+    sim = {"rtol": 1e-8, "atol": 1e-10, "steady_tol_m": 1e-8, "min_cycles": 6}
+    fast = st.simulate(tau, ("S250", "S500"), **sim)
+    st_py = setup_for(_layout(), drv, vals, effs)
+    wrapped = []
+    for fac in st_py.terms:
+        wrapped.append(type(fac)(lambda model, fac=fac: (lambda t=fac(model, {}): (lambda *a: t(*a)))()))
+    st_py.terms = wrapped
+    slow = st_py.simulate(tau, ("S250", "S500"), **sim)
+    plain = setup_for(_layout(), drv, {k: vals[k] for k in list(vals)[:4]}).simulate(tau, ("S250", "S500"), **sim)
+    assert np.max(np.abs(fast - plain)) > 1e-3       # the terms matter (> 1 mm)
+    assert np.max(np.abs(fast - slow)) < 2e-6, np.max(np.abs(fast - slow))

@@ -50,7 +50,9 @@ def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Ma
     """Run the DSNM of ``layout`` with ``driver`` to steady state; markers of the last cycle at ``tau``.
 
     Returns (labels, positions (n, m, 3) [m], info). ``labels`` default to the
-    layout's markers. ``simulate_kw`` override :data:`CALIBRATION_SIM`.
+    layout's markers. ``simulate_kw`` override :data:`CALIBRATION_SIM` (``initial_state``: a warm
+    start, see :func:`solvers.dsnm.simulate`). ``info["final_state"]`` is the state at the end
+    (a warm start for the next run of the same model structure).
     """
     simulate_kw = {**CALIBRATION_SIM, **simulate_kw}
     from solvers.dsnm import build_model, simulate
@@ -77,7 +79,8 @@ def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Ma
         for a in range(3):
             out[:, j, a] = np.interp(tau, tc, pos[:, j, a], period=1.0)
     info = {"cycles_run": int(traj.cycles_run), "steady": bool(traj.steady), "seconds": float(traj.seconds),
-            "dof": int(traj.dof), "links": int(traj.n_links), "max_constraint_error": float(traj.max_constraint_error)}
+            "dof": int(traj.dof), "links": int(traj.n_links), "max_constraint_error": float(traj.max_constraint_error),
+            "final_state": traj.final_state()}
     return labs, out, info
 
 

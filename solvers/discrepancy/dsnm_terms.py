@@ -36,8 +36,16 @@ __all__ = ["SparDragTerm", "MassDampingTerm", "CJTorqueTerm", "DSNMSetup", "setu
 #: (~0.1 s CPU per steady cycle on the rigid benchtop) to integrate tightly, so finite-difference
 #: sensitivities of 1e-3 relative steps are not drowned by step-size noise (rtol 1e-4 gives
 #: ~0.06 mm jumps between neighbouring parameter values, as large as a Jacobian step's effect).
-DSNM_SIM = {"method": "LSODA", "rtol": 1e-6, "atol": 1e-8, "min_cycles": 4, "steady_tol_m": 1e-6,
+#: The steady-state tolerance sits at the integrator's own floor: at rtol 1e-6 consecutive cycles
+#: of a steady run still differ by 0.05–2 µm (2 µm with the stiff clamp joint), so a tolerance of
+#: 1 µm was met only by chance and such runs went on to ``max_cycles``.
+DSNM_SIM = {"method": "LSODA", "rtol": 1e-6, "atol": 1e-8, "min_cycles": 4, "steady_tol_m": 3e-6,
             "samples_per_cycle": 200, "max_cycles": 40}
+
+#: a warm-started run (:meth:`DSNMSetup.simulate` ``initial_state``) starts within ~0.1 mm of its
+#: steady cycle; a 3R spar transient then still needs 4 cycles to fall to ~1 µm at the markers (the
+#: cycle-to-cycle test on link centres alone stops too early); it stops after at most 6
+WARM_CYCLES = (4, 6)
 
 #: our nominal names (effects.NOMINAL_SPECS) → the DSNM's parameter of the CCM (placement 0)
 NOMINAL_TO_DSNM = {"ks_nm_per_rad": "cj0.ks", "ka_rel": "cj0.ka", "phi_sc_rad": "cj0.phi_sc",
@@ -132,7 +140,17 @@ class SparDragTerm:
         return cls(np.array(li, dtype=int), np.array(arm, float).reshape(-1, 3), np.array(ax, float).reshape(-1, 3),
                    np.array(area, float), float(cd), float(air_density_kg_m3), model.nb)
 
+    def kernel_terms(self):
+        """The same law for the compiled kernel (:class:`solvers.dsnm.KernelTerms`)."""
+        from solvers.dsnm import KernelTerms
+
+        c = 0.5 * self.air_density_kg_m3 * self.cd * self.area_m2
+        data = np.concatenate([self.arm_local, self.axis_local, c[:, None]], axis=1).reshape(-1, 7)
+        e = KernelTerms.empty()
+        return KernelTerms(self.link_index.astype(np.int64), data, e.spring_index, e.spring_data, e.mass_damping)
+
     def __call__(self, t, r, A, v, w, q, qd):
+        """The reference (numpy) evaluation; the DSNM uses :meth:`kernel_terms`."""
         if self.cd == 0.0 or self.link_index.size == 0:
             return None
         k = self.link_index
@@ -164,7 +182,15 @@ class MassDampingTerm:
         check_range("mass_damping_1_s", alpha_1_s, 0.0, 200.0, "1/s")
         return cls(float(alpha_1_s), np.asarray(model.mass, float), np.asarray(model.inertia, float))
 
+    def kernel_terms(self):
+        """The same law for the compiled kernel (:class:`solvers.dsnm.KernelTerms`)."""
+        from solvers.dsnm import KernelTerms
+
+        e = KernelTerms.empty()
+        return KernelTerms(e.drag_link, e.drag_data, e.spring_index, e.spring_data, np.array([self.alpha_1_s]))
+
     def __call__(self, t, r, A, v, w, q, qd):
+        """The reference (numpy) evaluation; the DSNM uses :meth:`kernel_terms`."""
         if self.alpha_1_s == 0.0:
             return None
         F = -self.alpha_1_s * self.mass_kg[:, None] * v
@@ -175,24 +201,49 @@ class MassDampingTerm:
 
 @dataclass
 class CJTorqueTerm:
-    """An extra generalised torque at one compliant joint's bending angle (eq. 3.26's φ row).
+    """An extra generalised torque at one compliant joint's bending angle q (eq. 3.26's φ row):
 
-    ``law(q, qd) -> Tq`` [N·m] with the kernel's sign convention: Tq acts like the spring's
-    ``ks·q`` (positive Tq restores a positive q). Applied as the kernel applies its spring
-    torques: τ = B(−Qᵀ[Tq, 0, 0]) on the outer link and −τ on the inner one.
+        Tq = c0 + c1·q + c3·q³ + Tf·tanh(q̇ / v0)   [N·m; q rad, q̇ rad/s]
+
+    with the kernel's sign convention: Tq acts like the spring's ``ks·q`` (positive Tq restores a
+    positive q). Applied as the kernel applies its spring torques: τ = B(−Qᵀ[Tq, 0, 0]) on the
+    outer link and −τ on the inner one. The DSNM evaluates it compiled (:meth:`kernel_terms`);
+    calling it is the numpy reference.
     """
 
     spring: int
     inner: int
     outer: int
     R0: np.ndarray
-    law: Callable[[float, float], float]
+    c0: float = 0.0
+    c1: float = 0.0
+    c3: float = 0.0
+    tf: float = 0.0
+    v0: float = 0.2
+
+    def __post_init__(self) -> None:
+        for nm in ("c0", "c1", "c3", "tf"):
+            if not math.isfinite(getattr(self, nm)):
+                raise ValueError(f"CJTorqueTerm {nm} = {getattr(self, nm)!r} must be finite")
+        check_positive("v0", self.v0, "rad/s")
 
     @classmethod
-    def at_ccm(cls, model, law: Callable[[float, float], float]) -> "CJTorqueTerm":
+    def at_ccm(cls, model, **coef: float) -> "CJTorqueTerm":
+        """The term at the CCM's joint (layout placement 0); ``coef``: c0, c1, c3, tf, v0."""
         s = ccm_spring_index(model)
         sp = model.springs[s]
-        return cls(s, int(sp.inner), int(sp.outer), np.asarray(model.sR0[s], float), law)
+        return cls(s, int(sp.inner), int(sp.outer), np.asarray(model.sR0[s], float), **coef)
+
+    def law(self, q: float, qd: float) -> float:
+        return self.c0 + self.c1 * q + self.c3 * q ** 3 + self.tf * math.tanh(qd / self.v0)
+
+    def kernel_terms(self):
+        """The same law for the compiled kernel (:class:`solvers.dsnm.KernelTerms`)."""
+        from solvers.dsnm import KernelTerms
+
+        e = KernelTerms.empty()
+        return KernelTerms(e.drag_link, e.drag_data, np.array([self.spring], dtype=np.int64),
+                           np.array([[self.c0, self.c1, self.c3, self.tf, self.v0]]), e.mass_damping)
 
     def __call__(self, t, r, A, v, w, q, qd):
         from solvers.dsnm.kernel import joint_angles_jac
@@ -242,18 +293,34 @@ class DSNMSetup:
     def add_term(self, fn: Callable) -> None:
         self.terms.append(_Factory(fn))
 
-    def simulate(self, tau: np.ndarray, labels: Sequence[str], **sim_kw) -> np.ndarray:
-        """Markers (len(tau), M, 3) [m] of the steady cycle relative to the wing root 'WR' at τ."""
+    def structure(self) -> tuple:
+        """What fixes the DSNM's state layout (links): spar flexibility and the extra placements.
+        Runs with the same structure can warm-start from each other (:meth:`simulate`)."""
+        return (self.spar_flex, len(self.layout.placements))
+
+    def simulate(self, tau: np.ndarray, labels: Sequence[str], *, initial_state: np.ndarray | None = None,
+                 **sim_kw) -> np.ndarray:
+        """Markers (len(tau), M, 3) [m] of the steady cycle relative to the wing root 'WR' at τ.
+
+        initial_state: warm start (the ``final_state`` of a run with the same :meth:`structure`);
+        the steady-state rule then needs only 2 cycles instead of ``min_cycles``. After the run
+        ``self.final_state`` holds the end state and ``self.info`` the run's info."""
         from solvers.calibrate import simulate_cycle
 
         kw = {**DSNM_SIM, **sim_kw}
+        if initial_state is not None:
+            kw["initial_state"] = initial_state
+            kw["min_cycles"] = min(int(kw.get("min_cycles", WARM_CYCLES[0])), WARM_CYCLES[0])
+            kw["max_cycles"] = min(int(kw.get("max_cycles", WARM_CYCLES[1])), WARM_CYCLES[1])
         roots = [n for n, st in self.layout.markers if st == 0.0]
         if not roots:
             raise ValueError("layout markers: one marker must sit at the wing root (station 0 m)")
         root = roots[0]
-        labs, pos, _info = simulate_cycle(self.layout, self.driver, tau, params=self.params,
-                                          spar_flex=self.spar_flex, extra_terms=self.terms,
-                                          labels=(root, *labels), **kw)
+        labs, pos, info = simulate_cycle(self.layout, self.driver, tau, params=self.params,
+                                         spar_flex=self.spar_flex, extra_terms=self.terms,
+                                         labels=(root, *labels), **kw)
+        self.final_state = info.pop("final_state")
+        self.info = info
         return pos[:, 1:] - pos[:, :1]
 
 
@@ -302,10 +369,7 @@ def _ks_of(model) -> float:
 def _hook_cubic(st: DSNMSetup, v: Mapping[str, float]) -> None:
     kap = float(v.get("stiffness_cubic_1_rad2", 0.0))
     if kap != 0:
-        def make(model):
-            ks = _ks_of(model)
-            return CJTorqueTerm.at_ccm(model, lambda q, qd: ks * kap * q ** 3)
-        st.add_term(make)
+        st.add_term(lambda model: CJTorqueTerm.at_ccm(model, c3=_ks_of(model) * kap))
 
 
 def _hook_offset(st: DSNMSetup, v: Mapping[str, float]) -> None:
@@ -318,16 +382,13 @@ def _hook_offset(st: DSNMSetup, v: Mapping[str, float]) -> None:
         new = math.copysign(1e-3, psc)
     st.params["cj0.phi_sc"] = new           # the gap closes at q0 + φsc
 
-    def make(model):
-        ks = _ks_of(model)
-        return CJTorqueTerm.at_ccm(model, lambda q, qd: -ks * q0)   # ks(q − q0) = ks q − ks q0
-    st.add_term(make)
+    st.add_term(lambda model: CJTorqueTerm.at_ccm(model, c0=-_ks_of(model) * q0))   # ks(q − q0) = ks q − ks q0
 
 
 def _hook_friction(st: DSNMSetup, v: Mapping[str, float]) -> None:
     tf = float(v.get("friction_nm", 0.0))
     if tf > 0:
-        st.add_term(lambda model: CJTorqueTerm.at_ccm(model, lambda q, qd: tf * math.tanh(qd / 0.2)))
+        st.add_term(lambda model: CJTorqueTerm.at_ccm(model, tf=tf, v0=0.2))
 
 
 def _hook_clamp(st: DSNMSetup, v: Mapping[str, float]) -> None:

@@ -85,12 +85,14 @@ class Problem:
     ``effects.NOMINAL_SPECS``: ks_nm_per_rad, ka_rel, phi_sc_rad, beta_c_s); beta_s: the spar's
     damping (s, fixed); sim_samples: τ grid of each DSNM run (periodic spline in between);
     sim_kw: overrides of ``dsnm_terms.DSNM_SIM``. Every prediction is one steady DSNM cycle
-    (:meth:`dsnm_terms.DSNMSetup.simulate`), cached by its values.
+    (:meth:`dsnm_terms.DSNMSetup.simulate`), cached by its values; with ``warm_start`` each run
+    starts from the end state of the last run of the same model structure (2 cycles instead of
+    4–10 from rest; the steady-state tolerance, 1e-6 m, bounds the difference).
     """
 
     def __init__(self, samples: CycleSamples, layout, nominal: Mapping[str, float], *, beta_s: float = 0.0014,
                  sim_samples: int = 128, nominal_specs: Sequence[ParamSpec] = NOMINAL_SPECS,
-                 sim_kw: Mapping | None = None):
+                 sim_kw: Mapping | None = None, warm_start: bool = True):
         self.samples = samples
         self.layout = layout
         self.nominal = dict(nominal)
@@ -109,7 +111,10 @@ class Problem:
         Lh = np.linalg.cholesky(samples.driver_held_cov + 1e-18 * np.eye(3))
         self._held_w = np.linalg.inv(Lh)
         self._cache: dict = {}
+        self._warm: dict = {}
+        self.warm_start = bool(warm_start)
         self.n_evaluations = 0
+        self.cycles_run = 0
         self.sim_cpu_s = 0.0
 
     def corrected_driver(self, dc: float, da1: float, db1: float):
@@ -138,10 +143,13 @@ class Problem:
                            beta_s=self.beta_s)
             grid = np.arange(self.sim_samples) / self.sim_samples
             c0 = time.process_time()
+            warm = self._warm.get(st.structure()) if self.warm_start else None
             try:
-                m = st.simulate(grid, self.samples.labels, **self.sim_kw)
+                m = st.simulate(grid, self.samples.labels, initial_state=warm, **self.sim_kw)
                 if not np.all(np.isfinite(m)):
                     raise FloatingPointError("non-finite markers")
+                self._warm[st.structure()] = st.final_state
+                self.cycles_run += int(st.info["cycles_run"])
             except Exception:  # noqa: BLE001 — DivergenceError, a parameter corner the DSNM refuses
                 # report a far-off prediction so the optimiser steps back (never silently a good fit)
                 m = np.full((self.sim_samples, len(self.samples.labels), 3), 10.0)

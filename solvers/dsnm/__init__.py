@@ -14,13 +14,13 @@ Rigid links in absolute coordinates (r, Euler parameters, ṙ, ω′), constrain
 set of eq. 3.6, Newton–Euler equations eq. 3.30 with Baumgarte stabilisation
 eq. 3.21, CJ springs eq. 3.26–3.29 and 3R equivalent joints eq. 3.28.
 """
-from .model import (DEFAULT_BETA_S, PARAMETER_NAMES, PRB_3R_COEFFS, PRB_3R_FRACTIONS, LoadTerm, Model,
+from .model import (DEFAULT_BETA_S, PARAMETER_NAMES, PRB_3R_COEFFS, PRB_3R_FRACTIONS, KernelTerms, LoadTerm, Model,
                     build_model, project_velocities)
 from .simulate import DivergenceError, WallTimeExceeded, constraint_errors, make_rhs, phase_times, simulate, \
     spring_energy, steady_state_error
 from .trajectory import Trajectory, relative_angles, rotation_matrices
 
-__all__ = ["simulate", "build_model", "Model", "Trajectory", "LoadTerm", "PARAMETER_NAMES", "DEFAULT_BETA_S",
+__all__ = ["simulate", "build_model", "Model", "Trajectory", "LoadTerm", "KernelTerms", "PARAMETER_NAMES", "DEFAULT_BETA_S",
            "PRB_3R_FRACTIONS", "PRB_3R_COEFFS", "DivergenceError", "WallTimeExceeded", "make_rhs",
            "constraint_errors", "spring_energy", "steady_state_error", "phase_times", "project_velocities", "relative_angles",
            "rotation_matrices"]

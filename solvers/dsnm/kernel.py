@@ -354,6 +354,53 @@ def _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T):
 
 
 @njit(cache=True)
+def _term_loads(A, v, wl, w, nb, mass, J, sint, sR0, tdi, tdf, tqi, tqf, tga, F, T):
+    """Add the compiled load terms (:class:`solvers.dsnm.model.KernelTerms`) to the inertial link
+    forces F (nb×3) and torques T (nb+1×3): blade-element drag dF = −c|vn|vn at stations (tdi: link,
+    tdf: arm′, axis′ in link axes, c = ½ρCd·area), Rayleigh mass damping −α(m v, A(J∘ω′)) (α =
+    tga[0]) and torques at spring joints Tq = c0 + c1 q + c3 q³ + Tf tanh(q̇/v0) on the bending
+    angle (tqi: spring, tqf: c0, c1, c3, Tf, v0), mapped like the springs' (τ = −B Qᵀ[Tq, 0, 0])."""
+    for n in range(tdi.shape[0]):
+        k = tdi[n]
+        arm = mvA(A, k, (tdf[n, 0], tdf[n, 1], tdf[n, 2]))
+        e = mvA(A, k, (tdf[n, 3], tdf[n, 4], tdf[n, 5]))
+        vel = ad((v[k, 0], v[k, 1], v[k, 2]), cr((w[k, 0], w[k, 1], w[k, 2]), arm))
+        ve = dt(vel, e)
+        vn = sb(vel, sc(ve, e))
+        f = sc(-tdf[n, 6] * np.sqrt(dt(vn, vn)), vn)
+        tq = cr(arm, f)
+        for a in range(3):
+            F[k, a] += f[a]
+            T[k, a] += tq[a]
+    al = tga[0]
+    if al != 0.0:
+        for i in range(nb):
+            tw = mvA(A, i, (J[i, 0] * wl[i, 0], J[i, 1] * wl[i, 1], J[i, 2] * wl[i, 2]))
+            for a in range(3):
+                F[i, a] -= al * mass[i] * v[i, a]
+                T[i, a] -= al * tw[a]
+    for c in range(tqi.shape[0]):
+        s = tqi[c]
+        i = sint[s, 0]
+        j = sint[s, 1]
+        if i < 0:
+            i = nb
+        B, R, wrel = _joint(A, w, i, j, sR0, s)
+        q, Q = joint_angles_jac(R)
+        q0 = q[0]
+        qd0 = Q[0, 0] * wrel[0] + Q[0, 1] * wrel[1] + Q[0, 2] * wrel[2]
+        tq = tqf[c, 0] + tqf[c, 1] * q0 + tqf[c, 2] * q0 * q0 * q0
+        if tqf[c, 3] != 0.0:
+            tq += tqf[c, 3] * np.tanh(qd0 / tqf[c, 4])
+        tl = (-Q[0, 0] * tq, -Q[0, 1] * tq, -Q[0, 2] * tq)
+        for k in range(3):
+            tau = B[k, 0] * tl[0] + B[k, 1] * tl[1] + B[k, 2] * tl[2]
+            T[j, k] += tau
+            if i < nb:
+                T[i, k] -= tau
+
+
+@njit(cache=True)
 def _row_links(cint, nb, m):
     """(m, 2) link indices (−1 = ground/none) of each constraint row (rows in the order of cint)."""
     rl = np.full((m, 2), -1, dtype=np.int64)
@@ -417,7 +464,7 @@ def _finish(y, nb, m, C, rl, f, minv, lam, wl, v):
 
 @njit(cache=True)
 def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-              Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, have_sinv, lam0=None):
+              Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, have_sinv, lam0=None):
     """ẏ, the Schur matrix S and the multipliers λ. With ``have_sinv`` the given S⁻¹ of a base
     state is used instead of a solve: exact for velocity perturbations (S depends on positions and
     orientations only); with ``lam0`` (the base multipliers) one refinement step
@@ -425,10 +472,13 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
     S (so a finite-difference column with it equals the solved one to O(h²))."""
     C, gam, Phi, dPhi, r, A, v, wl, w = _constraints(y, nb, cint, cdat, nrows, phi_dr, dphi_dr, ddphi_dr)
     T = np.zeros((nb + 1, 3))
+    F = np.empty((nb, 3))
     for i in range(nb):
         for k in range(3):
             T[i, k] = Text[i, k]
+            F[i, k] = Fext[i, k]
     _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T)
+    _term_loads(A, v, wl, w, nb, mass, J, sint, sR0, tdi, tdf, tqi, tqf, tga, F, T)
     n = 6 * nb
     f = np.empty(n)
     minv = np.empty(n)
@@ -437,7 +487,7 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
         wi = (wl[i, 0], wl[i, 1], wl[i, 2])
         gyro = cr(wi, (J[i, 0] * wi[0], J[i, 1] * wi[1], J[i, 2] * wi[2]))
         for k in range(3):
-            f[6 * i + k] = mass[i] * grav[k] + Fext[i, k]
+            f[6 * i + k] = mass[i] * grav[k] + F[i, k]
             f[6 * i + 3 + k] = Tl[k] - gyro[k]
             minv[6 * i + k] = 1.0 / mass[i]
             minv[6 * i + 3 + k] = 1.0 / J[i, k]
@@ -494,10 +544,11 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
 
 @njit(cache=True)
 def rhs(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-        Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
-    """ẏ for the DSNM state y (see module docstring). Fext, Text: inertial extra loads (nb×3)."""
+        Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
+    """ẏ for the DSNM state y (see module docstring). Fext, Text: inertial extra loads (nb×3);
+    tdi … tga: the compiled load terms (:func:`_term_loads`; empty arrays and α = 0 for none)."""
     yd, S, lam = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-                           Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
+                           Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
     return yd
 
 
@@ -530,7 +581,7 @@ def spring_state(y, nb, sint, sR0):
 
 @njit(cache=True)
 def fd_jacobian(t, y, f0, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-                Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
+                Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
     """Forward-difference Jacobian ∂ẏ/∂y (n×n) of :func:`rhs` at (t, y), all compiled. No column
     solves the Schur system again: velocity columns reuse S⁻¹ of the base point (exact: S does not
     depend on velocities), position and orientation columns take one refinement step from the base
@@ -539,17 +590,17 @@ def fd_jacobian(t, y, f0, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, s
     Jm = np.empty((n, n))
     yy = y.copy()
     fb, S, lam0 = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-                            Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
+                            Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
     Sinv = np.linalg.inv(S)
     for c in range(n):
         h = 1.49e-8 * max(abs(y[c]), 1e-2)
         yy[c] = y[c] + h
         if c >= 7 * nb:
             fc, S2, l2 = _rhs_impl(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta,
-                                   sR0, Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True)
+                                   sR0, Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True)
         else:
             fc, S2, l2 = _rhs_impl(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta,
-                                   sR0, Fext, Text, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True, lam0)
+                                   sR0, Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True, lam0)
         for r in range(n):
             Jm[r, c] = (fc[r] - fb[r]) / h
         yy[c] = y[c]

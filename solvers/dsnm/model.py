@@ -31,7 +31,7 @@ from geometry.joint import CompliantJoint
 from geometry.wing import CJ_SLEEVE_WIDTH_M, CJPlacement, Spar, WingLayout
 from geometry.validate import check_finite, check_positive, check_range
 
-__all__ = ["Model", "LinkInfo", "SpringInfo", "build_model", "LoadTerm", "PARAMETER_NAMES",
+__all__ = ["Model", "KernelTerms", "LinkInfo", "SpringInfo", "build_model", "LoadTerm", "PARAMETER_NAMES",
            "PRB_3R_FRACTIONS", "PRB_3R_COEFFS", "DriverFn"]
 
 #: Table 3.1: 3R Pseudo-Rigid-Body joint positions (fraction of the segment) and coefficients.
@@ -60,6 +60,46 @@ class LoadTerm(Protocol):
 
     def __call__(self, t: float, r: np.ndarray, A: np.ndarray, v: np.ndarray, w: np.ndarray,
                  q: np.ndarray, qd: np.ndarray): ...
+
+
+@dataclass(frozen=True)
+class KernelTerms:
+    """Load terms evaluated inside the compiled kernel (``kernel._term_loads``), so a model with
+    them keeps the compiled right-hand side and Jacobian (Python :class:`LoadTerm` callables make
+    every evaluation a Python call and the integrator difference them itself). All SI.
+
+    drag_link (nd,) link of each blade-element station; drag_data (nd, 7): arm (3) from the link CM
+    and spar axis (3), both in link axes, and c = ½ ρ Cd · area (kg/m) — dF = −c |vn| vn with vn the
+    velocity normal to the axis; spring_index (nq,) spring joint (``Model.springs`` order) and
+    spring_data (nq, 5): c0 (N·m), c1 (N·m/rad), c3 (N·m/rad³), Tf (N·m), v0 (rad/s) of an extra
+    bending torque Tq = c0 + c1 q + c3 q³ + Tf tanh(q̇/v0) (sign of the spring's ks·q);
+    mass_damping (1,): α (1/s) of the Rayleigh term −α(m v, I ω).
+    """
+
+    drag_link: np.ndarray
+    drag_data: np.ndarray
+    spring_index: np.ndarray
+    spring_data: np.ndarray
+    mass_damping: np.ndarray
+
+    @classmethod
+    def empty(cls) -> "KernelTerms":
+        return cls(np.zeros(0, dtype=np.int64), np.zeros((0, 7)), np.zeros(0, dtype=np.int64), np.zeros((0, 5)),
+                   np.zeros(1))
+
+    def merged(self, o: "KernelTerms") -> "KernelTerms":
+        """Both sets of terms (mass-damping coefficients add)."""
+        return KernelTerms(np.concatenate([self.drag_link, o.drag_link]).astype(np.int64),
+                           np.concatenate([self.drag_data, o.drag_data]).reshape(-1, 7),
+                           np.concatenate([self.spring_index, o.spring_index]).astype(np.int64),
+                           np.concatenate([self.spring_data, o.spring_data]).reshape(-1, 5),
+                           self.mass_damping + o.mass_damping)
+
+    def arrays(self) -> tuple:
+        """The kernel's argument tuple (tdi, tdf, tqi, tqf, tga)."""
+        return (np.ascontiguousarray(self.drag_link, dtype=np.int64), np.ascontiguousarray(self.drag_data, float),
+                np.ascontiguousarray(self.spring_index, dtype=np.int64), np.ascontiguousarray(self.spring_data, float),
+                np.ascontiguousarray(self.mass_damping, float))
 
 
 @dataclass(frozen=True)
@@ -123,6 +163,8 @@ class Model:
     body_clamped: bool = True
     terms: list = field(default_factory=list)
     row_names: list[str] = field(default_factory=list)
+    kterms: KernelTerms = field(default_factory=KernelTerms.empty)
+    compiled_terms: list = field(default_factory=list)
 
     @property
     def nb(self) -> int:
@@ -147,10 +189,20 @@ class Model:
         return 13 * self.n_links
 
     def add_term(self, term: LoadTerm) -> "Model":
-        """Register an extra load law (see :class:`LoadTerm`); returns self."""
+        """Register an extra load law (see :class:`LoadTerm`); returns self. A term with a
+        ``kernel_terms()`` method returning :class:`KernelTerms` is evaluated in the compiled
+        kernel instead (kept in ``compiled_terms``; its Python call stays the reference)."""
         if not callable(term):
             raise ValueError(f"load term {term!r} must be callable (t, r, A, v, w, q, qd) -> (F, T)")
-        self.terms.append(term)
+        kt = getattr(term, "kernel_terms", None)
+        if kt is not None:
+            k = kt()
+            if not isinstance(k, KernelTerms):
+                raise ValueError(f"load term {term!r}: kernel_terms() must return KernelTerms, got {type(k).__name__}")
+            self.kterms = self.kterms.merged(k)
+            self.compiled_terms.append(term)
+        else:
+            self.terms.append(term)
         return self
 
     def spring_index(self, name: str) -> int:

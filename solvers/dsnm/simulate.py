@@ -67,8 +67,8 @@ def _extra_loads(model: Model, t: float, y: np.ndarray):
 def make_rhs(model: Model, alpha: float = 20.0, beta: float = 20.0):
     """Return ``f(t, y) -> ẏ`` for the model (Baumgarte α, β in 1/s; 0, 0 = unstabilised)."""
     nb = model.nb
-    args = (nb, model.mass, model.inertia, model.grav, model.cint, model.cdat, model.nrows, model.sint,
-            model.sK, model.sKa, model.sphisc, model.sqsc, model.sbeta, model.sR0)
+    args = _args(model)
+    kt = model.kterms.arrays()
     zeros = np.zeros((nb, 3))
     drv = model.driver
 
@@ -78,26 +78,24 @@ def make_rhs(model: Model, alpha: float = 20.0, beta: float = 20.0):
             F, T = _extra_loads(model, t, y)
         else:
             F, T = zeros, zeros
-        return kernel.rhs(t, y, *args, F, T, float(phi), float(dphi), float(ddphi), alpha, beta)
+        return kernel.rhs(t, y, *args, F, T, *kt, float(phi), float(dphi), float(ddphi), alpha, beta)
 
     return f
 
 
 def make_jac(model: Model, alpha: float = 20.0, beta: float = 20.0):
-    """Compiled forward-difference Jacobian ``J(t, y)`` of :func:`make_rhs`; None when load terms
-    (Python callables) are registered — the integrator then differences itself."""
+    """Compiled forward-difference Jacobian ``J(t, y)`` of :func:`make_rhs` (compiled load terms,
+    :class:`~.model.KernelTerms`, included); None when Python load terms are registered — the
+    integrator then differences itself."""
     if model.terms:
         return None
-    nb = model.nb
-    args = (nb, model.mass, model.inertia, model.grav, model.cint, model.cdat, model.nrows, model.sint,
-            model.sK, model.sKa, model.sphisc, model.sqsc, model.sbeta, model.sR0)
-    zeros = np.zeros((nb, 3))
+    margs = _margs(model)
     drv = model.driver
 
     def jac(t, y):
         phi, dphi, ddphi = (float(x) for x in drv(t))
-        f0 = kernel.rhs(t, y, *args, zeros, zeros, phi, dphi, ddphi, alpha, beta)
-        return kernel.fd_jacobian(t, y, f0, *args, zeros, zeros, phi, dphi, ddphi, alpha, beta)
+        f0 = kernel.rhs(t, y, *margs, phi, dphi, ddphi, alpha, beta)
+        return kernel.fd_jacobian(t, y, f0, *margs, phi, dphi, ddphi, alpha, beta)
 
     return jac
 
@@ -107,11 +105,15 @@ def _compilable(model: Model) -> bool:
     return not model.terms and type(model.driver) is Driver
 
 
+def _args(model: Model) -> tuple:
+    return (model.nb, model.mass, model.inertia, model.grav, model.cint, model.cdat, model.nrows, model.sint,
+            model.sK, model.sKa, model.sphisc, model.sqsc, model.sbeta, model.sR0)
+
+
 def _margs(model: Model) -> tuple:
+    """The kernel's model arguments: arrays, zero extra loads, compiled load terms."""
     nb = model.nb
-    return (nb, model.mass, model.inertia, model.grav, model.cint, model.cdat, model.nrows, model.sint,
-            model.sK, model.sKa, model.sphisc, model.sqsc, model.sbeta, model.sR0, np.zeros((nb, 3)),
-            np.zeros((nb, 3)))
+    return (*_args(model), np.zeros((nb, 3)), np.zeros((nb, 3)), *model.kterms.arrays())
 
 
 def _driver_tuple(d: Driver) -> tuple:
@@ -194,7 +196,7 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
              method: str = "BDF", rtol: float = 1e-4, atol: float = 1e-6,
              samples_per_cycle: int = 200, steady_tol_m: float = 5e-4, min_cycles: int = 5,
              max_cycles: int = 41, wall_time_s: float | None = None,
-             progress: Progress | None = None) -> Trajectory:
+             initial_state: np.ndarray | None = None, progress: Progress | None = None) -> Trajectory:
     """Simulate a wing layout (or a prebuilt :class:`Model`) and return a :class:`Trajectory`.
 
     cycles: a fixed number of flapping cycles; None = steady-state rule (eq. 3.31:
@@ -209,6 +211,10 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     scipy's BDF); "scipy-BDF" forces scipy's; any other solve_ivp method name runs scipy's.
     samples_per_cycle: fixed output step.
     wall_time_s: cap on the run's wall time (raises WallTimeExceeded).
+    initial_state: the state at t = 0 (13·nb, the layout of ``Model.y0``) instead of the model's
+    rest state, e.g. :meth:`Trajectory.final_state` of a run of a nearby model (a warm start:
+    the driver is T-periodic, so the state at t = k·T is a valid start at t = 0; Baumgarte
+    stabilisation absorbs the small constraint violation of a changed model).
     """
     t_start = time.perf_counter()
     if isinstance(layout_or_model, Model):
@@ -230,6 +236,13 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         raise ValueError(f"samples_per_cycle = {samples_per_cycle} must be in [20, 100000]")
     if wall_time_s is not None and not wall_time_s > 0:
         raise ValueError(f"wall_time_s = {wall_time_s!r} must be > 0")
+    if initial_state is None:
+        y_init = model.y0
+    else:
+        y_init = np.asarray(initial_state, dtype=float)
+        if y_init.shape != model.y0.shape or not np.all(np.isfinite(y_init)):
+            raise ValueError(f"initial_state must be a finite array of shape {model.y0.shape} (this model's "
+                             f"state), got shape {y_init.shape}")
     a, b = (alpha, beta) if stabilize else (0.0, 0.0)
     f = make_rhs(model, a, b)
     jac = make_jac(model, a, b)
@@ -259,13 +272,13 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     if method == "scipy-BDF":
         method = "BDF"
     elif method == "BDF" and _compilable(model):
-        compiled = _bdf.BdfState(model.y0, 0.0, target_cycles * T, rtol, atol, _margs(model), _driver_tuple(model.driver),
+        compiled = _bdf.BdfState(y_init, 0.0, target_cycles * T, rtol, atol, _margs(model), _driver_tuple(model.driver),
                                  a, b)
         if not compiled.ok:
-            raise DivergenceError(_divergence_message(model, 0.0, model.y0))
+            raise DivergenceError(_divergence_message(model, 0.0, y_init))
     ts_all = [np.array([0.0])]
-    ys_all = [model.y0[None, :]]
-    y = model.y0.copy()
+    ys_all = [y_init[None, :]]
+    y = y_init.copy()
     done = 0
     eps: list[float] = []
     steady = False

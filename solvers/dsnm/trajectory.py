@@ -109,6 +109,12 @@ class Trajectory:
         """(nt, nb, 3, 3) link rotation matrices."""
         return rotation_matrices(self.p)
 
+    def final_state(self) -> np.ndarray:
+        """The state vector (13·nb: r, Euler parameters, v, body ω) at the last sample, for
+        ``simulate(..., initial_state=...)`` (a warm start of a nearby model)."""
+        return np.concatenate([self.r_m[-1].ravel(), self.p[-1].ravel(), self.v_m_s[-1].ravel(),
+                               self.wl_rad_s[-1].ravel()])
+
     def cycle_slice(self, k: int = -1) -> slice:
         """Samples of cycle k (default: the last), including its end point."""
         n = self.samples_per_cycle
