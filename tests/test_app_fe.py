@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from _apputil import copy_examples, free_port
+from _apputil import copy_examples, open_app
 from workbench import bridge
 from workbench.panels.fe import YIELD_CUTOFF_PA, stress_colors
 
@@ -19,9 +19,8 @@ def test_stress_colors_scale():
 @pytest.mark.slow
 @pytest.mark.skipif(not bridge.fe_available() or bridge.ccm_module() is None, reason="needs solvers.fe, geometry")
 def test_fe_panel_shows_deformed_stress_solid(tmp_path):
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
-    app = WorkbenchApp(folder / "ga10-41-wing.json", port=free_port(), autosave=False)
+    app = open_app(folder / "ga10-41-wing.json")
     try:
         f = app.fe
         f.mesh.value, f.steps.value, f.case.value = "coarse", 4, "upstroke"
@@ -57,9 +56,8 @@ def test_make_compliant_joint_fills_the_wing_cj(tmp_path):
     import math
     from _apputil import wait_until
     from solvers.fe.cj import cj_from_response
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
-    app = WorkbenchApp(folder / "ga10-41-wing.json", port=free_port(), autosave=False)
+    app = open_app(folder / "ga10-41-wing.json")
     try:
         f, w = app.fe, app.wing
         w.cj_select.value = w.cj_select.options[0]

@@ -10,7 +10,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from _apputil import ROOT, copy_examples, free_port, wait_until
+from _apputil import ROOT, copy_examples, free_port, wait_until, open_app
 from workbench import bridge
 
 needs_ccm = pytest.mark.skipif(bridge.ccm_module() is None, reason="geometry.ccm not in this build")
@@ -18,9 +18,8 @@ needs_ccm = pytest.mark.skipif(bridge.ccm_module() is None, reason="geometry.ccm
 
 @pytest.fixture
 def app(tmp_path):
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
-    a = WorkbenchApp(folder / "fscm474a-design.json", port=free_port(), autosave=False)
+    a = open_app(folder / "fscm474a-design.json")
     yield a
     a.stop()
 
@@ -192,10 +191,9 @@ def test_session_panel_open_save_and_refusal(app):
 
 
 def test_session_tab_lists_only_session_files(tmp_path):
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
     (folder / "notes.json").write_text('{"hello": 1}')
-    app = WorkbenchApp(folder / "ga10-41-wing.json", port=free_port(), autosave=False)
+    app = open_app(folder / "ga10-41-wing.json")
     try:
         sp = app.session_panel
         opts = set(sp.files.options)

@@ -8,7 +8,7 @@ import shutil
 import numpy as np
 import pytest
 
-from _apputil import ROOT, copy_examples, free_port, wait_until, write_yawed_case
+from _apputil import ROOT, copy_examples, wait_until, write_yawed_case, open_app
 from workbench import bridge
 
 pytestmark = pytest.mark.skipif(bridge.kinematics_module() is None, reason="needs solvers.kinematics")
@@ -16,10 +16,9 @@ pytestmark = pytest.mark.skipif(bridge.kinematics_module() is None, reason="need
 
 def test_recording_loads_and_effect_toggle_switches_model(tmp_path):
     from solvers.kinematics import cycle_average_for_rig, read_recording, read_rig
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
     shutil.copy(ROOT / "sessions" / "benchtop-recording.c3d", folder)
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         r = app.recordings
         assert "benchtop-recording.c3d" in r.rec_file.options and "benchtop-rig.json" in r.rig_file.options
@@ -66,7 +65,6 @@ def test_fit_overlay_plots_are_the_fit_reports_data(tmp_path):
     exactly a FitReport's overlay arrays and per-phase / per-marker numbers."""
     from solvers.calibrate import ModelCycle, evaluate
     from solvers.kinematics import cycle_average_for_rig, read_recording, read_rig
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
     shutil.copy(ROOT / "sessions" / "benchtop-recording.c3d", folder)
     ca = cycle_average_for_rig(read_recording(folder / "benchtop-recording.c3d"), read_rig(folder / "benchtop-rig.json"))
@@ -75,7 +73,7 @@ def test_fit_overlay_plots_are_the_fit_reports_data(tmp_path):
     rep = evaluate(ca, lambda p: ModelCycle(tuple(ca.labels), pos))
     assert rep.rmse_pct_after > 0
     out = {**rep.summary(), "params_display": {}, "overlay": bridge.fit_overlay(rep, ca)}
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         r = app.recordings
         r.load("benchtop-recording.c3d", "benchtop-rig.json")
@@ -117,10 +115,9 @@ def test_real_diagnosis_from_the_gui_and_effect_toggle_changes_fit_rmse(tmp_path
     solvers.calibrate.synthetic): the finding and note are shown, and toggling the found effect
     switches the displayed fit RMSE between the Diagnosis' re-tuned and final numbers and the
     drawn model between its overlays."""
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
     write_yawed_case(folder)
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         r = app.recordings
         r.load("yawed.c3d", "yawed-rig.json")

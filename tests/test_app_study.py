@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from _apputil import copy_examples, free_port, wait_until
+from _apputil import copy_examples, wait_until, open_app
 from workbench import bridge
 
 needs = pytest.mark.skipif(bridge.optimize_module() is None, reason="needs solvers.optimize")
@@ -76,14 +76,13 @@ def test_ccm_record_becomes_that_design():
 @pytest.mark.skipif(bridge.ccm_module() is None, reason="needs geometry.ccm")
 def test_panel_front_is_apof_filters_count_and_selection_loads_solid(tmp_path):
     from solvers.insight import nondominated_mask
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
     from solvers.optimize import run_study_file
     doc = json.loads((folder / "btscm.study.json").read_text())
     doc.update(budget={"population": 12, "generations": 2}, archive="b.archive.jsonl")
     (folder / "b.study.json").write_text(json.dumps(doc))
     run_study_file(folder / "b.study.json", workers=1)
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         p = app.study
         p.load_file("b.study.json")
@@ -127,10 +126,9 @@ def test_panel_front_is_apof_filters_count_and_selection_loads_solid(tmp_path):
 def test_insight_forest_and_sensitivity_on_zdt1(tmp_path):
     """ZDT1: f1 = x1, so x1 carries f1's importance; backward differences of f1, f2 match
     the analytic derivatives (f1 linear: exact; f2 = g − √(x1·g), g = 1 + 3(x2+x3+x4))."""
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
     _run(folder, "zi", population=20, generations=3)
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         p = app.study
         p.load_file("zi.study.json")
@@ -175,9 +173,8 @@ def test_sensitivity_steps_stay_in_bounds():
 @needs
 def test_study_built_in_the_gui_is_saved_validated_and_confined(tmp_path):
     from solvers.optimize import load_study
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path)
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         p = app.study
         p.load_file("zdt1.study.json")
@@ -254,13 +251,12 @@ def test_gui_built_study_equals_the_same_study_loaded_from_file(tmp_path, exampl
     the example file; loading the file fills the controls so that building again gives it back."""
     import shutil
     from solvers.optimize import load_study, parse_study
-    from workbench.app import WorkbenchApp
     from _apputil import ROOT
     folder = tmp_path / "s"
     folder.mkdir()
     shutil.copy(ROOT / "sessions" / "benchtop-csa40.json", folder)
     doc = json.loads((ROOT / "sessions" / example).read_text())
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         p = app.study
         assert p.file.options == ("(none)",)
@@ -293,11 +289,10 @@ def test_gui_built_study_equals_the_same_study_loaded_from_file(tmp_path, exampl
 def test_front_colour_legend_is_the_colour_by_objectives_range(tmp_path):
     """The scene's colour bar of the APOF spheres: its objective and range are the colour-by
     objective's over the shown front, and its ends are the colours of the extreme spheres."""
-    from workbench.app import WorkbenchApp
     from workbench.panels.study import LEGEND_STEPS
     folder = copy_examples(tmp_path)
     _run(folder, "zl", population=16, generations=3)
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         p = app.study
         p.load_file("zl.study.json")

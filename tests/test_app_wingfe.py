@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from _apputil import copy_examples, free_port, wait_until
+from _apputil import copy_examples, wait_until, open_app
 from workbench import bridge
 
 pytestmark = pytest.mark.skipif(not bridge.wingfe_available(), reason="solvers.wingfe not in this build")
@@ -13,9 +13,8 @@ pytestmark = pytest.mark.skipif(not bridge.wingfe_available(), reason="solvers.w
 
 @pytest.fixture
 def app(tmp_path):
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
-    a = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    a = open_app(folder / "benchtop-csa40.json")
     yield a
     a.stop()
 

@@ -14,7 +14,7 @@ import shutil
 import numpy as np
 import pytest
 
-from _apputil import ARTIFACTS, CHROMIUM_ARGS, copy_examples, free_port, wait_until
+from _apputil import ARTIFACTS, CHROMIUM_ARGS, copy_examples, wait_until, open_app
 from workbench import bridge
 
 pytestmark = pytest.mark.browser
@@ -87,11 +87,10 @@ def _frame_no(page) -> int:
                     reason="needs geometry.ccm and solvers.dsnm")
 def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
     import time
-    from workbench.app import WorkbenchApp
     _T0[0] = time.monotonic()
     folder = copy_examples(tmp_path / "sessions")
     # the benchtop rig: its DSNM (LES only) runs in seconds
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         a = _page(browser, app.url)
         b = _page(browser, app.url)
@@ -177,7 +176,7 @@ def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
 
     # --- a fresh server on the saved file shows the same state
     _log("fresh server")
-    app2 = WorkbenchApp(saved, port=free_port(), autosave=False)
+    app2 = open_app(saved)
     try:
         assert app2.session == state
         c = _page(browser, app2.url)

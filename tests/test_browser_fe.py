@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from _apputil import copy_examples, free_port, wait_until
+from _apputil import copy_examples, wait_until, open_app
 from test_browser import _fill, _page, _shot, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
@@ -17,9 +17,8 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow,
 
 
 def test_fe_run_and_make_compliant_joint_in_the_browser(browser, tmp_path):
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
-    app = WorkbenchApp(folder / "ga10-41-wing.json", port=free_port(), autosave=False)
+    app = open_app(folder / "ga10-41-wing.json")
     try:
         f, w = app.fe, app.wing
         page = _page(browser, app.url)

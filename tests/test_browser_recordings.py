@@ -8,7 +8,7 @@ import shutil
 import numpy as np
 import pytest
 
-from _apputil import ROOT, copy_examples, free_port, wait_until, write_yawed_case
+from _apputil import ROOT, copy_examples, wait_until, write_yawed_case, open_app
 from test_browser import _fill, _page, _shot, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
@@ -19,10 +19,9 @@ pytestmark = pytest.mark.browser
                     reason="needs solvers.kinematics and solvers.calibrate")
 def test_load_example_recording_short_fit_shows_rmse(browser, tmp_path):
     from solvers.kinematics import read_recording
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
     shutil.copy(ROOT / "sessions" / "benchtop-recording.c3d", folder)
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         page = _page(browser, app.url)
         page.get_by_role("tab", name="Recordings").click()
@@ -78,10 +77,9 @@ def test_load_example_recording_short_fit_shows_rmse(browser, tmp_path):
 def test_diagnosis_in_the_browser_and_effect_toggle(browser, tmp_path):
     """Diagnose a synthetic recording with a concealed 1.2° camera yaw from the browser: the
     finding is shown, and unticking "Apply the found effect" shows the re-tuned model's RMSE."""
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
     write_yawed_case(folder)
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         r = app.recordings
         page = _page(browser, app.url)

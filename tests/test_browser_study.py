@@ -17,7 +17,7 @@ import re
 import numpy as np
 import pytest
 
-from _apputil import copy_examples, free_port, wait_until
+from _apputil import copy_examples, wait_until, open_app
 from test_browser import _fill, _log, _page, _shot, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
@@ -55,13 +55,12 @@ def _open_study(page, name):
 
 @needs
 def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
     doc = json.loads((folder / "dsnm-config1.study.json").read_text())
     doc.update(name="tiny-dsnm", archive="tiny-dsnm.archive.jsonl",
                family_params={"cj_preset": "ga10-41", "cycles": 1}, convergence=None)
     (folder / "tiny-dsnm.study.json").write_text(json.dumps(doc))
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         page = _page(browser, app.url)
         _open_study(page, "tiny-dsnm.study.json")
@@ -115,7 +114,6 @@ def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
 @needs
 def test_study_survives_tab_close_pause_resume(browser, tmp_path):
     from solvers.optimize.archive import read_archive
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
     doc = json.loads((folder / "zdt1.study.json").read_text())
     # 20 designs a generation, 50 ms each (the family's test delay): about 1 s a generation;
@@ -123,7 +121,7 @@ def test_study_survives_tab_close_pause_resume(browser, tmp_path):
     doc.update(name="zdt1-long", archive="zdt1-long.archive.jsonl", convergence=None,
                family_params={"delay_s": 0.05}, budget={"population": 20, "generations": 500})
     (folder / "zdt1-long.study.json").write_text(json.dumps(doc))
-    app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
+    app = open_app(folder / "benchtop-csa40.json")
     try:
         a = _page(browser, app.url)
         _open_study(a, "zdt1-long.study.json")

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from _apputil import copy_examples, free_port, wait_until
+from _apputil import copy_examples, wait_until, open_app
 from workbench import bridge
 
 
@@ -33,9 +33,8 @@ def _alive(pid: int) -> bool:
 
 @pytest.fixture
 def app(tmp_path):
-    from workbench.app import WorkbenchApp
     folder = copy_examples(tmp_path / "sessions")
-    a = WorkbenchApp(folder / "ga10-41-wing.json", port=free_port(), autosave=False)
+    a = open_app(folder / "ga10-41-wing.json")
     yield a
     a.stop()
 
