@@ -24,14 +24,14 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from solvers.discrepancy import diagnose  # noqa: E402
 from solvers.discrepancy.diagnosis import problem_for  # noqa: E402
-from solvers.discrepancy.synthetic import make_case  # noqa: E402
+from solvers.discrepancy.synthetic import EXAMPLE_CONCEALED, EXAMPLE_MIS_SET, make_case  # noqa: E402
 
 #: (name, concealed effect values (truth), mis-set nominal values, expected effect names)
 SUITE = [
     ("control-exact", {}, {}, ()),
     ("control-misset-ks", {}, {"ks_nm_per_rad": 2.05, "phi_sc_rad": math.radians(-3.2)}, ()),
     ("control-misset-ka-beta", {}, {"ka_rel": 2.9, "beta_c_s": 0.0045}, ()),
-    ("drag", {"drag_cd": 2.5}, {"ks_nm_per_rad": 1.9}, ("aero_drag",)),
+    ("drag", EXAMPLE_CONCEALED, EXAMPLE_MIS_SET, ("aero_drag",)),           # = the out-of-box example
     ("mass-damping", {"mass_damping_1_s": 3.0}, {}, ("mass_damping",)),
     ("hardening", {"stiffness_cubic_1_rad2": 6.0}, {}, ("stiffness_nonlinearity",)),
     ("neutral-offset", {"neutral_offset_rad": math.radians(1.5)}, {}, ("contact_angle_offset",)),

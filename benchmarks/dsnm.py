@@ -8,6 +8,8 @@
    a ladder that keeps the tip within 0.1 mm of the same reference) and the ratio DSNM/Exudyn.
 2. Benchtop CSA-40 with 3R spar joints (9 links / 21 DOF): the same, against the planar Exudyn
    builder.
+3. Load terms on CSA-40 + 3R (drag, CJ friction, cubic stiffness): compiled (KernelTerms) against the
+   same terms as Python callables (``--terms-only`` runs just this).
 
 Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/dsnm.py`` (``--quick`` for 3 cycles; ``--no-exudyn``
 skips the Exudyn runs, which take many minutes: its springs are Python user functions;
@@ -111,14 +113,42 @@ def _section(name, cycles, exudyn, steps, spar_flex=True, exudyn_cycles=None):
               f"cpu {c / best[2]:.4f}   (load average {os.getloadavg()[0]:.1f})")
 
 
+def _terms_section(cycles: int) -> None:
+    """Load terms (spar drag Cd 2, CJ friction 8 mN·m, cubic stiffness) on CSA-40 with 3R joints: the
+    compiled KernelTerms path against the same terms as Python callables, same model, same rtol."""
+    from solvers.discrepancy.dsnm_terms import CJTorqueTerm, SparDragTerm
+
+    lay = layout_preset("csa-40")
+
+    def run(python: bool):
+        m = build_model(lay, spar_flex=True)
+        for t in (SparDragTerm.for_model(m, 2.0), CJTorqueTerm.at_ccm(m, tf=0.008, c3=5.0)):
+            m.add_term((lambda term: (lambda *a: term(*a)))(t) if python else t)
+        return simulate(m, cycles=cycles, rtol=1e-6, atol=1e-8)
+
+    run(False)   # compile
+    fast, w_c, c_c = _timed(lambda: run(False))
+    slow, w_p, c_p = _timed(lambda: run(True))
+    d = float(np.max(np.abs(fast.markers([lay.les_reach_m]) - slow.markers([lay.les_reach_m]))))
+    print(f"[csa-40 + 3R, drag + friction + cubic CJ terms, {cycles} cycles, rtol 1e-6]")
+    print(f"  compiled terms: wall {w_c:.2f} s cpu {c_c:.2f} s; Python terms: wall {w_p:.2f} s cpu {c_p:.2f} s; "
+          f"tip difference {1e6 * d:.2f} um")
+    print(f"  RATIO compiled/Python load terms: wall {w_c / w_p:.4f}   cpu {c_c / c_p:.4f}")
+
+
 def main(cycles: int = 10, exudyn: bool = True, exudyn_cycles: int | None = None) -> None:
     # warm the compiled kernels (numba cache) so compile time stays out of the measurement
     simulate(layout_preset("configuration-1"), cycles=1)
     # Config 1: at 4e-4 s Exudyn's tip is already 0.17 mm off after one cycle, so its ladder starts at 2e-4 s
     _section("configuration-1", cycles, exudyn, (2e-4, 1e-4), exudyn_cycles=exudyn_cycles)
     _section("csa-40", cycles, exudyn, (4e-4, 2e-4, 1e-4, 5e-5), exudyn_cycles=exudyn_cycles)
+    _terms_section(min(cycles, 4))
 
 
 if __name__ == "__main__":
+    if "--terms-only" in sys.argv:
+        simulate(layout_preset("csa-40"), cycles=1)
+        _terms_section(4)
+        raise SystemExit(0)
     ec = next((int(a.split("=", 1)[1]) for a in sys.argv if a.startswith("--exudyn-cycles=")), None)
     main(3 if "--quick" in sys.argv else 10, exudyn="--no-exudyn" not in sys.argv, exudyn_cycles=ec)

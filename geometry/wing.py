@@ -172,29 +172,36 @@ class CJPlacement:
 
     spar: "les" or "ds"; center_frac: CJ centre station / spar reach (see module
     docstring), in (0, 1); cj: the joint (its length_m and mass_kg are used;
-    length 0 is allowed for an idealised massless point joint).
+    length 0 is allowed for an idealised massless point joint); kind: "cj" (a CCM) or
+    "root" (a compliance where the spar is held, e.g. a clamp: the spar inboard of it is rigid
+    and the flexible spar of the 3R model begins after it; it must lie inboard of every "cj").
     """
 
     spar: str
     center_frac: float
     cj: CompliantJoint
+    kind: str = "cj"
 
     def __post_init__(self) -> None:
         check_choice("placement.spar", self.spar, ("les", "ds"))
         check_range("placement.center_frac", self.center_frac, 0.0, 1.0)
+        check_choice("placement.kind", self.kind, ("cj", "root"))
         if not isinstance(self.cj, CompliantJoint):
             raise ValueError(f"placement.cj = {self.cj!r} must be a CompliantJoint")
 
     def to_dict(self) -> dict:
-        return {"spar": self.spar, "center_frac": self.center_frac, "cj": self.cj.to_dict()}
+        d = {"spar": self.spar, "center_frac": self.center_frac, "cj": self.cj.to_dict()}
+        if self.kind != "cj":
+            d["kind"] = self.kind
+        return d
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "CJPlacement":
-        _no_extra("placement", d, {"spar", "center_frac", "cj"})
+        _no_extra("placement", d, {"spar", "center_frac", "cj", "kind"})
         for k in ("spar", "center_frac", "cj"):
             if k not in d:
                 raise ValueError(f"placement is missing the field {k!r}")
-        return cls(d["spar"], d["center_frac"], CompliantJoint.from_dict(d["cj"]))
+        return cls(d["spar"], d["center_frac"], CompliantJoint.from_dict(d["cj"]), d.get("kind", "cj"))
 
 
 def _no_extra(what: str, d: Mapping, allowed: set) -> None:

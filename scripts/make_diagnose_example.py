@@ -24,12 +24,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 
+from solvers.discrepancy.synthetic import EXAMPLE_CONCEALED as CONCEALED  # noqa: E402
+from solvers.discrepancy.synthetic import EXAMPLE_MIS_SET as MIS_SET  # noqa: E402
 from solvers.discrepancy.synthetic import make_case  # noqa: E402
 from solvers.kinematics.recording import write_c3d  # noqa: E402
 from solvers.kinematics.rig import write_rig  # noqa: E402
-
-CONCEALED = {"drag_cd": 2.5}
-MIS_SET = {"ks_nm_per_rad": 1.9}
 
 
 def main(argv=None) -> int:

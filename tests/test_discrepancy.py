@@ -168,17 +168,21 @@ def test_a_missed_crossing_does_not_break_the_cycles():
 
 
 def test_example_sessions_for_diagnose():
-    """The out-of-box example: the solid-spar rig is refused with a pointer to the CCM example, which
-    loads and whose untuned DSNM misses the recording well above the noise floor (something to find)."""
+    """The out-of-box examples: the solid-spar rig becomes a 3R problem whose re-tuned parameters are
+    the spar's and whose candidates leave out the CCM's effects (asking for one is refused, named);
+    the CCM example loads and its untuned DSNM misses the recording well above the noise floor."""
     from pathlib import Path
 
     from solvers.discrepancy.diagnosis import problem_for
-    from solvers.discrepancy.search import _fit_fixed, at_noise_floor
+    from solvers.discrepancy.effects import SPAR_SPECS
+    from solvers.discrepancy.search import _fit_fixed, at_noise_floor, search
     from solvers.kinematics import read_recording, read_rig
 
     root = Path(__file__).resolve().parents[1] / "sessions"
-    with pytest.raises(ValueError, match="benchtop-ccm-rig.json"):
-        problem_for(read_recording(root / "benchtop-recording.c3d"), read_rig(root / "benchtop-rig.json"))
+    ps = problem_for(read_recording(root / "benchtop-recording.c3d"), read_rig(root / "benchtop-rig.json"))
+    assert ps.kind == "solid" and ps.spar_flex and [s.name for s in ps.nominal_specs] == [s.name for s in SPAR_SPECS]
+    with pytest.raises(ValueError, match="joint_friction.*does not apply to a solid rig"):
+        search(ps, candidates=["joint_friction"])
     p = problem_for(read_recording(root / "benchtop-ccm-recording.c3d"), read_rig(root / "benchtop-ccm-rig.json"))
     fr = _fit_fixed(p, {s.name: s.absent for s in p.nominal_specs})
     assert p.samples.n_cycles >= 5

@@ -199,3 +199,30 @@ def test_compiled_terms_simulate_like_the_python_path():
     plain = setup_for(_layout(), drv, {k: vals[k] for k in list(vals)[:4]}).simulate(tau, ("S250", "S500"), **sim)
     assert np.max(np.abs(fast - plain)) > 1e-3       # the terms matter (> 1 mm)
     assert np.max(np.abs(fast - slow)) < 2e-6, np.max(np.abs(fast - slow))
+
+
+def test_clamp_is_a_root_placement_and_the_3r_chain_starts_after_it():
+    """With clamp compliance and 3R flexibility together, the spar inboard of the clamp is rigid and the
+    3R joints of the inboard segment sit at Table 3.1's fractions of [clamp end, CCM start] — not in the
+    10 mm clamp piece (tiny stiff links) and not removed as "between two CJs"."""
+    from solvers.dsnm import PRB_3R_FRACTIONS, build_model
+
+    drv = FourierSeries(4.3, np.array([0.0, 0.5]), np.zeros(2))
+    vals = {"clamp_compliance_rad_per_nm": 0.02, "spar_flex": 1.0}
+    st = setup_for(_layout(), drv, vals, [REGISTRY["clamp_compliance"], REGISTRY["spar_flexibility"]])
+    clamp = st.layout.placements[-1]
+    assert clamp.kind == "root" and st.spar_flex
+    model = build_model(st.layout, spar_flex=True)
+    r3 = sorted(s.station_m for s in model.springs if s.kind == "3r")
+    lay = st.layout
+    a0, _c, b0, _p = [x for x in lay.cj_intervals("les") if x[3].kind == "cj"][0]
+    clamp_end = CLAMP_STATION_M + clamp.cj.length_m / 2
+    expect = [clamp_end + f * (a0 - clamp_end) for f in PRB_3R_FRACTIONS]
+    assert len(r3) == 6
+    assert np.allclose(r3[:3], expect, atol=1e-9), (r3, expect)
+    assert min(r3) > CLAMP_STATION_M
+    from geometry.wing import CJPlacement
+    with pytest.raises(ValueError, match="placement.kind"):
+        CJPlacement("les", 0.1, clamp.cj, kind="clamp")
+    back = CJPlacement.from_dict(clamp.to_dict())
+    assert back.kind == "root" and back.to_dict() == clamp.to_dict()

@@ -17,7 +17,7 @@ import numpy as np
 
 from solvers.progress import Progress, report
 from .data import AXES, CycleSamples, samples_from_recording
-from .effects import NOMINAL_SPECS, REGISTRY
+from .effects import NOMINAL_SPECS, REGISTRY, SPAR_SPECS
 from .localise import Localisation, localise
 from .search import DRIVER_SPECS, FitResult, Problem, SearchResult, search
 
@@ -82,7 +82,8 @@ class Diagnosis:
         L = []
         L.append(f"Recording: {self.cycles} whole cycles ({self.held_out_cycles} held out for checking). "
                  f"Noise floor (cycle-to-cycle scatter): {self.noise_floor_pct:.2f} % of the half span.")
-        L.append(f"Rig's nominal model: RMSE {self.rmse_pct_untuned:.3f} %; with kφφ, ka, φsc, βc re-tuned: "
+        tuned = ", ".join(v["text"].split(" = ")[0] for v in self.retuned_params.values())
+        L.append(f"Rig's nominal model: RMSE {self.rmse_pct_untuned:.3f} %; with {tuned} re-tuned: "
                  f"{self.rmse_pct_retuned:.3f} % ({', '.join(v['text'] for v in self.retuned_params.values())}). "
                  f"Residual then: {self.residual_before.summary}; χ²/n = {self.chi2_per_n_retuned:.3f} "
                  f"(a perfect model: 1 ± {self.chi2_tolerance:.3f}).")
@@ -134,25 +135,28 @@ def problem_for(recording, rig, *, sim_samples: int = 128, sim_kw=None) -> Probl
 
     if rig.kind != "benchtop":
         raise ValueError(f"rig kind = {rig.kind!r}; diagnose supports 'benchtop' rigs (clamped body, spar only)")
-    if rig.ccm is None:
-        raise ValueError("rig ccm = null; diagnose needs a rig with a CCM (its CJ is what the model re-tunes). "
-                         "For an example with a CCM and a concealed effect see sessions/benchtop-ccm-rig.json "
-                         "with sessions/benchtop-ccm-recording.c3d (scripts/make_diagnose_example.py)")
     if rig.label_map:
         recording = recording.relabel(rig.label_map)
+    beta_s = float(rig.spar_beta_s if rig.spar_beta_s is not None else 0.0014)
     c = rig.ccm
-    ks = np.asarray(c.ks_nm_per_rad, float)
-    ka = np.asarray(c.ka_rel, float)
-    ks = float(ks if ks.ndim == 0 else ks.reshape(-1)[0])
-    ka = float(ka if ka.ndim == 0 else ka.reshape(-1)[0])
-    nominal = {"ks_nm_per_rad": ks, "ka_rel": ka, "phi_sc_rad": float(c.phi_sc_rad), "beta_c_s": float(c.beta)}
+    if c is None:
+        # a solid spar: the 3R model of eq. 3.28 is the baseline; its modulus and damping are re-tuned
+        nominal = {"spar_es_rel": 1.0, "spar_beta_s": beta_s}
+        specs, spar_flex = SPAR_SPECS, True
+    else:
+        ks = np.asarray(c.ks_nm_per_rad, float)
+        ka = np.asarray(c.ka_rel, float)
+        ks = float(ks if ks.ndim == 0 else ks.reshape(-1)[0])
+        ka = float(ka if ka.ndim == 0 else ka.reshape(-1)[0])
+        nominal = {"ks_nm_per_rad": ks, "ka_rel": ka, "phi_sc_rad": float(c.phi_sc_rad), "beta_c_s": float(c.beta)}
+        specs, spar_flex = NOMINAL_SPECS, False
     samples = samples_from_recording(recording, rig.driver_pair(), rig.markers,
                                      reference_length_m=rig.reference_length_m)
     layout = layout_from_rig(rig.to_dict())
     if not any(st == 0.0 for _, st in layout.markers):
         raise ValueError(f"rig markers {dict(rig.markers)}: one marker must sit at the wing root (station 0 m)")
-    beta_s = float(rig.spar_beta_s if rig.spar_beta_s is not None else 0.0014)
-    return Problem(samples, layout, nominal, beta_s=beta_s, sim_samples=sim_samples, sim_kw=sim_kw)
+    return Problem(samples, layout, nominal, beta_s=beta_s, sim_samples=sim_samples, sim_kw=sim_kw,
+                   nominal_specs=specs, spar_flex=spar_flex)
 
 
 def _systematic(rmse_pct: float, floor_pct: float) -> float:
@@ -161,7 +165,7 @@ def _systematic(rmse_pct: float, floor_pct: float) -> float:
 
 
 def _param_entries(values: dict, hw: dict, names) -> dict:
-    specs = {s.name: s for s in (*NOMINAL_SPECS, *DRIVER_SPECS)}
+    specs = {s.name: s for s in (*NOMINAL_SPECS, *SPAR_SPECS, *DRIVER_SPECS)}
     for e in REGISTRY.values():
         for p in e.params:
             specs[p.name] = p
@@ -191,8 +195,9 @@ def _why_wins(e, dbic: float, dheld: float, alts: list, base: FitResult, problem
     txt = (f" {e.title[0].upper() + e.title[1:]} wins: ΔBIC {dbic:+.1f} against {best['delta_bic']:+.1f} for the best "
            f"rival ({best['title']}), held-out Δχ² {dheld:+.1f} against {best['heldout_delta_chi2']:+.1f}.")
     if damping and e.name == "aero_drag":
-        bc = base.values.get("beta_c_s")
-        txt += (f" The damping-only explanation was tried: βc re-tuned (to {bc:.3g} s) in the base fit and "
+        which = "βc" if "beta_c_s" in base.values else "βs"
+        bc = base.values.get("beta_c_s", base.values.get("spar_beta_s"))
+        txt += (f" The damping-only explanation was tried: {which} re-tuned (to {bc:.3g} s) in the base fit and "
                 f"mass-proportional damping on top; damping is linear in velocity and cannot take the "
                 f"|vn|·vn shape (largest at the outboard markers at mid-stroke) that drag has.")
     return txt

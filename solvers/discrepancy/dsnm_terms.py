@@ -47,12 +47,15 @@ DSNM_SIM = {"method": "LSODA", "rtol": 1e-6, "atol": 1e-8, "min_cycles": 4, "ste
 #: cycle-to-cycle test on link centres alone stops too early); it stops after at most 6
 WARM_CYCLES = (4, 6)
 
-#: our nominal names (effects.NOMINAL_SPECS) → the DSNM's parameter of the CCM (placement 0)
+#: our nominal names (effects.NOMINAL_SPECS, SPAR_SPECS) → the DSNM's parameter: of the CCM
+#: (placement 0), or of the spar
 NOMINAL_TO_DSNM = {"ks_nm_per_rad": "cj0.ks", "ka_rel": "cj0.ka", "phi_sc_rad": "cj0.phi_sc",
-                   "beta_c_s": "cj0.beta_c"}
+                   "beta_c_s": "cj0.beta_c", "spar_es_rel": "Es_rel", "spar_beta_s": "beta_s"}
 
-#: station of the clamp's compliant joint (m from the wing root); inboard of every compared marker
-CLAMP_STATION_M = 0.004
+#: station of the clamp's compliant joint (m from the wing root); inboard of every compared marker.
+#: Not closer: the driven root piece inboard of it would be a 0.06 g link (at 4 mm) whose tiny
+#: inertia makes every run 4× dearer for nothing the markers can see.
+CLAMP_STATION_M = 0.010
 
 
 class _Factory:
@@ -265,7 +268,8 @@ class CJTorqueTerm:
 
 def clamp_placement(layout, compliance_rad_per_nm: float, beta_s: float):
     """A compliant joint for the clamp: bending stiffness 1/c at :data:`CLAMP_STATION_M`, twist and
-    sweep 10× stiffer (as for a planar spine), no contact, damping βs (the spar's), no mass."""
+    sweep 10× stiffer (as for a planar spine), no contact, damping βs (the spar's), no mass; a "root"
+    placement, so with 3R joints the flexible spar starts after it (no 3R chain in the clamp)."""
     from geometry.joint import CompliantJoint, ks_matrix
     from geometry.wing import CJPlacement
 
@@ -273,7 +277,7 @@ def clamp_placement(layout, compliance_rad_per_nm: float, beta_s: float):
     k = 1.0 / c
     cj = CompliantJoint(ks_matrix(k, 10 * k, 10 * k), np.zeros((3, 3)), -1.0, float(beta_s), 0.0, 0.002, None,
                         "clamp")
-    return CJPlacement("les", CLAMP_STATION_M / layout.les_reach_m, cj)
+    return CJPlacement("les", CLAMP_STATION_M / layout.les_reach_m, cj, kind="root")
 
 
 @dataclass
@@ -325,14 +329,15 @@ class DSNMSetup:
 
 
 def setup_for(layout, driver, values: Mapping[str, float], effects: Sequence = (), *,
-              beta_s: float = 0.0014) -> DSNMSetup:
+              beta_s: float = 0.0014, spar_flex: bool = False) -> DSNMSetup:
     """The DSNM setup for nominal ``values`` (our names, :data:`NOMINAL_TO_DSNM`) and ``effects``
-    (:class:`~.effects.Effect` objects, applied in order through their ``dsnm`` hooks)."""
+    (:class:`~.effects.Effect` objects, applied in order through their ``dsnm`` hooks).
+    spar_flex: the baseline has the spar's 3R joints (a solid spar; a CCM benchtop's baseline is rigid)."""
     params = {"beta_s": float(beta_s)}
     for k, d in NOMINAL_TO_DSNM.items():
         if k in values:
             params[d] = float(values[k])
-    st = DSNMSetup(layout, params, False, driver, beta_s=float(beta_s))
+    st = DSNMSetup(layout, params, bool(spar_flex), driver, beta_s=float(params["beta_s"]))
     for e in effects:
         if e.dsnm is not None:
             e.dsnm(st, values)

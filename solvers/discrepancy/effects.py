@@ -21,7 +21,8 @@ import numpy as np
 
 from .dsnm_terms import HOOKS
 
-__all__ = ["ParamSpec", "Effect", "REGISTRY", "register_effect", "effect", "NOMINAL_SPECS"]
+__all__ = ["ParamSpec", "Effect", "REGISTRY", "register_effect", "effect", "NOMINAL_SPECS", "SPAR_SPECS",
+           "RIG_KINDS"]
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,9 @@ class Effect:
     the effect only transforms the output (screening is then free); expensive:
     its simulations cost far more (3R chain), so it is refitted as a rival only when
     its own signature already predicts a significant gain; dsnm: ``hook(setup, values)``
-    putting the effect into a :class:`~.dsnm_terms.DSNMSetup` (None: output-only effect).
+    putting the effect into a :class:`~.dsnm_terms.DSNMSetup` (None: output-only effect);
+    applies_to: the rig kinds it is a candidate for — "ccm" (a spar with a CCM, rigid-link
+    baseline) and/or "solid" (a solid spar, whose baseline model already has the 3R joints).
     """
 
     name: str
@@ -87,16 +90,20 @@ class Effect:
     needs_simulation: bool = True
     expensive: bool = False
     dsnm: Callable | None = None
+    applies_to: tuple[str, ...] = ("ccm", "solid")
 
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "title": self.title, "mechanism": self.mechanism, "term": self.term,
-                "signature": self.signature, "rivals": list(self.rivals),
+                "signature": self.signature, "rivals": list(self.rivals), "applies_to": list(self.applies_to),
                 "params": [{"name": p.name, "label": p.label, "unit": p.unit, "lower": p.lower,
                             "upper": p.upper, "absent": p.absent} for p in self.params]}
 
+
+#: the model kinds an effect can apply to (:attr:`Effect.applies_to`)
+RIG_KINDS = ("ccm", "solid")
 
 #: the registry the search iterates over (insertion order = tie-break order)
 REGISTRY: dict[str, Effect] = {}
@@ -112,6 +119,9 @@ def register_effect(e: Effect, *, replace: bool = False) -> Effect:
         raise ValueError(f"effect {e.name!r} has no parameters; an effect needs at least one")
     if e.dsnm is None and e.output is None:
         raise ValueError(f"effect {e.name!r} has neither a dsnm hook nor an output transform; it would change nothing")
+    bad = set(e.applies_to) - set(RIG_KINDS)
+    if not e.applies_to or bad:
+        raise ValueError(f"effect {e.name!r}: applies_to = {e.applies_to!r}; allowed kinds: {RIG_KINDS}")
     REGISTRY[e.name] = e
     return e
 
@@ -130,6 +140,14 @@ NOMINAL_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("phi_sc_rad", "φsc", "rad", math.radians(-30.0), math.radians(-0.3), math.radians(-4.0),
               report_scale=180 / math.pi, report_unit="°"),
     ParamSpec("beta_c_s", "βc", "s", 0.0, 0.03, 0.0028),
+)
+
+
+#: the nominal parameters of a solid-spar benchtop (no CCM): its model has the 3R joints of eq. 3.28
+#: (Table 3.1), so the spar's modulus and damping are what every refit re-tunes
+SPAR_SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("spar_es_rel", "Es/Enominal", "", 0.2, 5.0, 1.0),
+    ParamSpec("spar_beta_s", "βs", "s", 0.0, 0.01, 0.001),
 )
 
 
@@ -154,7 +172,7 @@ register_effect(Effect(
     (ParamSpec("spar_flex", "Enominal/Es", "", 0.3, 6.0, 0.0, 1.0),),
     "grows with span beyond each segment root, z, largest just after the stroke transitions "
     "(inertial loads), with a ~20 Hz ring-down",
-    rivals=("clamp_compliance",), expensive=True, dsnm=HOOKS["spar_flexibility"]))
+    rivals=("clamp_compliance",), expensive=True, dsnm=HOOKS["spar_flexibility"], applies_to=("ccm",)))
 
 register_effect(Effect(
     "aero_drag", "aerodynamic drag on the spar",
@@ -173,7 +191,7 @@ register_effect(Effect(
     "CJ bending torque ks·(q + κ q³): κ > 0 hardening, κ < 0 softening (tangent ks(1 + 3κq²)).",
     (ParamSpec("stiffness_cubic_1_rad2", "κ", "1/rad²", -15.0, 15.0, 0.0, 3.0),),
     "outboard of the CCM, z, at the largest CJ angles (the open side, near the transitions)",
-    rivals=(), dsnm=HOOKS["stiffness_nonlinearity"]))
+    rivals=(), dsnm=HOOKS["stiffness_nonlinearity"], applies_to=("ccm",)))
 
 register_effect(Effect(
     "contact_angle_offset", "contact-angle (neutral) offset",
@@ -183,7 +201,7 @@ register_effect(Effect(
     (ParamSpec("neutral_offset_rad", "q0", "rad", -0.15, 0.15, 0.0, math.radians(1.0),
                report_scale=_DEG, report_unit="°"),),
     "outboard of the CCM, z, a shift through the whole cycle that grows with distance from the CCM",
-    rivals=(), dsnm=HOOKS["contact_angle_offset"]))
+    rivals=(), dsnm=HOOKS["contact_angle_offset"], applies_to=("ccm",)))
 
 register_effect(Effect(
     "mass_damping", "mass-proportional damping",
@@ -201,13 +219,13 @@ register_effect(Effect(
     "Coulomb torque Tf·tanh(q̇/0.2 rad/s) at the CJ.",
     (ParamSpec("friction_nm", "Tf", "N·m", 0.0, 0.1, 0.0, 0.005),),
     "outboard of the CCM, z, a step at every reversal of the CJ rate (near the transitions)",
-    rivals=("mass_damping",), dsnm=HOOKS["joint_friction"]))
+    rivals=("mass_damping",), dsnm=HOOKS["joint_friction"], applies_to=("ccm",)))
 
 register_effect(Effect(
     "clamp_compliance", "base/clamp compliance",
     "The spar root turns in its clamp (or the clamp itself bends) under the root moment, so the "
     "spar does not follow the driver arm exactly.",
-    "A compliant joint in the DSNM 4 mm from the wing root, between the driven root piece and the "
+    "A compliant joint in the DSNM 10 mm from the wing root, between the driven root piece and the "
     "spar: bending torque (θ0 − φD)/c + βs(θ̇0 − φ̇D)/c (twist and sweep 10× stiffer, no contact).",
     (ParamSpec("clamp_compliance_rad_per_nm", "c", "rad/(N·m)", 1e-3, 0.2, 0.0, 0.01),),
     "all markers in proportion to span, z, largest at the stroke transitions (root moment peaks)",

@@ -84,7 +84,8 @@ class Problem:
     (markers = the rig's); nominal: the rig's values of the nominal parameters (our names,
     ``effects.NOMINAL_SPECS``: ks_nm_per_rad, ka_rel, phi_sc_rad, beta_c_s); beta_s: the spar's
     damping (s, fixed); sim_samples: τ grid of each DSNM run (periodic spline in between);
-    sim_kw: overrides of ``dsnm_terms.DSNM_SIM``. Every prediction is one steady DSNM cycle
+    spar_flex: the baseline model has the spar's 3R joints (a solid spar: nominal_specs are then
+    ``effects.SPAR_SPECS``). sim_kw: overrides of ``dsnm_terms.DSNM_SIM``. Every prediction is one steady DSNM cycle
     (:meth:`dsnm_terms.DSNMSetup.simulate`), cached by its values; with ``warm_start`` each run
     starts from the end state of the last run of the same model structure (2 cycles instead of
     4–10 from rest; the steady-state tolerance, 1e-6 m, bounds the difference).
@@ -92,7 +93,7 @@ class Problem:
 
     def __init__(self, samples: CycleSamples, layout, nominal: Mapping[str, float], *, beta_s: float = 0.0014,
                  sim_samples: int = 128, nominal_specs: Sequence[ParamSpec] = NOMINAL_SPECS,
-                 sim_kw: Mapping | None = None, warm_start: bool = True):
+                 sim_kw: Mapping | None = None, warm_start: bool = True, spar_flex: bool = False):
         self.samples = samples
         self.layout = layout
         self.nominal = dict(nominal)
@@ -100,6 +101,9 @@ class Problem:
         self.driver = samples.driver
         self.sim_samples = int(sim_samples)
         self.sim_kw = dict(sim_kw or {})
+        self.spar_flex = bool(spar_flex)
+        #: the model kind effects are candidates for (effects.RIG_KINDS)
+        self.kind = "ccm" if layout.placements else "solid"
         # nominal specs start at the rig's values (bounds from NOMINAL_SPECS)
         self.nominal_specs = tuple(ParamSpec(s.name, s.label, s.unit, s.lower, s.upper,
                                              float(np.clip(self.nominal.get(s.name, s.absent), s.lower, s.upper)),
@@ -140,7 +144,7 @@ class Problem:
             drv = self.corrected_driver(float(values.get("driver_dc", 0.0)), float(values.get("driver_da1", 0.0)),
                                         float(values.get("driver_db1", 0.0)))
             st = setup_for(self.layout, drv, {**self.nominal, **dyn}, [e for e in effs if e.dsnm is not None],
-                           beta_s=self.beta_s)
+                           beta_s=self.beta_s, spar_flex=self.spar_flex)
             grid = np.arange(self.sim_samples) / self.sim_samples
             c0 = time.process_time()
             warm = self._warm.get(st.structure()) if self.warm_start else None
@@ -416,10 +420,16 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
            bic_margin: float = 10.0, heldout_margin: float = 10.0, max_effects: int = 3,
            progress: Progress | None = None) -> SearchResult:
     """The whole selection loop (module docstring)."""
-    names = list(REGISTRY) if candidates is None else list(candidates)
+    names = [n for n in REGISTRY if problem.kind in REGISTRY[n].applies_to] if candidates is None \
+        else list(candidates)
     for n in names:
         if n not in REGISTRY:
             raise ValueError(f"candidates: effect {n!r} is unknown; registered: {sorted(REGISTRY)}")
+        if problem.kind not in REGISTRY[n].applies_to:
+            ok = sorted(k for k, e in REGISTRY.items() if problem.kind in e.applies_to)
+            raise ValueError(f"candidates: effect {n!r} does not apply to a {problem.kind} rig "
+                             f"({'a solid spar: its model has the 3R joints already' if problem.kind == 'solid' else ''}"
+                             f"); candidates for it: {ok}")
     report(progress, 0.02, "nominal model")
     start = {s.name: s.absent for s in problem.nominal_specs}
     # the rig's values, untuned (only the driver nuisance fitted)

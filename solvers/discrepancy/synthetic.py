@@ -25,26 +25,35 @@ from solvers.kinematics.rig import Rig, RigCCM
 from .dsnm_terms import setup_for
 from .effects import REGISTRY
 
-__all__ = ["SyntheticCase", "make_case", "benchtop_rig", "DEFAULT_MARKERS", "NOMINAL", "TRUTH_SIM"]
+__all__ = ["SyntheticCase", "make_case", "benchtop_rig", "DEFAULT_MARKERS", "NOMINAL", "TRUTH_SIM", "EXAMPLE_CONCEALED",
+           "EXAMPLE_MIS_SET"]
 
 DEFAULT_MARKERS = (("S100", 0.10), ("S250", 0.25), ("S330", 0.33), ("S420", 0.42), ("S500", 0.50))
 
 #: the CSA-40 benchtop CJ of §3.6 (Table 3.3) as a user would enter it (our nominal names, SI)
 NOMINAL = {"ks_nm_per_rad": 1.7, "ka_rel": 3.88, "phi_sc_rad": math.radians(-4.0), "beta_c_s": 0.0028}
 
+#: the out-of-box example (sessions/benchtop-ccm-*, scripts/make_diagnose_example.py) and the
+#: benchmark's "drag" case: a concealed spar drag and a CJ stiffer than the rig file says
+EXAMPLE_CONCEALED = {"drag_cd": 2.5}
+EXAMPLE_MIS_SET = {"ks_nm_per_rad": 1.9}
+
 #: integration of the truth (tighter than the diagnosis' DSNM_SIM)
 TRUTH_SIM = {"method": "LSODA", "rtol": 1e-8, "atol": 1e-10, "min_cycles": 6, "steady_tol_m": 1e-8,
              "samples_per_cycle": 400, "max_cycles": 80}
 
 
-def benchtop_rig(nominal: dict | None = None, markers=DEFAULT_MARKERS, *, beta_s: float = 0.0014) -> Rig:
-    """The ``rig/1`` description a user would write for the CSA-40 benchtop (§3.6, nominal CJ values)."""
+def benchtop_rig(nominal: dict | None = None, markers=DEFAULT_MARKERS, *, beta_s: float = 0.0014,
+                 ccm: bool = True) -> Rig:
+    """The ``rig/1`` description a user would write for the CSA-40 benchtop (§3.6, nominal CJ values);
+    ``ccm=False``: the same spar solid (no CCM, ``ccm: null``)."""
     nv = {**NOMINAL, **(nominal or {})}
     m = {"WR": 0.0, "S020": 0.02}
     m.update({k: v for k, v in markers})
-    ccm = RigCCM(0.40, 0.1143, 0.0142, nv["ks_nm_per_rad"], nv["ka_rel"], nv["phi_sc_rad"], nv["beta_c_s"], "CSA")
-    return Rig("benchtop", 0.5, 0.004, 134e9, 1600.0, m, ccm, (0.0, 0.0, 9.81), 400.0, {}, ("WR", "S020"), beta_s,
-               None, None, "CSA-40 benchtop")
+    c = RigCCM(0.40, 0.1143, 0.0142, nv["ks_nm_per_rad"], nv["ka_rel"], nv["phi_sc_rad"], nv["beta_c_s"], "CSA") \
+        if ccm else None
+    return Rig("benchtop", 0.5, 0.004, 134e9, 1600.0, m, c, (0.0, 0.0, 9.81), 400.0, {}, ("WR", "S020"), beta_s,
+               None, None, "CSA-40 benchtop" if ccm else "solid-spar benchtop")
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,24 +82,27 @@ def _effects_of(concealed: dict) -> list:
 
 def make_case(name: str, concealed: dict | None = None, mis_set: dict | None = None, *, n_cycles: int = 6,
               noise_m: float = 0.9e-3, dropout: float = 0.0, jitter: float = 0.0, seed: int = 0,
-              frequency_hz: float = 4.3, nominal: dict | None = None, samples_per_cycle: int = 400
-              ) -> SyntheticCase:
-    """Build a case: the truth = ``nominal`` with ``mis_set`` nominal values and ``concealed`` effect values."""
+              frequency_hz: float = 4.3, nominal: dict | None = None, samples_per_cycle: int = 400,
+              solid: bool = False) -> SyntheticCase:
+    """Build a case: the truth = ``nominal`` with ``mis_set`` nominal values and ``concealed`` effect values.
+    ``solid``: the spar has no CCM; its truth model has the 3R joints and ``mis_set`` may name
+    ``spar_es_rel`` (Es/Enominal) and ``spar_beta_s`` (s)."""
     from geometry.wing import layout_from_rig
 
     concealed = dict(concealed or {})
-    rig = benchtop_rig(nominal)
-    nv = {**NOMINAL, **(nominal or {})}
-    bad = set(mis_set or {}) - set(NOMINAL)
+    rig = benchtop_rig(nominal, ccm=not solid)
+    nv = {"spar_es_rel": 1.0, "spar_beta_s": rig.spar_beta_s} if solid else {**NOMINAL, **(nominal or {})}
+    bad = set(mis_set or {}) - set(nv)
     if bad:
-        raise ValueError(f"mis_set: {sorted(bad)} are not nominal parameters; allowed: {sorted(NOMINAL)}")
+        raise ValueError(f"mis_set: {sorted(bad)} are not nominal parameters; allowed: {sorted(nv)}")
     truth = {**nv, **(mis_set or {}), **concealed}
     layout = layout_from_rig(rig.to_dict())
     # a sinusoidal crank (no second harmonic): the diagnosis re-tunes the measured driver's centre and first
     # harmonic as nuisance parameters; higher measured harmonics would carry uncorrected marker noise
     driver = default_driver(frequency_hz, second_harmonic_deg=0.0)
     effs = _effects_of(concealed)
-    st = setup_for(layout, driver, truth, [e for e in effs if e.dsnm is not None], beta_s=rig.spar_beta_s)
+    st = setup_for(layout, driver, truth, [e for e in effs if e.dsnm is not None], beta_s=rig.spar_beta_s,
+                   spar_flex=solid)
     labels = tuple(n for n, _ in DEFAULT_MARKERS)
     tau = np.arange(samples_per_cycle) / samples_per_cycle
     spar = st.simulate(tau, labels, **TRUTH_SIM)

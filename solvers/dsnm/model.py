@@ -351,10 +351,16 @@ def _spar_plan(layout: WingLayout, spar: str, flex: bool, beta_s: float):
     rod0 = layout.spar_rod_start_m(spar)
     iv = layout.cj_intervals(spar)
     joints = []   # (station, kind, data)
-    bounds = [(rod0, None)] + [((a, b), p) for a, c, b, p in iv] + [(reach, None)]
-    # flexible segments between consecutive CJs / ends (§3.3.2; Ch. 4: rigid between two CJs)
-    edges = [rod0] + [x for a, c, b, p in iv for x in (a, b)] + [reach]
-    ncj = len(iv)
+    # flexible segments between consecutive CJs / ends (§3.3.2; Ch. 4: rigid between two CJs); a
+    # "root" placement (clamp compliance) moves the start of the flexible spar to its outer end
+    ccm_iv = [x for x in iv if x[3].kind == "cj"]
+    root_iv = [x for x in iv if x[3].kind == "root"]
+    flex0 = max([b for a, c, b, p in root_iv], default=rod0)
+    if ccm_iv and root_iv and flex0 > ccm_iv[0][0]:
+        raise ValueError(f"{spar}: a 'root' placement (ends at {flex0:.4f} m) must lie inboard of every CJ "
+                         f"(first starts at {ccm_iv[0][0]:.4f} m)")
+    edges = [flex0] + [x for a, c, b, p in ccm_iv for x in (a, b)] + [reach]
+    ncj = len(ccm_iv)
     for k in range(ncj + 1):
         s_a, s_b = edges[2 * k], edges[2 * k + 1]
         between_cjs = 0 < k < ncj
