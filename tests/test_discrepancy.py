@@ -147,6 +147,26 @@ def test_cli_diagnose(tmp_path, capsys):
     assert code == 2 and "missing.c3d" in out["error"]
 
 
+@pytest.mark.slow
+def test_solid_spar_rig_drag_found_and_control_clean():
+    """A solid spar (rig ``ccm: null``) is diagnosed on its 3R model with Es and βs re-tuned: a
+    concealed drag (with Es mis-set by −15 %) is found and its Cd recovered within 25 %; with only
+    mis-set spar parameters nothing is found, and Es is re-tuned to the truth within its interval."""
+    case = make_case("solid-drag", {"drag_cd": 2.5}, {"spar_es_rel": 0.85}, n_cycles=6, seed=7, dropout=0.05,
+                     solid=True)
+    assert case.rig.ccm is None
+    d = diagnose(case.recording, case.rig)
+    assert [f.effect for f in d.findings] == ["aero_drag"], d.note()
+    assert abs(d.findings[0].params["drag_cd"]["si"] / 2.5 - 1) < 0.25
+    assert "Es/Enominal" in d.note() and d.rmse_pct_final <= 1.3 * d.noise_floor_pct
+    ctl = make_case("solid-control", {}, {"spar_es_rel": 1.15, "spar_beta_s": 0.002}, n_cycles=6, seed=7,
+                    dropout=0.05, solid=True)
+    dc = diagnose(ctl.recording, ctl.rig)
+    assert dc.findings == [], dc.note()
+    es = dc.retuned_params["spar_es_rel"]
+    assert abs(es["si"] - 1.15) < max(es["half_width_95"], 0.03), es
+
+
 def test_a_missed_crossing_does_not_break_the_cycles():
     """A dropout burst on the driver marker at a mid-upstroke crossing (the crossing is missed):
     cycles stay whole and the scatter stays at the 0.9 mm marker noise."""

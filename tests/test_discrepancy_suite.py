@@ -36,9 +36,6 @@ def results():
 
 
 @pytest.mark.slow
-@pytest.mark.skip(reason="not yet verified on the DSNM search (issue 8 open): the clamp, driver-lag and "
-                         "spar-3r cases were never run to completion on the DSNM "
-                         "(one timed out twice under load); remove this mark to run it")
 def test_small_suite(results):
     top_ok = 0
     for name, (conc, expect, d) in results.items():

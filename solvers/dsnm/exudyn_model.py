@@ -100,57 +100,91 @@ def simulate_exudyn(model: Model, t_end: float, step: float = 2e-4, stations_m=(
     lay = model.layout
     if spatial is None:
         spatial = lay.kind != "benchtop"
-    if spatial:
-        return _simulate_spatial(model, t_end, step, stations_m, spectral_radius, driver, modified_newton)
-    import exudyn as exu
-    from exudyn.itemInterface import SensorBody
-    from exudyn.rigidBodyUtilities import RigidBodyInertia
-
-    if lay.kind != "benchtop":
-        raise ValueError("simulate_exudyn builds LES-only (benchtop) models")
-    K = model.sK
-    if np.any(np.abs(K - np.einsum("sii->si", K)[:, :, None] * np.eye(3)) > 0) or \
-            np.any(np.abs(model.sKa[:, 1:, :]) > 0) or np.any(np.abs(model.sKa[:, :, 1:]) > 0):
-        raise ValueError("simulate_exudyn needs uncoupled joints (planar bending)")
-    if abs(model.grav[0]) > 0:
-        raise ValueError("simulate_exudyn needs gravity in the y-z plane")
+    if model.terms or model.compiled_terms:
+        raise ValueError("the Exudyn builder does not carry registered load terms")
     drv = model.driver if driver is None else driver
+    if abs(float(drv(0.0)[0])) > 1e-12:
+        raise ValueError("simulate_exudyn expects the driver at 0 at t = 0 (phase A)")
+    if spatial:
+        if not model.body_clamped:
+            raise ValueError("the Exudyn builder needs a clamped body (benchtop or clamped full wing)")
+    else:
+        if lay.kind != "benchtop":
+            raise ValueError("simulate_exudyn builds LES-only (benchtop) models")
+        K = model.sK
+        if np.any(np.abs(K - np.einsum("sii->si", K)[:, :, None] * np.eye(3)) > 0) or \
+                np.any(np.abs(model.sKa[:, 1:, :]) > 0) or np.any(np.abs(model.sKa[:, :, 1:]) > 0):
+            raise ValueError("simulate_exudyn needs uncoupled joints (planar bending)")
+        if abs(model.grav[0]) > 0:
+            raise ValueError("simulate_exudyn needs gravity in the y-z plane")
+    import exudyn as exu
 
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     ground = mbs.CreateGround(referencePosition=[0, 0, 0])
-    nb = model.nb
-    y0 = model.y0
-    A0 = rotation_matrices(y0[3 * nb:7 * nb].reshape(nb, 4))
-    bodies = []
-    for k, L in enumerate(model.links):
-        r = y0[3 * k:3 * k + 3]
-        v = y0[7 * nb + 3 * k:7 * nb + 3 * k + 3]
-        w = A0[k] @ y0[10 * nb + 3 * k:10 * nb + 3 * k + 3]
-        Ix, Iy, Iz = L.inertia_kg_m2
-        inertia = RigidBodyInertia(mass=L.mass_kg, inertiaTensor=np.diag([Ix, Iy, Iz]))
-        b = mbs.CreateRigidBody(referencePosition=list(r), referenceRotationMatrix=A0[k], initialVelocity=list(v),
-                                initialAngularVelocity=list(w), inertia=inertia, gravity=list(model.grav),
-                                nodeType=exu.NodeType.RotationEulerParameters)
-        bodies.append(b)
+    bodies, r0, A0 = _bodies(exu, mbs, model)
 
-    # driver: all 6 joint coordinates locked, rotation about x prescribed (eq. 3.6 FRRD)
     def offset(mbs_, t, itemNumber, pars):
         return [0, 0, 0, float(drv(t)[0]), 0, 0]
 
-    phi0 = float(drv(0.0)[0])
-    root = model.root_link
-    mbs.CreateGenericJoint(bodyNumbers=[ground, bodies[root]], position=list(model.wing_root),
+    # driver (eq. 3.6 FRRD): the root link clamped to the body but for the prescribed rotation about x
+    mbs.CreateGenericJoint(bodyNumbers=[ground, bodies[model.root_link]], position=list(model.wing_root),
                            rotationMatrixAxes=np.eye(3), constrainedAxes=[1, 1, 1, 1, 1, 1], useGlobalFrame=True,
                            offsetUserFunction=offset)
-    if abs(phi0) > 1e-12:
-        raise ValueError("simulate_exudyn expects the driver at 0 at t = 0 (phase A)")
+    if spatial:
+        _spatial_joints(exu, mbs, ground, bodies, r0, A0, model)
+    else:
+        _planar_joints(mbs, bodies, r0, A0, model)
+    sensors = [mbs.AddSensor(exu.itemInterface.SensorBody(
+        bodyNumber=bodies[k], localPosition=list(model.station_offset(k, "les", st)), storeInternal=True,
+        outputVariableType=exu.OutputVariableType.Position))
+        for st in stations_m for k in (model.link_at("les", st),)]
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.numberOfSteps = int(round(t_end / step))
+    ss.timeIntegration.endTime = t_end
+    ss.timeIntegration.generalizedAlpha.spectralRadius = spectral_radius
+    ss.timeIntegration.newton.useModifiedNewton = bool(modified_newton)
+    ss.timeIntegration.verboseMode = 0
+    ss.solutionSettings.writeSolutionToFile = False
+    ss.solutionSettings.sensorsWritePeriod = step
+    ss.displayComputationTime = False
+    ss.displayStatistics = False
+    ss.linearSolverType = exu.LinearSolverType.EigenDense
+    mbs.SolveDynamic(ss)
+    data = [mbs.GetSensorStoredData(s) for s in sensors]
+    t = data[0][:, 0] if data else np.zeros(0)
+    pts = np.stack([d[:, 1:4] for d in data], axis=1) if data else np.zeros((0, 0, 3))
+    return t, pts
 
+
+def _bodies(exu, mbs, model: Model):
+    """One Exudyn rigid body (Euler parameters) per DSNM link at the model's start state."""
+    from exudyn.rigidBodyUtilities import RigidBodyInertia
+
+    nb = model.nb
+    y0 = model.y0
+    A0 = rotation_matrices(y0[3 * nb:7 * nb].reshape(nb, 4))
+    r0 = y0[:3 * nb].reshape(nb, 3)
+    bodies = []
+    for k, L in enumerate(model.links):
+        v = y0[7 * nb + 3 * k:7 * nb + 3 * k + 3]
+        w = A0[k] @ y0[10 * nb + 3 * k:10 * nb + 3 * k + 3]
+        inertia = RigidBodyInertia(mass=L.mass_kg, inertiaTensor=np.diag(L.inertia_kg_m2))
+        bodies.append(mbs.CreateRigidBody(referencePosition=list(r0[k]), referenceRotationMatrix=A0[k],
+                                          initialVelocity=list(v), initialAngularVelocity=list(w), inertia=inertia,
+                                          gravity=list(model.grav), nodeType=exu.NodeType.RotationEulerParameters))
+    return bodies, r0, A0
+
+
+def _planar_joints(mbs, bodies, r0, A0, model: Model) -> None:
+    """Benchtop: every spring joint a revolute about the inner link's x axis with a torsional
+    spring-damper carrying the CJ law (eq. 3.26–3.27, bending row only)."""
+    K = model.sK
     for s, sp in enumerate(model.springs):
         i, j = sp.inner, sp.outer
-        Ai = A0[i]
-        pos = y0[3 * i:3 * i + 3] + Ai @ np.array([0, sp.station_m - model.links[i].cm_station_m, 0])
-        axis = Ai[:, 0]
+        pos = r0[i] + A0[i] @ np.array([0, sp.station_m - model.links[i].cm_station_m, 0])
+        axis = A0[i][:, 0]
         mbs.CreateRevoluteJoint(bodyNumbers=[bodies[i], bodies[j]], position=list(pos), axis=list(axis),
                                 useGlobalFrame=True)
         k0 = float(K[s, 0, 0])
@@ -167,70 +201,13 @@ def simulate_exudyn(model: Model, t_end: float, step: float = 2e-4, stations_m=(
         mbs.CreateTorsionalSpringDamper(bodyNumbers=[bodies[i], bodies[j]], position=list(pos), axis=list(axis),
                                         useGlobalFrame=True, springTorqueUserFunction=torque)
 
-    sensors = []
-    for st in stations_m:
-        k = model.link_at("les", st)
-        loc = [0.0, st - model.links[k].cm_station_m, 0.0]
-        sensors.append(mbs.AddSensor(SensorBody(bodyNumber=bodies[k], localPosition=loc, storeInternal=True,
-                                                    outputVariableType=exu.OutputVariableType.Position)))
-    mbs.Assemble()
-    ss = exu.SimulationSettings()
-    n = int(round(t_end / step))
-    ss.timeIntegration.numberOfSteps = n
-    ss.timeIntegration.endTime = t_end
-    ss.timeIntegration.generalizedAlpha.spectralRadius = spectral_radius
-    ss.timeIntegration.verboseMode = 0
-    ss.solutionSettings.writeSolutionToFile = False
-    ss.solutionSettings.sensorsWritePeriod = step
-    ss.displayComputationTime = False
-    ss.displayStatistics = False
-    ss.linearSolverType = exu.LinearSolverType.EigenDense
-    mbs.SolveDynamic(ss)
-    data = [mbs.GetSensorStoredData(s) for s in sensors]
-    t = data[0][:, 0] if data else np.zeros(0)
-    pts = np.stack([d[:, 1:4] for d in data], axis=1) if data else np.zeros((0, 0, 3))
-    return t, pts
 
-
-def _simulate_spatial(model: Model, t_end: float, step: float, stations_m, spectral_radius: float, driver,
-                      modified_newton: bool):
-    import exudyn as exu
-    from exudyn.itemInterface import SensorBody
-    from exudyn.rigidBodyUtilities import RigidBodyInertia
-
-    if not model.body_clamped:
-        raise ValueError("the Exudyn builder needs a clamped body (benchtop or clamped full wing)")
-    if model.terms:
-        raise ValueError("the Exudyn builder does not carry registered load terms")
-    drv = model.driver if driver is None else driver
-    if abs(float(drv(0.0)[0])) > 1e-12:
-        raise ValueError("simulate_exudyn expects the driver at 0 at t = 0 (phase A)")
-    SC = exu.SystemContainer()
-    mbs = SC.AddSystem()
-    ground = mbs.CreateGround(referencePosition=[0, 0, 0])
-    nb = model.nb
-    y0 = model.y0
-    A0 = rotation_matrices(y0[3 * nb:7 * nb].reshape(nb, 4))
-    r0 = y0[:3 * nb].reshape(nb, 3)
-    bodies = []
-    for k, L in enumerate(model.links):
-        v = y0[7 * nb + 3 * k:7 * nb + 3 * k + 3]
-        w = A0[k] @ y0[10 * nb + 3 * k:10 * nb + 3 * k + 3]
-        inertia = RigidBodyInertia(mass=L.mass_kg, inertiaTensor=np.diag(L.inertia_kg_m2))
-        bodies.append(mbs.CreateRigidBody(referencePosition=list(r0[k]), referenceRotationMatrix=A0[k],
-                                          initialVelocity=list(v), initialAngularVelocity=list(w), inertia=inertia,
-                                          gravity=list(model.grav), nodeType=exu.NodeType.RotationEulerParameters))
-
-    def offset(mbs_, t, itemNumber, pars):
-        return [0, 0, 0, float(drv(t)[0]), 0, 0]
-
+def _spatial_joints(exu, mbs, ground, bodies, r0, A0, model: Model) -> None:
+    """Spherical joints with the 3-D spring law at every spring joint; for a full wing the DS root
+    spherical joint and the LES–DS collar."""
     def glob(k, station):
         return r0[k] + A0[k] @ model.station_offset(k, model.links[k].spar, station)
 
-    # driver (eq. 3.6 FRRD): the root link clamped to the body but for the prescribed rotation about x
-    mbs.CreateGenericJoint(bodyNumbers=[ground, bodies[model.root_link]], position=list(model.wing_root),
-                           rotationMatrixAxes=np.eye(3), constrainedAxes=[1, 1, 1, 1, 1, 1], useGlobalFrame=True,
-                           offsetUserFunction=offset)
     for s, sp in enumerate(model.springs):
         i, j = sp.inner, sp.outer
         pos = glob(i, sp.station_m)
@@ -260,25 +237,3 @@ def _simulate_spatial(model: Model, t_end: float, step: float, stations_m, spect
         # about the DS z axis and sliding along the DS axis (y)
         mbs.CreateGenericJoint(bodyNumbers=[bodies[dtip], bodies[lk]], position=list(ip), rotationMatrixAxes=A0[dtip],
                                constrainedAxes=[1, 0, 1, 1, 1, 0], useGlobalFrame=True)
-    sensors = []
-    for st in stations_m:
-        k = model.link_at("les", st)
-        sensors.append(mbs.AddSensor(SensorBody(bodyNumber=bodies[k], localPosition=list(model.station_offset(k, "les", st)),
-                                                storeInternal=True, outputVariableType=exu.OutputVariableType.Position)))
-    mbs.Assemble()
-    ss = exu.SimulationSettings()
-    ss.timeIntegration.numberOfSteps = int(round(t_end / step))
-    ss.timeIntegration.endTime = t_end
-    ss.timeIntegration.generalizedAlpha.spectralRadius = spectral_radius
-    ss.timeIntegration.newton.useModifiedNewton = bool(modified_newton)
-    ss.timeIntegration.verboseMode = 0
-    ss.solutionSettings.writeSolutionToFile = False
-    ss.solutionSettings.sensorsWritePeriod = step
-    ss.displayComputationTime = False
-    ss.displayStatistics = False
-    ss.linearSolverType = exu.LinearSolverType.EigenDense
-    mbs.SolveDynamic(ss)
-    data = [mbs.GetSensorStoredData(s) for s in sensors]
-    t = data[0][:, 0] if data else np.zeros(0)
-    pts = np.stack([d[:, 1:4] for d in data], axis=1) if data else np.zeros((0, 0, 3))
-    return t, pts
