@@ -316,16 +316,36 @@ def _joint(A, w, i, j, R0, s):
     return B, R, wrel
 
 
+@njit(cache=True, inline="always")
+def _spring_joint(A, w, nb, sint, sR0, s):
+    """Spring joint s: inner link i (nb = ground), outer j, inner frame B, angles q, Jacobian Q, ω_rel."""
+    i = sint[s, 0]
+    j = sint[s, 1]
+    if i < 0:
+        i = nb
+    B, R, wrel = _joint(A, w, i, j, sR0, s)
+    q, Q = joint_angles_jac(R)
+    return i, j, B, q, Q, wrel
+
+
+@njit(cache=True, inline="always")
+def _joint_torque(T, B, Q, Tq, i, j, nb):
+    """τ = B (−Qᵀ T_q) on the outer link j, the reaction on the inner link i (not on the ground)."""
+    tl = (-(Q[0, 0] * Tq[0] + Q[1, 0] * Tq[1] + Q[2, 0] * Tq[2]),
+          -(Q[0, 1] * Tq[0] + Q[1, 1] * Tq[1] + Q[2, 1] * Tq[2]),
+          -(Q[0, 2] * Tq[0] + Q[1, 2] * Tq[1] + Q[2, 2] * Tq[2]))
+    for k in range(3):
+        tau = B[k, 0] * tl[0] + B[k, 1] * tl[1] + B[k, 2] * tl[2]
+        T[j, k] += tau
+        if i < nb:
+            T[i, k] -= tau
+
+
 @njit(cache=True)
 def _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T):
     """Add CJ and 3R spring-damper torques (eq. 3.24–3.29) to the inertial torques T."""
     for s in range(sint.shape[0]):
-        i = sint[s, 0]
-        j = sint[s, 1]
-        if i < 0:
-            i = nb
-        B, R, wrel = _joint(A, w, i, j, sR0, s)
-        q, Q = joint_angles_jac(R)
+        i, j, B, q, Q, wrel = _spring_joint(A, w, nb, sint, sR0, s)
         qd = np.empty(3)
         for a in range(3):
             qd[a] = Q[a, 0] * wrel[0] + Q[a, 1] * wrel[1] + Q[a, 2] * wrel[2]
@@ -342,15 +362,7 @@ def _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T):
                     kab += sKa[s, a, b]
                 dmp += abs(kab) * qd[b]
             Tq[a] = acc + sbeta[s] * dmp
-        # τ = B (−Qᵀ T_q) on the outer link, reaction on the inner
-        tl = (-(Q[0, 0] * Tq[0] + Q[1, 0] * Tq[1] + Q[2, 0] * Tq[2]),
-              -(Q[0, 1] * Tq[0] + Q[1, 1] * Tq[1] + Q[2, 1] * Tq[2]),
-              -(Q[0, 2] * Tq[0] + Q[1, 2] * Tq[1] + Q[2, 2] * Tq[2]))
-        for k in range(3):
-            tau = B[k, 0] * tl[0] + B[k, 1] * tl[1] + B[k, 2] * tl[2]
-            T[j, k] += tau
-            if i < nb:
-                T[i, k] -= tau
+        _joint_torque(T, B, Q, Tq, i, j, nb)
 
 
 @njit(cache=True)
@@ -380,24 +392,13 @@ def _term_loads(A, v, wl, w, nb, mass, J, sint, sR0, tdi, tdf, tqi, tqf, tga, F,
                 F[i, a] -= al * mass[i] * v[i, a]
                 T[i, a] -= al * tw[a]
     for c in range(tqi.shape[0]):
-        s = tqi[c]
-        i = sint[s, 0]
-        j = sint[s, 1]
-        if i < 0:
-            i = nb
-        B, R, wrel = _joint(A, w, i, j, sR0, s)
-        q, Q = joint_angles_jac(R)
+        i, j, B, q, Q, wrel = _spring_joint(A, w, nb, sint, sR0, tqi[c])
         q0 = q[0]
         qd0 = Q[0, 0] * wrel[0] + Q[0, 1] * wrel[1] + Q[0, 2] * wrel[2]
         tq = tqf[c, 0] + tqf[c, 1] * q0 + tqf[c, 2] * q0 * q0 * q0
         if tqf[c, 3] != 0.0:
             tq += tqf[c, 3] * np.tanh(qd0 / tqf[c, 4])
-        tl = (-Q[0, 0] * tq, -Q[0, 1] * tq, -Q[0, 2] * tq)
-        for k in range(3):
-            tau = B[k, 0] * tl[0] + B[k, 1] * tl[1] + B[k, 2] * tl[2]
-            T[j, k] += tau
-            if i < nb:
-                T[i, k] -= tau
+        _joint_torque(T, B, Q, (tq, 0.0, 0.0), i, j, nb)
 
 
 @njit(cache=True)
