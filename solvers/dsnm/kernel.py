@@ -568,12 +568,7 @@ def spring_state(y, nb, sint, sR0):
     qa = np.empty((ns, 3))
     qda = np.empty((ns, 3))
     for s in range(ns):
-        i = sint[s, 0]
-        j = sint[s, 1]
-        if i < 0:
-            i = nb
-        B, R, wrel = _joint(A, w, i, j, sR0, s)
-        q, Q = joint_angles_jac(R)
+        i, j, B, q, Q, wrel = _spring_joint(A, w, nb, sint, sR0, s)
         for a in range(3):
             qa[s, a] = q[a]
             qda[s, a] = Q[a, 0] * wrel[0] + Q[a, 1] * wrel[1] + Q[a, 2] * wrel[2]
