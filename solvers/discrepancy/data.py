@@ -49,10 +49,11 @@ class CycleSamples:
     y_m: (n, M, 3) positions (NaN = dropout); labels, distance_m: (M,) the spar
     markers compared with the model (the driver pair excluded); driver: the
     Fourier driver φD(t) [rad], t in s from phase A over the mean period;
-    driver_cov: (3, 3) covariance of its centre and first-harmonic (a1, b1)
-    coefficients [rad²] from the driver-angle scatter — both from the training
-    cycles only; driver_train_coef / driver_held_coef (3,) and driver_held_cov:
-    (c, a1, b1) measured on the training and on the held-out cycles; period_s, n_cycles;
+    driver_cov: (2H+1, 2H+1) covariance of all its Fourier coefficients, ordered
+    (c, a1..aH, b1..bH) as :func:`fourier_design` [rad²], from the driver-angle scatter —
+    both from the training cycles only; driver_train_coef / driver_held_coef (2H+1,) and
+    driver_held_cov: those coefficients measured on the training and on the held-out
+    cycles; period_s, n_cycles;
     mean_m: (n, M, 3) the cycle mean at each sample's τ; sigma_m: (M, 3);
     noise_floor_m; reference_length_m (for %); phase_tau: τ of A, B, C, D;
     mean_harmonics, mean_coef (M, 3, 2H+1): the Fourier cycle mean.
@@ -216,7 +217,7 @@ def samples_from_recording(rec: Recording, driver_pair: tuple[str, str], markers
     y = np.array(rec.positions_m[inside][:, idx, :]) - origin
     # driver: Fourier series of the driver angle (harmonics by BIC over all cycles unless given);
     # the model's driver comes from the training (even) cycles only, and the held-out (odd) cycles
-    # give an independent measurement of its centre and first harmonic for the held-out check
+    # give an independent measurement of its coefficients for the held-out check
     ph = phi[inside]
     a, b, H = fourier_fit(tau, ph, max_harmonics=30, harmonics=driver_harmonics)
     driver_all = FourierSeries(1.0 / T, a, b, 0.0)
@@ -228,14 +229,16 @@ def samples_from_recording(rec: Recording, driver_pair: tuple[str, str], markers
         ok = sel & np.isfinite(ph)
         res_ = ph[ok] - ser(tau[ok] * T)
         s_phi = float(np.sqrt(np.sum(res_ ** 2) / max(ok.sum() - (2 * H + 1), 1)))
-        A = fourier_design(tau[ok], 1)
+        A = fourier_design(tau[ok], H)
         return ser, s_phi ** 2 * np.linalg.inv(A.T @ A)
+
+    def coef(ser):
+        return np.concatenate([[ser.a[0]], np.asarray(ser.a[1:H + 1], float), np.asarray(ser.b[1:H + 1], float)])
 
     driver, driver_cov = part(even)
     held_series, driver_held_cov = part(~even)
-    driver_held_coef = np.array([held_series.a[0], held_series.a[1] if H >= 1 else 0.0,
-                                 held_series.b[1] if H >= 1 else 0.0])
-    driver_train_coef = np.array([driver.a[0], driver.a[1] if H >= 1 else 0.0, driver.b[1] if H >= 1 else 0.0])
+    driver_held_coef = coef(held_series)
+    driver_train_coef = coef(driver)
     # cycle mean and scatter per marker/axis
     mean = np.full_like(y, np.nan)
     sigma = np.zeros((len(labels), 3))

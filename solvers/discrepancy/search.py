@@ -37,14 +37,23 @@ from .effects import NOMINAL_SPECS, REGISTRY, Effect, ParamSpec
 from .localise import Localisation, localise
 from .dsnm_terms import setup_for
 
-__all__ = ["FitResult", "Problem", "fit", "screen", "Candidate", "search", "SearchResult", "DRIVER_SPECS"]
+__all__ = ["FitResult", "Problem", "fit", "screen", "Candidate", "search", "SearchResult", "DRIVER_SPECS",
+           "driver_specs"]
 
-#: nuisance corrections of the measured driver (centre, cos and sin of the first harmonic), rad
-DRIVER_SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec("driver_dc", "δφD centre", "rad", -0.05, 0.05, 0.0, 1e-3),
-    ParamSpec("driver_da1", "δφD a1", "rad", -0.05, 0.05, 0.0, 1e-3),
-    ParamSpec("driver_db1", "δφD b1", "rad", -0.05, 0.05, 0.0, 1e-3),
-)
+def driver_specs(harmonics: int) -> tuple[ParamSpec, ...]:
+    """Nuisance corrections of every coefficient of the measured driver's Fourier series, in the
+    order of ``data.fourier_design``: centre, a1..aH (cos), b1..bH (sin), rad. A crank-rocker's
+    higher harmonics are measured with the same noise as the first; left uncorrected they drive the
+    spar's modes and bias what is re-tuned (a 2° second harmonic took Es −14 % on a solid spar)."""
+    H = int(harmonics)
+    out = [ParamSpec("driver_dc", "δφD centre", "rad", -0.05, 0.05, 0.0, 1e-3)]
+    out += [ParamSpec(f"driver_da{k}", f"δφD a{k}", "rad", -0.05, 0.05, 0.0, 1e-3) for k in range(1, H + 1)]
+    out += [ParamSpec(f"driver_db{k}", f"δφD b{k}", "rad", -0.05, 0.05, 0.0, 1e-3) for k in range(1, H + 1)]
+    return tuple(out)
+
+
+#: the nuisance set of a one-harmonic (sinusoidal) driver: centre, a1, b1
+DRIVER_SPECS: tuple[ParamSpec, ...] = driver_specs(1)
 
 
 def _scale(spec: ParamSpec) -> float:
@@ -110,9 +119,12 @@ class Problem:
                                              _scale(s), s.report_scale, s.report_unit) for s in nominal_specs)
         self.train, self.held = samples.split()
         self.w = 1.0 / samples.sigma_m  # (M, 3)
-        L = np.linalg.cholesky(samples.driver_cov + 1e-18 * np.eye(3))
+        nd = samples.driver_cov.shape[0]
+        self.driver_specs = driver_specs((nd - 1) // 2)
+        self._driver_names = tuple(d.name for d in self.driver_specs)
+        L = np.linalg.cholesky(samples.driver_cov + 1e-18 * np.eye(nd))
         self._prior_w = np.linalg.inv(L)
-        Lh = np.linalg.cholesky(samples.driver_held_cov + 1e-18 * np.eye(3))
+        Lh = np.linalg.cholesky(samples.driver_held_cov + 1e-18 * np.eye(nd))
         self._held_w = np.linalg.inv(Lh)
         self._cache: dict = {}
         self._warm: dict = {}
@@ -121,14 +133,19 @@ class Problem:
         self.cycles_run = 0
         self.sim_cpu_s = 0.0
 
-    def corrected_driver(self, dc: float, da1: float, db1: float):
-        """The recorded driver with its centre and first harmonic corrected (rad)."""
+    def _driver_delta(self, values: Mapping[str, float]) -> np.ndarray:
+        """The driver corrections in ``values`` as a coefficient vector (c, a1..aH, b1..bH), rad."""
+        return np.array([float(values.get(n, 0.0)) for n in self._driver_names])
+
+    def corrected_driver(self, values: Mapping[str, float]):
+        """The recorded driver with every Fourier coefficient corrected by ``values``' driver_* (rad)."""
         d = self.driver
         a, b = np.array(d.a, float), np.array(d.b, float)
-        a[0] += dc
-        if a.size > 1:
-            a[1] += da1
-            b[1] += db1
+        dd = self._driver_delta(values)
+        H = (dd.size - 1) // 2
+        a[0] += dd[0]
+        a[1:H + 1] += dd[1:H + 1]
+        b[1:H + 1] += dd[H + 1:]
         return type(d)(d.frequency_hz, a, b, d.t0_s)
 
     # -- prediction ----------------------------------------------------------------------
@@ -141,8 +158,7 @@ class Problem:
         out_effects = [e for e in effs if e.output is not None]
         hit = self._cache.get(key)
         if hit is None:
-            drv = self.corrected_driver(float(values.get("driver_dc", 0.0)), float(values.get("driver_da1", 0.0)),
-                                        float(values.get("driver_db1", 0.0)))
+            drv = self.corrected_driver(values)
             st = setup_for(self.layout, drv, {**self.nominal, **dyn}, [e for e in effs if e.dsnm is not None],
                            beta_s=self.beta_s, spar_flex=self.spar_flex)
             grid = np.arange(self.sim_samples) / self.sim_samples
@@ -189,19 +205,18 @@ class Problem:
         return r[np.isfinite(r)]
 
     def prior_residual(self, values: Mapping[str, float]) -> np.ndarray:
-        d = np.array([values.get("driver_dc", 0.0), values.get("driver_da1", 0.0), values.get("driver_db1", 0.0)])
-        return self._prior_w @ d
+        """Whitened driver corrections: the Gaussian prior the driver-angle scatter sets."""
+        return self._prior_w @ self._driver_delta(values)
 
     def held_driver_residual(self, values: Mapping[str, float]) -> np.ndarray:
         """The model's driver (training measurement + corrections) against the held-out cycles'
         own driver measurement, whitened — part of the held-out check, so an effect absorbed by
         the driver corrections is tested on unseen driver data too."""
-        d = self.samples.driver_train_coef + np.array([values.get("driver_dc", 0.0), values.get("driver_da1", 0.0),
-                                                        values.get("driver_db1", 0.0)])
+        d = self.samples.driver_train_coef + self._driver_delta(values)
         return self._held_w @ (d - self.samples.driver_held_coef)
 
     def specs_for(self, effects: Sequence[str]) -> tuple[ParamSpec, ...]:
-        specs = list(self.nominal_specs) + list(DRIVER_SPECS)
+        specs = list(self.nominal_specs) + list(self.driver_specs)
         for e in effects:
             specs += list(REGISTRY[e].params)
         return tuple(specs)
@@ -292,7 +307,7 @@ class Candidate:
 def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list[Candidate]:
     """Signature screening of ``candidates`` against the base fit's residual (module docstring, 2)."""
     tr = problem.train
-    drv_names = [d.name for d in DRIVER_SPECS]
+    drv_names = list(problem._driver_names)
     # data rows, then the driver-prior rows (a re-tuned driver pays its prior: absorbing an effect
     # into the driver nuisance is not free, so the screen must see that cost too)
     r = np.concatenate([problem.weighted(base.pred_m, tr), -problem.prior_residual(base.values)])
@@ -487,7 +502,7 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
 def _fit_fixed(problem: Problem, values: Mapping[str, float]) -> FitResult:
     """The rig's nominal values with only the driver nuisance fitted (the model before calibration)."""
     fixed = dict(values)
-    specs = DRIVER_SPECS
+    specs = problem.driver_specs
     names = tuple(s.name for s in specs)
     scale = np.array([_scale(s) for s in specs])
 

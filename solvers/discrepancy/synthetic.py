@@ -83,10 +83,11 @@ def _effects_of(concealed: dict) -> list:
 def make_case(name: str, concealed: dict | None = None, mis_set: dict | None = None, *, n_cycles: int = 6,
               noise_m: float = 0.9e-3, dropout: float = 0.0, jitter: float = 0.0, seed: int = 0,
               frequency_hz: float = 4.3, nominal: dict | None = None, samples_per_cycle: int = 400,
-              solid: bool = False) -> SyntheticCase:
+              solid: bool = False, second_harmonic_deg: float = 0.0) -> SyntheticCase:
     """Build a case: the truth = ``nominal`` with ``mis_set`` nominal values and ``concealed`` effect values.
     ``solid``: the spar has no CCM; its truth model has the 3R joints and ``mis_set`` may name
-    ``spar_es_rel`` (Es/Enominal) and ``spar_beta_s`` (s)."""
+    ``spar_es_rel`` (Es/Enominal) and ``spar_beta_s`` (s). second_harmonic_deg: the crank's second
+    harmonic (0: a sinusoidal crank, the default; a crank-rocker has a few degrees)."""
     from geometry.wing import layout_from_rig
 
     concealed = dict(concealed or {})
@@ -99,7 +100,7 @@ def make_case(name: str, concealed: dict | None = None, mis_set: dict | None = N
     layout = layout_from_rig(rig.to_dict())
     # a sinusoidal crank (no second harmonic): the diagnosis re-tunes the measured driver's centre and first
     # harmonic as nuisance parameters; higher measured harmonics would carry uncorrected marker noise
-    driver = default_driver(frequency_hz, second_harmonic_deg=0.0)
+    driver = default_driver(frequency_hz, second_harmonic_deg=second_harmonic_deg)
     effs = _effects_of(concealed)
     st = setup_for(layout, driver, truth, [e for e in effs if e.dsnm is not None], beta_s=rig.spar_beta_s,
                    spar_flex=solid)
