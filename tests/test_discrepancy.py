@@ -151,7 +151,9 @@ def test_cli_diagnose(tmp_path, capsys):
 def test_solid_spar_rig_drag_found_and_control_clean():
     """A solid spar (rig ``ccm: null``) is diagnosed on its 3R model with Es and βs re-tuned: a
     concealed drag (with Es mis-set by −15 %) is found and its Cd recovered within 25 %; with only
-    mis-set spar parameters nothing is found, and Es is re-tuned to the truth within its interval."""
+    mis-set spar parameters and a crank-rocker driver (2° second harmonic, whose measured noise once
+    biased Es by −14 % and produced a false finding) nothing is found, and Es is re-tuned to the
+    truth within its interval."""
     case = make_case("solid-drag", {"drag_cd": 2.5}, {"spar_es_rel": 0.85}, n_cycles=6, seed=7, dropout=0.05,
                      solid=True)
     assert case.rig.ccm is None
@@ -159,12 +161,12 @@ def test_solid_spar_rig_drag_found_and_control_clean():
     assert [f.effect for f in d.findings] == ["aero_drag"], d.note()
     assert abs(d.findings[0].params["drag_cd"]["si"] / 2.5 - 1) < 0.25
     assert "Es/Enominal" in d.note() and d.rmse_pct_final <= 1.3 * d.noise_floor_pct
-    ctl = make_case("solid-control", {}, {"spar_es_rel": 1.15, "spar_beta_s": 0.002}, n_cycles=6, seed=7,
-                    dropout=0.05, solid=True)
+    ctl = make_case("solid-control", {}, {"spar_es_rel": 0.8, "spar_beta_s": 6.8e-4}, n_cycles=8, seed=7,
+                    dropout=0.01, solid=True, frequency_hz=5.3, second_harmonic_deg=2.0)
     dc = diagnose(ctl.recording, ctl.rig)
     assert dc.findings == [], dc.note()
     es = dc.retuned_params["spar_es_rel"]
-    assert abs(es["si"] - 1.15) < max(es["half_width_95"], 0.03), es
+    assert abs(es["si"] - 0.8) < max(es["half_width_95"], 0.02), es
 
 
 def test_a_missed_crossing_does_not_break_the_cycles():

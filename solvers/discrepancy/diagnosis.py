@@ -27,7 +27,7 @@ __all__ = ["Finding", "Diagnosis", "diagnose", "problem_for"]
 @dataclass(frozen=True, eq=False)
 class Finding:
     """One accepted effect: name, title, evidence (words), where (localisation of what it explains),
-    params {name: {value, half_width_95, unit, si}}, rmse before/after (held-out, % half span),
+    params {name: {value, half_width_95, unit, si}} (from the final model, all accepted effects fitted together), rmse before/after (held-out, % half span),
     delta_bic (training), heldout_delta_chi2, signature_share (screening), alternatives (other refits)."""
 
     effect: str
@@ -252,8 +252,14 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                     f"cycles. What it changes: {where.summary}."
                     + (f" Rivals refitted the same way — {alt_txt}." if alts else "")
                     + _why_wins(e, dbic, dheld, alts, st.base, problem))
-        findings.append(Finding(e.name, e.title, e.mechanism, e.term, evidence, where.summary,
-                                _param_entries(fr.values, fr.half_width, e.param_names()),
+        # the fitted values are the final model's (every accepted effect and nominal parameter fitted
+        # together): an effect accepted first absorbs part of a later one until that is added
+        own = _param_entries(res.final.values, res.final.half_width, e.param_names())
+        if res.final is not fr:
+            at_acc = "; ".join(v["text"] for v in _param_entries(fr.values, fr.half_width, e.param_names()).values())
+            evidence += (f" Fitted alone when it was accepted: {at_acc}; the values below are from the final "
+                         f"model with every accepted effect.")
+        findings.append(Finding(e.name, e.title, e.mechanism, e.term, evidence, where.summary, own,
                                 pct(base.rmse_held_m), pct(fr.rmse_held_m), float(dbic), float(dheld),
                                 float(scr[st.accepted].score), alts))
     final = res.final
