@@ -53,9 +53,9 @@ def write_yawed_case(folder: Path) -> tuple[str, str]:
     return "yawed.c3d", "yawed-rig.json"
 
 
-def open_app(session_path: Path, **kw):
+def open_app(session_path: Path):
     """A WorkbenchApp on ``session_path`` (a copy made by :func:`copy_examples`) on a free local
     port, autosave off; the caller stops it."""
     from workbench.app import WorkbenchApp
 
-    return WorkbenchApp(session_path, port=kw.pop("port", None) or free_port(), autosave=kw.pop("autosave", False), **kw)
+    return WorkbenchApp(session_path, port=free_port(), autosave=False)

@@ -24,6 +24,18 @@ def _run(folder, name, **budget):
     return folder / f"{name}.archive.jsonl"
 
 
+def _app_with_finished_study(tmp_path, name, what, ready=lambda p: True, **budget):
+    """A finished small ZDT1 study ``name`` (``budget``), the app opened beside it with the study
+    loaded in the Study tab and its front shown (``ready(panel)`` also true); returns (app, panel)."""
+    folder = copy_examples(tmp_path)
+    _run(folder, name, **budget)
+    app = open_app(folder / "benchtop-csa40.json")
+    p = app.study
+    p.load_file(f"{name}.study.json")
+    wait_until(lambda: p.state is not None and p.front and ready(p), what)
+    return app, p
+
+
 @needs
 def test_study_state_counts_and_hypervolume_match_the_archive(tmp_path):
     from pymoo.indicators.hv import HV
@@ -126,13 +138,8 @@ def test_panel_front_is_apof_filters_count_and_selection_loads_solid(tmp_path):
 def test_insight_forest_and_sensitivity_on_zdt1(tmp_path):
     """ZDT1: f1 = x1, so x1 carries f1's importance; backward differences of f1, f2 match
     the analytic derivatives (f1 linear: exact; f2 = g − √(x1·g), g = 1 + 3(x2+x3+x4))."""
-    folder = copy_examples(tmp_path)
-    _run(folder, "zi", population=20, generations=3)
-    app = open_app(folder / "benchtop-csa40.json")
+    app, p = _app_with_finished_study(tmp_path, "zi", "the front", population=20, generations=3)
     try:
-        p = app.study
-        p.load_file("zi.study.json")
-        wait_until(lambda: p.state is not None and p.front, "the front")
         ins = app.insight
         ins.trees.value = 30
         job = ins.run_forests()
@@ -290,13 +297,9 @@ def test_front_colour_legend_is_the_colour_by_objectives_range(tmp_path):
     """The scene's colour bar of the APOF spheres: its objective and range are the colour-by
     objective's over the shown front, and its ends are the colours of the extreme spheres."""
     from workbench.panels.study import LEGEND_STEPS
-    folder = copy_examples(tmp_path)
-    _run(folder, "zl", population=16, generations=3)
-    app = open_app(folder / "benchtop-csa40.json")
+    app, p = _app_with_finished_study(tmp_path, "zl", "the front and legend",
+                                      lambda p: len(p.front) > 2 and p.legend is not None, population=16, generations=3)
     try:
-        p = app.study
-        p.load_file("zl.study.json")
-        wait_until(lambda: p.state is not None and len(p.front) > 2 and p.legend is not None, "the front and legend")
         for name in ("f2", "f1"):
             p.color_by.value = name
             wait_until(lambda: p.legend is not None and p.legend["objective"] == name, f"legend for {name}")

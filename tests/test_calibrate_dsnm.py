@@ -28,6 +28,19 @@ def _near(ca, phases, width=0.08):
     return m
 
 
+def _csa40_ccm_case(n_cycles: int, seed: int):
+    """CSA-40 with ks, ka, φsc off their FE-nominal values as Table 3.5 reports (ks under-, ka
+    over-predicted, φsc 3° too far): (layout, truth, nominal, cycle average of the recording)."""
+    lay = layout_preset("csa-40")
+    truth = {"ks": 2.3, "ka": 3.2, "phi_sc": math.radians(-2.0)}
+    nominal = {"ks": 1.7, "ka": 3.88, "phi_sc": math.radians(-5.0)}
+    syn = synthetic_benchtop(lay, truth, driver=default_driver(4.2), n_cycles=n_cycles, seed=seed)
+    cj = lay.placements[0]
+    ca = cycle_average(syn.recording, ("WR", lay.markers[1][0]), dict(lay.markers), reference_length_m=0.5,
+                       ccm_center_m=cj.center_frac * lay.les_reach_m, ccm_length_m=cj.cj.length_m)
+    return lay, truth, nominal, ca
+
+
 def test_table_3_4_story_on_a_flexible_spar():
     """§3.7.2 / Table 3.4: rigid errs most at the transitions; nominal 3R joints reduce the RMSE;
     tuning Es, βs reduces it further, to within 1.3× the recording's noise floor."""
@@ -65,13 +78,7 @@ def test_calibration_recovers_ccm_parameters():
     driver corrected at each polish point's own parameters (a correction at the nominal parameters
     is off by 0.05–0.1°, which ka absorbed: −22 % on one recording); a long recording (at 20 cycles
     the noise alone leaves ka ±7–10 %, at 60 cycles up to −9 %)."""
-    lay = layout_preset("csa-40")
-    truth = {"ks": 2.3, "ka": 3.2, "phi_sc": math.radians(-2.0)}
-    nominal = {"ks": 1.7, "ka": 3.88, "phi_sc": math.radians(-5.0)}
-    syn = synthetic_benchtop(lay, truth, driver=default_driver(4.2), n_cycles=100, seed=4)
-    cj = lay.placements[0]
-    ca = cycle_average(syn.recording, ("WR", lay.markers[1][0]), dict(lay.markers), reference_length_m=0.5,
-                       ccm_center_m=cj.center_frac * lay.les_reach_m, ccm_length_m=cj.cj.length_m)
+    lay, truth, nominal, ca = _csa40_ccm_case(n_cycles=100, seed=4)
     specs = [ParamSpec("ks", 1.0, 3.5, nominal["ks"], log=True), ParamSpec("ka", 1.5, 6.0, nominal["ka"]),
              ParamSpec("phi_sc", math.radians(-8), math.radians(-0.5), nominal["phi_sc"])]
     rep = calibrate_dsnm(lay, ca, specs, driver_rounds=1, pop_size=8, generations=2, polish_evals=40, seed=0)
@@ -110,13 +117,7 @@ def test_driver_update_makes_the_polish_model_independent_of_the_driver_it_start
     """dsnm_model(driver_update=True): the polish model corrects the driver at its own parameters,
     so its cycle hardly depends on the parameters the given driver was corrected at (the driver
     correction is a contraction: a second pass changes the driver by ~0.01–0.02° after 0.22°)."""
-    lay = layout_preset("csa-40")
-    truth = {"ks": 2.3, "ka": 3.2, "phi_sc": math.radians(-2.0)}
-    nominal = {"ks": 1.7, "ka": 3.88, "phi_sc": math.radians(-5.0)}
-    syn = synthetic_benchtop(lay, truth, driver=default_driver(4.2), n_cycles=10, seed=3)
-    cj = lay.placements[0]
-    ca = cycle_average(syn.recording, ("WR", lay.markers[1][0]), dict(lay.markers), reference_length_m=0.5,
-                       ccm_center_m=cj.center_frac * lay.les_reach_m, ccm_length_m=cj.cj.length_m)
+    lay, truth, nominal, ca = _csa40_ccm_case(n_cycles=10, seed=3)
     reach = 0.13
     d_nom = corrected_driver(lay, ca, nominal, max_distance_m=reach)
     d_true = corrected_driver(lay, ca, truth, max_distance_m=reach)

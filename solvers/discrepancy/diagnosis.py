@@ -19,7 +19,7 @@ from solvers.progress import Progress, report
 from .data import AXES, CycleSamples, samples_from_recording
 from .effects import NOMINAL_SPECS, REGISTRY, SPAR_SPECS
 from .localise import Localisation, localise
-from .search import FitResult, Problem, SearchResult, driver_specs, search
+from .search import FitResult, Problem, SearchResult, search
 
 __all__ = ["Finding", "Diagnosis", "diagnose", "problem_for"]
 
@@ -165,7 +165,7 @@ def _systematic(rmse_pct: float, floor_pct: float) -> float:
 
 
 def _param_entries(values: dict, hw: dict, names) -> dict:
-    specs = {s.name: s for s in (*NOMINAL_SPECS, *SPAR_SPECS, *driver_specs(30))}
+    specs = {s.name: s for s in (*NOMINAL_SPECS, *SPAR_SPECS)}
     for e in REGISTRY.values():
         for p in e.params:
             specs[p.name] = p

@@ -149,8 +149,7 @@ class SparDragTerm:
 
         c = 0.5 * self.air_density_kg_m3 * self.cd * self.area_m2
         data = np.concatenate([self.arm_local, self.axis_local, c[:, None]], axis=1).reshape(-1, 7)
-        e = KernelTerms.empty()
-        return KernelTerms(self.link_index.astype(np.int64), data, e.spring_index, e.spring_data, e.mass_damping)
+        return replace(KernelTerms.empty(), drag_link=self.link_index.astype(np.int64), drag_data=data)
 
     def __call__(self, t, r, A, v, w, q, qd):
         """The reference (numpy) evaluation; the DSNM uses :meth:`kernel_terms`."""
@@ -189,8 +188,7 @@ class MassDampingTerm:
         """The same law for the compiled kernel (:class:`solvers.dsnm.KernelTerms`)."""
         from solvers.dsnm import KernelTerms
 
-        e = KernelTerms.empty()
-        return KernelTerms(e.drag_link, e.drag_data, e.spring_index, e.spring_data, np.array([self.alpha_1_s]))
+        return replace(KernelTerms.empty(), mass_damping=np.array([self.alpha_1_s]))
 
     def __call__(self, t, r, A, v, w, q, qd):
         """The reference (numpy) evaluation; the DSNM uses :meth:`kernel_terms`."""
@@ -244,9 +242,8 @@ class CJTorqueTerm:
         """The same law for the compiled kernel (:class:`solvers.dsnm.KernelTerms`)."""
         from solvers.dsnm import KernelTerms
 
-        e = KernelTerms.empty()
-        return KernelTerms(e.drag_link, e.drag_data, np.array([self.spring], dtype=np.int64),
-                           np.array([[self.c0, self.c1, self.c3, self.tf, self.v0]]), e.mass_damping)
+        return replace(KernelTerms.empty(), spring_index=np.array([self.spring], dtype=np.int64),
+                       spring_data=np.array([[self.c0, self.c1, self.c3, self.tf, self.v0]]))
 
     def __call__(self, t, r, A, v, w, q, qd):
         from solvers.dsnm.kernel import joint_angles_jac
@@ -293,6 +290,8 @@ class DSNMSetup:
     terms: list = field(default_factory=list)
     outputs: list = field(default_factory=list)
     beta_s: float = 0.0014
+    final_state: np.ndarray | None = field(default=None, repr=False)   # set by simulate()
+    info: dict = field(default_factory=dict, repr=False)               # set by simulate()
 
     def add_term(self, fn: Callable) -> None:
         self.terms.append(_Factory(fn))

@@ -37,8 +37,7 @@ from .effects import NOMINAL_SPECS, REGISTRY, Effect, ParamSpec
 from .localise import Localisation, localise
 from .dsnm_terms import setup_for
 
-__all__ = ["FitResult", "Problem", "fit", "screen", "Candidate", "search", "SearchResult", "DRIVER_SPECS",
-           "driver_specs"]
+__all__ = ["FitResult", "Problem", "fit", "screen", "Candidate", "search", "SearchResult", "driver_specs"]
 
 def driver_specs(harmonics: int) -> tuple[ParamSpec, ...]:
     """Nuisance corrections of every coefficient of the measured driver's Fourier series, in the
@@ -51,9 +50,6 @@ def driver_specs(harmonics: int) -> tuple[ParamSpec, ...]:
     out += [ParamSpec(f"driver_db{k}", f"δφD b{k}", "rad", -0.05, 0.05, 0.0, 1e-3) for k in range(1, H + 1)]
     return tuple(out)
 
-
-#: the nuisance set of a one-harmonic (sinusoidal) driver: centre, a1, b1
-DRIVER_SPECS: tuple[ParamSpec, ...] = driver_specs(1)
 
 
 def _scale(spec: ParamSpec) -> float:
@@ -130,7 +126,6 @@ class Problem:
         self._warm: dict = {}
         self.warm_start = bool(warm_start)
         self.n_evaluations = 0
-        self.cycles_run = 0
         self.sim_cpu_s = 0.0
 
     def _driver_delta(self, values: Mapping[str, float]) -> np.ndarray:
@@ -169,7 +164,6 @@ class Problem:
                 if not np.all(np.isfinite(m)):
                     raise FloatingPointError("non-finite markers")
                 self._warm[st.structure()] = st.final_state
-                self.cycles_run += int(st.info["cycles_run"])
             except Exception:  # noqa: BLE001 — DivergenceError, a parameter corner the DSNM refuses
                 # report a far-off prediction so the optimiser steps back (never silently a good fit)
                 m = np.full((self.sim_samples, len(self.samples.labels), 3), 10.0)

@@ -184,13 +184,9 @@ class RecordingsPanel:
             opts = tuple(o for o in self.source.options if o not in ("(none)", source)) + (source,)
             self.source.options = opts
             self.source.value = source
-            if self.marker.value not in labels:
-                self.marker.options = labels
-                self.marker.value = labels[-1]
-            else:
-                cur = self.marker.value
-                self.marker.options = labels
-                self.marker.value = cur
+            keep = self.marker.value if self.marker.value in labels else labels[-1]
+            self.marker.options = labels
+            self.marker.value = keep
         finally:
             self.app._applying -= 1
             self._quiet -= 1
@@ -268,7 +264,8 @@ class RecordingsPanel:
         return "model_final_m" if self.effect.value and not self.effect.disabled else "model_retuned_m"
 
     def _overlay_data(self):
-        """(tau, labels, recorded (K, M, 3), model (K, M, 3), phase (K,) or None, model name) of the chosen source."""
+        """(tau, labels, recorded (K, M, 3), model (K, M, 3), phase (K,) or None, model name, phase_tau or None)
+        of the chosen source."""
         if self.source.value == "fit" and self.fit_result is not None and "overlay" in self.fit_result:
             ov = self.fit_result["overlay"]
             return (ov["tau"], ov["labels"], ov["recorded_m"], ov["model_m"], ov["phase"], "tuned model",
