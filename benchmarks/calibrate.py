@@ -30,8 +30,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from geometry.wing import layout_preset  # noqa: E402
-from solvers.calibrate import ParamSpec, calibrate_dsnm  # noqa: E402
-from solvers.calibrate.synthetic import default_driver, synthetic_benchtop  # noqa: E402
+from solvers.identify import Parameter, calibrate_dsnm  # noqa: E402
+from solvers.identify.synthetic import default_driver, synthetic_benchtop  # noqa: E402
 from solvers.dsnm import simulate  # noqa: E402
 from solvers.kinematics.cycles import cycle_average  # noqa: E402
 
@@ -53,9 +53,9 @@ def main(argv=None) -> int:
     cj = lay.placements[0]
     ca = cycle_average(syn.recording, ("WR", lay.markers[1][0]), dict(lay.markers), reference_length_m=0.5,
                        ccm_center_m=cj.center_frac * lay.les_reach_m, ccm_length_m=cj.cj.length_m)
-    specs = [ParamSpec("Es", 0.5 * E0, 1.5 * E0, E0), ParamSpec("beta_s", 1e-5, 1e-2, 1e-3, log=True),
-             ParamSpec("ks", 0.6, 5.0, 1.7, log=True), ParamSpec("ka", 1.0, 8.0, 3.88),
-             ParamSpec("phi_sc", math.radians(-10), math.radians(-1), math.radians(-5))]
+    specs = [Parameter("Es", 0.5 * E0, 1.5 * E0, E0), Parameter("beta_s", 1e-5, 1e-2, 1e-3, log=True),
+             Parameter("ks", 0.6, 5.0, 1.7, log=True), Parameter("ka", 1.0, 8.0, 3.88),
+             Parameter("phi_sc", math.radians(-10), math.radians(-1), math.radians(-5))]
     t0, c0 = time.perf_counter(), time.process_time()
     simulate(lay, params=truth, driver=drv.as_driver(), frequency_hz=drv.frequency_hz)
     t_one, c_one = time.perf_counter() - t0, time.process_time() - c0

@@ -6,7 +6,12 @@ their ratio (native / CalculiX, measured in this run) and the tip rotations
 of both engines. Wall times on a shared machine are inflated by its load, so
 the CPU seconds of each engine are printed too (native: this process; CalculiX:
 its child processes) with the 1-minute load average.
-Run: ``python benchmarks/fe.py [--mesh coarse] [--steps 8] [--no-ccx]``.
+The native engine is timed twice in one process: the first run includes loading the
+compiled (numba-cached) kernels, the second (a new FESolver on the same mesh) is the
+cost of one design inside a study, where the process is reused; the ratio uses the
+first (cold) run. The linear solver in use (CHOLMOD or SuperLU) is printed, and per stroke
+the Newton iterations, the contact nodes at the end and the warm CPU seconds.
+Run: ``python benchmarks/fe.py [--preset btscm456a] [--mesh coarse] [--steps 8] [--no-ccx]``.
 """
 from __future__ import annotations
 
@@ -24,6 +29,7 @@ from geometry.ccm import design_preset  # noqa: E402
 from geometry.mesh import mesh_ccm  # noqa: E402
 from solvers.fe.calculix import ccx_available, run_calculix  # noqa: E402
 from solvers.fe.material import delrin_linear, delrin  # noqa: E402
+from solvers.fe import solver as fe_solver  # noqa: E402
 from solvers.fe.solver import FESolver, standard_cases  # noqa: E402
 
 SIZES = {"coarse": dict(size_m=4e-3, hinge_size_m=2e-3, gap_size_m=2e-3), "default": {},
@@ -46,13 +52,26 @@ def main() -> None:
     solver = FESolver(mesh, mat)
     nat = solver.run(cases)
     t_nat, c_nat = time.perf_counter() - t0, time.process_time() - c0
+    c1 = time.process_time()
+    warm = FESolver(mesh, mat)
+    c_case = {}
+    for c in cases:                                    # CPU per stroke of the warm (in-study) design
+        c2 = time.process_time()
+        warm.run_case(c)
+        c_case[c.name] = time.process_time() - c2
+    c_warm = time.process_time() - c1
+    lin = "CHOLMOD (scikit-sparse)" if fe_solver._cholmod is not None else "SuperLU (scikit-sparse not installed)"
     print(f"{a.preset} mesh={a.mesh}: {mesh.n_elements} C3D10 elements, {nat.dofs} DOF (reduced), "
-          f"{3 * mesh.n_nodes} nodal DOF")
-    print(f"native   : {t_nat:8.1f} s wall, {c_nat:8.1f} s CPU  (load average {os.getloadavg()[0]:.2f}; "
-          f"{solver.n_factor} LU factorisations, {solver.n_iterative} GMRES solves, "
-          f"{solver.n_gmres_iter} GMRES iterations)")
+          f"{3 * mesh.n_nodes} nodal DOF; both cases, {max(8, a.steps)} ramp increments each")
+    print(f"native   : {t_nat:8.1f} s wall, {c_nat:8.1f} s CPU cold, {c_warm:6.1f} s CPU warm (load average "
+          f"{os.getloadavg()[0]:.2f}; {lin}: {solver.n_factor} factorisations, {solver.n_iterative} "
+          f"GMRES solves, {solver.n_gmres_iter} GMRES iterations, "
+          f"{sum(st.iterations for c in nat.cases.values() for st in c.steps if 'reused' not in st.note)} Newton iterations)")
     for c in nat.cases.values():
-        print(f"  {c.name:10s} tip (deg) {[round(math.degrees(v), 3) for v in c.tip_rad]} {c.status}")
+        print(f"  {c.name:10s} tip (deg) {[round(math.degrees(v), 3) for v in c.tip_rad]} {c.status}; "
+              f"{sum(st.iterations for st in c.steps)} Newton iterations, contact nodes {c.contact_nodes}, "
+              f"{c_case[c.name]:.1f} s CPU warm")
+    print(f"one design, both strokes: {c_warm:.1f} s CPU warm (issue 17 target <= 10 s)")
     if a.no_ccx or ccx_available() is None:
         print("CalculiX not run (--no-ccx)" if a.no_ccx else "CalculiX not on PATH: no ratio")
         return
@@ -65,7 +84,7 @@ def main() -> None:
     for c in ccx.cases.values():
         print(f"  {c.name:10s} tip (deg) {[round(math.degrees(v), 3) for v in c.tip_rad]} {c.status[:80]}")
     print(f"ratio native/calculix = {t_nat / t_ccx:.2f} wall, {c_nat / max(c_ccx, 1e-9):.2f} CPU "
-          f"(target <= 1.0; {nat.dofs} DOF)")
+          f"(issue 3 target <= 1.0, issue 17 goal <= 0.06; {nat.dofs} DOF)")
 
 
 if __name__ == "__main__":

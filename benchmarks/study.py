@@ -11,8 +11,13 @@
    CPU seconds of the process and its workers are printed too (wall times are inflated
    when other work shares the cores).
 
+3. Dask scale-out (issue 17): the same CPU-bound study on a local Dask cluster of 2 and 4
+   worker processes (one thread each) vs serial: the archive must equal the serial one
+   (all but wall-clock fields) and the wall-clock speed-up is printed (on this 2-core
+   machine 4 workers cannot beat 2; the figure is what the cluster path costs here).
+
 Usage: ``python benchmarks/study.py [--plain-evals 3000] [--surrogate-evals 1000] [--seeds 1 2 3]
-[--jobs 2] [--quick]``
+[--jobs 2] [--quick] [--dask-workers 2 4] [--dask-only]``
 """
 from __future__ import annotations
 
@@ -111,6 +116,29 @@ def pool_speedup(busy_s: float, n_evals: int, folder: Path) -> dict:
             "load_average_1min": os.getloadavg()[0]}
 
 
+def dask_speedup(busy_s: float, n_evals: int, folder: Path, workers: list[int]) -> list[dict]:
+    """Serial vs a LocalCluster of n workers on the CPU-bound ZDT1 study: speed-up and identity."""
+    import distributed
+    from tests._study_util import strip_times
+    pop = n_evals // 2
+    doc = {"schema": "study/1", "name": "speed", "family": "zdt1", "family_params": {"busy_s": busy_s},
+           "variables": [{"name": f"x{i}", "lower": 0, "upper": 1} for i in range(1, 4)],
+           "objectives": [{"output": "f1"}, {"output": "f2"}], "budget": {"population": pop, "generations": 1},
+           "convergence": None, "seed": 1}
+    ref, t1, _ = _run(doc, folder, "dask-serial", workers=1)
+    out = []
+    for n in workers:
+        with distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                      dashboard_address=None) as cl:
+            t0 = time.perf_counter()
+            Study(parse_study(doc), folder / f"dask{n}.jsonl", dask=cl.scheduler_address).run()
+            tn = time.perf_counter() - t0
+        recs = read_archive(folder / f"dask{n}.jsonl").records
+        out.append({"workers": n, "serial_s": t1, "dask_s": tn, "speedup": t1 / tn,
+                    "identical_archive": strip_times(recs) == strip_times(ref), "evaluations": len(recs)})
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--plain-evals", type=int, default=3000)
@@ -121,11 +149,20 @@ def main() -> None:
     ap.add_argument("--pool-evals", type=int, default=40)
     ap.add_argument("--skip-pool", action="store_true")
     ap.add_argument("--quick", action="store_true", help="small sizes (smoke run)")
+    ap.add_argument("--dask-workers", type=int, nargs="*", default=[2, 4])
+    ap.add_argument("--dask-only", action="store_true", help="only the Dask scale-out part")
     a = ap.parse_args()
     if a.quick:
         a.plain_evals, a.surrogate_evals, a.pool_evals, a.busy_s, a.seeds = 1000, 300, 16, 0.1, a.seeds[:1]
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
+        if a.dask_workers:
+            for r in dask_speedup(a.busy_s, a.pool_evals, d, a.dask_workers):
+                print(f"dask LocalCluster {r['workers']} workers: {r['dask_s']:.2f} s vs serial {r['serial_s']:.2f} s "
+                      f"-> speed-up {r['speedup']:.2f}x; archive identical to serial: {r['identical_archive']} "
+                      f"({r['evaluations']} records; load average {os.getloadavg()[0]:.1f})", flush=True)
+        if a.dask_only:
+            return
         sp = None
         if not a.skip_pool:
             sp = pool_speedup(a.busy_s, a.pool_evals, d)

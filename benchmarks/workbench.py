@@ -1,14 +1,17 @@
-"""Workbench speed: slider change → new mesh sent, and animation frame rate during playback.
+"""Workbench speed: slider change → new mesh sent, and the full wing's animation frame rate.
 
     python benchmarks/workbench.py [--changes 20] [--seconds 4] [--browser]
 
-Prints, measured in this run:
+Prints, measured in this run, on the GA10-41 full-wing session (membrane, tubes, trails):
 - the median time from a CCM slider change to the new mesh being queued on the
-  websocket (target ≤ 300 ms), and the same work done the naive way (rebuild,
+  websocket (target ≤ 100 ms), and the same work done the naive way (rebuild,
   export GLB with trimesh, send with ``scene.add_glb``) as a peer ratio;
-- the playback frame rate of a DSNM animation (target ≥ 25 frames/s), and the
-  per-frame cost of our pose-only updates against re-sending every link's
-  geometry each frame (the peer).
+- the playback frame rate of the full wing with membrane (target ≥ 30 frames/s): frames
+  sent per second by the server and, with ``--browser``, frames the headless chromium tab
+  drew per second (requestAnimationFrame) while it played and with the wing paused (each
+  once the tab has digested the run's geometry: a settled rate); and the server CPU per frame
+  of our updates (one vertex update per tube mesh, the membrane, the CJ frames' poses) against
+  re-sending every tube and the membrane each frame (the peer).
 With ``--browser`` a headless chromium tab is connected so messages really go out.
 """
 from __future__ import annotations
@@ -36,7 +39,25 @@ def _connect_browser(url: str):
     page = b.new_page()
     page.goto(url)
     page.get_by_role("tab", name="Designer").wait_for()
-    return pw, b
+    return pw, b, page
+
+
+def _settled_raf(page, timeout_s: float = 60.0) -> float:
+    """The tab's requestAnimationFrame rate once it has digested the scene just sent: 2 s windows
+    until two in a row agree within 25 % (a GPU-less chromium needs several seconds after a new
+    run's geometry; measuring at once reads that backlog, not the drawing)."""
+    t0, last = time.perf_counter(), page.evaluate(_RAF_JS, 2000)
+    while time.perf_counter() - t0 < timeout_s:
+        r = page.evaluate(_RAF_JS, 2000)
+        if abs(r - last) <= 0.25 * max(r, last):
+            return r
+        last = r
+    return last
+
+
+_RAF_JS = """(ms) => new Promise(res => { let n = 0; const t0 = performance.now();
+  function f() { n++; if (performance.now() - t0 < ms) requestAnimationFrame(f); else res(n * 1000 / (performance.now() - t0)); }
+  requestAnimationFrame(f); })"""
 
 
 def bench_slider(app, changes: int) -> None:
@@ -47,16 +68,18 @@ def bench_slider(app, changes: int) -> None:
         return
     s = d.sliders["rt_mm"]
     base = float(s.value)
-    times, naive = [], []
+    times, naive, cpu = [], [], []
     for i in range(changes):
         n0 = d.mesh_version
         t0 = time.perf_counter()
+        c0 = time.process_time()
         s.value = round(base - 0.05 * (i % 2 + 1), 3)  # a real change; runs the GUI callback
         while d.mesh_version == n0:
             time.sleep(0.0005)
             if time.perf_counter() - t0 > 30:
                 break
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         if d.last_error:
             print(f"slider → mesh: design refused ({d.last_error}); benchmark invalid")
             return
@@ -70,52 +93,72 @@ def bench_slider(app, changes: int) -> None:
         naive.append(time.perf_counter() - t1)
     med, med_n = statistics.median(times), statistics.median(naive)
     print(f"slider → mesh sent: median {med * 1e3:.1f} ms over {changes} changes "
-          f"(target 300 ms: ratio {med / 0.300:.2f}; ≤ 1 meets it)")
+          f"(target 100 ms: ratio {med / 0.100:.2f}; ≤ 1 meets it)")
+    print(f"  process CPU time per change: median {statistics.median(cpu) * 1e3:.1f} ms (the wall time above "
+          f"includes waiting for a core on a shared machine)")
     print(f"  peer (rebuild + trimesh GLB + add_glb): median {med_n * 1e3:.1f} ms; ours / peer = {med / med_n:.2f}")
 
 
-def bench_playback(app, seconds: float) -> None:
-    import numpy as np
+def bench_playback(app, seconds: float, page=None) -> None:
     from _apputil import wait_until
     from workbench.panels.dsnm import PLAYBACK_FPS
     p = app.dsnm
     if not p.available:
         print("playback: solvers.dsnm not available; skipped")
         return
-    p.cycles.value = 1
-    job = p.run()
-    wait_until(lambda: job.finished, "the DSNM job", 600)
+    job = p.run(cycles=1)
+    wait_until(lambda: job.finished, "the DSNM job", 900)
     if job.state.value != "done":
         print(f"playback: the DSNM run failed: {job.error}")
         return
     wait_until(lambda: p.anim is not None, "the animation")
+    wv = app.views["wing"]
+    assert wv._membrane is not None, "the full wing has a membrane"
     p.speed.value = 0.1
+    paused = None
+    if page is not None:
+        p.set_playing(False)
+        paused = _settled_raf(page)
     p.set_playing(True)
+    if page is not None:
+        time.sleep(1.0)
     n0, t0 = p.frames_shown, time.perf_counter()
-    time.sleep(seconds)
-    fps = (p.frames_shown - n0) / (time.perf_counter() - t0)
+    raf = page.evaluate(_RAF_JS, int(seconds * 1000)) if page is not None else None
+    if page is None:
+        time.sleep(seconds)
+    dt = time.perf_counter() - t0
+    fps = (p.frames_shown - n0) / dt
     p.set_playing(False)
-    print(f"playback: {fps:.1f} frames/s during playback (target 25: ratio {fps / 25:.2f}; ≥ 1 meets it; "
-          f"loop rate cap {PLAYBACK_FPS:.0f}/s)")
-    # per-frame cost: pose-only updates vs re-sending link geometry
-    anim = p.anim
-    n = 200
-    t1 = time.perf_counter()
+    print(f"playback, full GA10-41 wing with membrane ({wv.anim.pos_m.shape[1]} links × 2 wings, "
+          f"{wv._membrane_v.shape[1]} membrane vertices): {fps:.1f} frames/s sent (target 30: ratio {fps / 30:.2f}; "
+          f"≥ 1 meets it; loop cap {PLAYBACK_FPS:.0f}/s)")
+    if raf is not None:
+        print(f"  headless chromium (software WebGL) drew {raf:.1f} frames/s while it played (target 30: ratio "
+              f"{raf / 30:.2f}) and {paused:.1f} frames/s with the same wing paused")
+    print(f"  scene messages per frame: {len(wv.tube_meshes)} tube meshes + membrane + {len(wv._posed)} CJ frames "
+          f"× 2 (position, orientation)")
+    # per-frame cost: batched pose updates vs re-sending every tube and the membrane
+    anim = wv.anim
+    n = 100
+    t1 = time.process_time()
     for i in range(n):
         p._apply_frame(i % len(anim.t_s))
-    ours = (time.perf_counter() - t1) / n
+    ours = (time.process_time() - t1) / n
     sc = app.server.scene
-    t2 = time.perf_counter()
+    from workbench.views.meshes import tube_y
+    t2 = time.process_time()
     for i in range(n):
         f = i % len(anim.t_s)
         with app.server.atomic():
             for k, seg in enumerate(anim.link_segments_m):
                 R = bridge_rot(anim.wxyz[f, k])
-                pts = (seg @ R.T) + anim.pos_m[f, k]
-                sc.add_line_segments(f"/bench/link{k}", pts[None], colors=(0, 0, 0), line_width=4.0, visible=False)
-    peer = (time.perf_counter() - t2) / n
-    print(f"  per frame: pose updates {ours * 1e3:.2f} ms (max {1 / ours:.0f} frames/s); peer (re-send geometry) "
-          f"{peer * 1e3:.2f} ms; ours / peer = {ours / peer:.2f}")
+                v, fc = tube_y(float(seg[0, 1]), float(seg[1, 1]), 0.002)
+                sc.add_mesh_simple(f"/bench/link{k}", (v @ R.T + anim.pos_m[f, k]).astype("float32"), fc,
+                                   visible=False)
+            sc.add_mesh_simple("/bench/membrane", wv._membrane_v[f], wv._membrane.faces, visible=False)
+    peer = (time.process_time() - t2) / n
+    print(f"  per frame, server CPU: our updates {ours * 1e3:.2f} ms (max {1 / ours:.0f} frames/s); peer (re-send "
+          f"geometry) {peer * 1e3:.2f} ms; ours / peer = {ours / peer:.2f}")
 
 
 def bridge_rot(q):
@@ -131,18 +174,20 @@ def main() -> None:
     ap.add_argument("--changes", type=int, default=20)
     ap.add_argument("--seconds", type=float, default=4.0)
     ap.add_argument("--browser", action="store_true", help="connect a headless chromium tab")
+    ap.add_argument("--slider-only", action="store_true", help="skip the playback part (no DSNM run)")
     args = ap.parse_args()
     from _apputil import copy_examples, free_port
     from workbench.app import WorkbenchApp
     with tempfile.TemporaryDirectory() as tmp:
         folder = copy_examples(Path(tmp) / "sessions")
-        app = WorkbenchApp(folder / "benchtop-csa40.json", port=free_port(), autosave=False)
-        pw = b = None
+        app = WorkbenchApp(folder / "ga10-41-wing.json", port=free_port(), autosave=False)
+        pw = b = page = None
         try:
             if args.browser:
-                pw, b = _connect_browser(app.url)
+                pw, b, page = _connect_browser(app.url)
             bench_slider(app, args.changes)
-            bench_playback(app, args.seconds)
+            if not args.slider_only:
+                bench_playback(app, args.seconds, page)
         finally:
             if b is not None:
                 b.close()

@@ -46,12 +46,17 @@ import numpy as np
 from .fileio import atomic_write_bytes
 from .validate import check_choice, check_finite
 
-__all__ = ["CCMDesign", "Solid", "GapFace", "JointFrame", "DELRIN_DENSITY_KG_M3", "DESIGN_PRESETS",
+__all__ = ["DEFAULT_GAP_M", "CCMDesign", "Solid", "GapFace", "JointFrame", "DELRIN_DENSITY_KG_M3", "DESIGN_PRESETS",
            "design_preset", "build_solid", "ccm_length_m", "joint_frame", "gap_faces", "build_features",
-           "hinge_solid", "split_without_hinge", "BOUNDS_DEG_MM", "END_MARGIN_M", "EXPORT_FORMATS"]
+           "hinge_solid", "split_without_hinge", "end_regions_m", "plain", "AS_MADE_BORE_MM", "AS_MADE_END_SIDE_MM", "BOUNDS_DEG_MM", "END_MARGIN_M", "EXPORT_FORMATS"]
 
 DELRIN_DENSITY_KG_M3 = 1420.0  # App. C
 END_MARGIN_M = 2.0e-3  # features must stay this far from the root and tip faces (SPEC §3)
+#: contact gap g of the FE model (m). The text prints 0.75 mm (§2.2, §5.3.1) and 0.25 mm (§2.3.3.1);
+#: fitted ONCE to Table 5.4's self-contact angle φsc = 1.9° of FSCM474A (coarse mesh: 0.30 mm →
+#: 1.52°, 0.45 mm → 2.27°, linear → 0.376 mm); everything else is predicted with it
+#: (docs/decisions.md "CCM readings (issue 15)")
+DEFAULT_GAP_M = 0.38e-3
 LENGTH_CONSTANT_M = 0.03175  # eq. 2.1/5.1
 CIRCLE_SEGMENTS = 64  # polygon sides of the hole/ring cylinders (area error 0.16 %)
 EXPORT_FORMATS = (".stl", ".3mf", ".glb")
@@ -90,6 +95,11 @@ class CCMDesign:
     rc_m, rt_m: ring centreline radius Rc and radial thickness Rt; gap_m: contact
     gap width g; clearance_m: pocket clearance c around the hinge (None → g);
     lw_m: block width/height (sleeve); lh_m: height of the rectangular part.
+    As made (§5.6.1, FSCM474A): bore_diameter_m > 0 drills a spar bore of that
+    diameter on the block axis into the root and the tip face, as deep as the end
+    region allows (:func:`end_regions_m`); end_side_m tapers the block over the same
+    end regions from lw at their inner end to an end face end_side_m square
+    (None: no taper). Both leave the hinge, gap and pocket as they are.
     Bounds: Table 5.1 / SPEC §3; constraints eq. 2.5/5.3 (Rc − Rt/2 ≥ 1 mm,
     Rc + Rt/2 ≤ 6 mm). NaN and infinities are refused.
     """
@@ -100,11 +110,13 @@ class CCMDesign:
     rc_m: float
     rt_m: float
     theta_a_rad: float = 0.0
-    gap_m: float = 0.75e-3
+    gap_m: float = DEFAULT_GAP_M
     clearance_m: Optional[float] = None
     lw_m: float = 12.7e-3
     lh_m: float = 6.0e-3
     name: str = ""
+    bore_diameter_m: float = 0.0
+    end_side_m: Optional[float] = None
 
     def __post_init__(self) -> None:
         check_choice("kind", self.kind, ("btscm", "fscm"))
@@ -139,12 +151,24 @@ class CCMDesign:
                              f"rt = {self.rt_m * mm:.6g} mm) is above the bound {OUTER_RADIUS_MAX_MM:g} mm "
                              "(linear constraint eq. 2.5/5.3: rc + rt/2 <= 6 mm)")
         _bound("lh", self.lh_m * mm, "mm", BOUNDS_DEG_MM["lh"][0], (self.lw_m - self.outer_radius_m) * mm - 0.5)
+        object.__setattr__(self, "bore_diameter_m", check_finite("bore_diameter_m", self.bore_diameter_m))
+        if self.bore_diameter_m != 0.0:
+            _bound("bore_diameter", self.bore_diameter_m * mm, "mm", 1.0, self.lw_m * mm - 4.0)
+        if self.end_side_m is not None:
+            object.__setattr__(self, "end_side_m", check_finite("end_side_m", self.end_side_m))
+            _bound("end_side", self.end_side_m * mm, "mm", self.bore_diameter_m * mm + 2.0, self.lw_m * mm)
+
+    @property
+    def as_made(self) -> bool:
+        """True when spar bores or an end taper are modelled (§5.6.1)."""
+        return self.bore_diameter_m > 0.0 or self.end_side_m is not None
 
     # --- constructors and views at the edges ---------------------------
     @classmethod
     def from_deg_mm(cls, kind: str, phi_c_deg: float, phi_j_deg: float, rc_mm: float, rt_mm: float,
-                    theta_a_deg: Optional[float] = None, gap_mm: float = 0.75, clearance_mm: Optional[float] = None,
-                    lw_mm: float = 12.7, lh_mm: float = 6.0, name: str = "") -> "CCMDesign":
+                    theta_a_deg: Optional[float] = None, gap_mm: float = DEFAULT_GAP_M * 1e3, clearance_mm: Optional[float] = None,
+                    lw_mm: float = 12.7, lh_mm: float = 6.0, name: str = "", bore_mm: float = 0.0,
+                    end_side_mm: Optional[float] = None) -> "CCMDesign":
         """Design from degrees and millimetres (GUI/CLI edge). ϑa defaults to 0 (BTSCM)."""
         def num(n, v):
             return check_finite(n, v)
@@ -155,7 +179,9 @@ class CCMDesign:
                    phi_j_rad=math.radians(num("phi_j", phi_j_deg)), rc_m=num("rc", rc_mm) * 1e-3,
                    rt_m=num("rt", rt_mm) * 1e-3, theta_a_rad=math.radians(ta), gap_m=num("gap", gap_mm) * 1e-3,
                    clearance_m=None if clearance_mm is None else num("clearance", clearance_mm) * 1e-3,
-                   lw_m=num("lw", lw_mm) * 1e-3, lh_m=num("lh", lh_mm) * 1e-3, name=name)
+                   lw_m=num("lw", lw_mm) * 1e-3, lh_m=num("lh", lh_mm) * 1e-3, name=name,
+                   bore_diameter_m=num("bore", bore_mm) * 1e-3,
+                   end_side_m=None if end_side_mm is None else num("end_side", end_side_mm) * 1e-3)
 
     def to_deg_mm(self) -> dict:
         """Parameters in degrees and millimetres (the CLI's ``params``)."""
@@ -163,13 +189,19 @@ class CCMDesign:
                  theta_a_deg=math.degrees(self.theta_a_rad), rc_mm=self.rc_m * 1e3, rt_mm=self.rt_m * 1e3,
                  gap_mm=self.gap_m * 1e3, clearance_mm=self.clearance_m * 1e3, lw_mm=self.lw_m * 1e3,
                  lh_mm=self.lh_m * 1e3)
+        if self.as_made:
+            d.update(bore_mm=self.bore_diameter_m * 1e3,
+                     end_side_mm=None if self.end_side_m is None else self.end_side_m * 1e3)
         return {k: (round(v, 9) if isinstance(v, float) else v) for k, v in d.items()}
 
     def to_dict(self) -> dict:
         """JSON-ready dict in SI units (session files)."""
-        return dict(kind=self.kind, phi_c_rad=self.phi_c_rad, phi_j_rad=self.phi_j_rad, rc_m=self.rc_m,
-                    rt_m=self.rt_m, theta_a_rad=self.theta_a_rad, gap_m=self.gap_m, clearance_m=self.clearance_m,
-                    lw_m=self.lw_m, lh_m=self.lh_m, name=self.name)
+        d = dict(kind=self.kind, phi_c_rad=self.phi_c_rad, phi_j_rad=self.phi_j_rad, rc_m=self.rc_m,
+                 rt_m=self.rt_m, theta_a_rad=self.theta_a_rad, gap_m=self.gap_m, clearance_m=self.clearance_m,
+                 lw_m=self.lw_m, lh_m=self.lh_m, name=self.name)
+        if self.as_made:
+            d.update(bore_diameter_m=self.bore_diameter_m, end_side_m=self.end_side_m)
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "CCMDesign":
@@ -471,6 +503,40 @@ def split_without_hinge(solid: "Solid", grow_m: float = 0.05e-3) -> list:
     return [p.scale((1e-3, 1e-3, 1e-3)) for p in rest.decompose() if p.volume() > 1e-3]
 
 
+def end_regions_m(d: CCMDesign) -> tuple[float, float]:
+    """Depths (m) of the solid end regions beside the root and the tip face that hold the
+    spars (§5.2: eq. 5.1's constant "ensures a hole can be drilled into both the root and
+    tip"): from each end face to END_MARGIN_M short of the nearest cut (hole, gap,
+    pocket over the whole section). The spar bores and the end taper occupy them."""
+    f = build_features(d)
+    bb = np.asarray((f.cutter() ^ f.block).bounding_box())
+    L = d.length_m
+    return float(bb[1] * 1e-3 - END_MARGIN_M), float(L - bb[4] * 1e-3 - END_MARGIN_M)
+
+
+def _as_made_mm(d: CCMDesign, solid_mm):
+    """Apply the spar bores and the end taper (mm manifold in, mm manifold out)."""
+    mf = _manifold()
+    M, X = mf.Manifold, mf.CrossSection
+    mm = 1e3
+    L, lw = d.length_m * mm, d.lw_m * mm
+    t0, t1 = (v * mm for v in end_regions_m(d))
+    if d.end_side_m is not None and d.end_side_m < d.lw_m:
+        s = d.end_side_m * mm
+        # frustums along +z (side s → lw), turned so z → y (rotation −90° about x)
+        root = X.square((s, s), center=True).extrude(t0, scale_top=(lw / s, lw / s)).rotate((-90.0, 0.0, 0.0))
+        tip = (X.square((lw, lw), center=True).extrude(t1, scale_top=(s / lw, s / lw))
+               .rotate((-90.0, 0.0, 0.0)).translate((0.0, L - t1, 0.0)))
+        mid = M.cube((lw, L - t0 - t1 + 2e-3, lw)).translate((-lw / 2, t0 - 1e-3, -lw / 2))
+        solid_mm = solid_mm ^ (root + mid + tip)
+    if d.bore_diameter_m > 0.0:
+        r = 0.5 * d.bore_diameter_m * mm
+        bore = M.cylinder(t0 + 1.0, r, r, CIRCLE_SEGMENTS).rotate((-90.0, 0.0, 0.0)).translate((0.0, -1.0, 0.0))
+        bore = bore + M.cylinder(t1 + 1.0, r, r, CIRCLE_SEGMENTS).rotate((-90.0, 0.0, 0.0)).translate((0.0, L - t1, 0.0))
+        solid_mm = solid_mm - bore
+    return solid_mm
+
+
 def _invalid(d: CCMDesign, reason: str) -> ValueError:
     p = d.to_deg_mm()
     desc = (f"{d.kind} phi_c={p['phi_c_deg']:.4g} deg, phi_j={p['phi_j_deg']:.4g} deg, "
@@ -487,6 +553,12 @@ def build_solid(d: CCMDesign, check: bool = True, segments: int = CIRCLE_SEGMENT
     """
     if not isinstance(d, CCMDesign):
         raise ValueError(f"design must be a CCMDesign, got {type(d).__name__}")
+    if d.as_made:
+        import dataclasses
+        plain = build_solid(dataclasses.replace(d, bore_diameter_m=0.0, end_side_m=None), check, segments)
+        made = _as_made_mm(d, plain.manifold.scale((1e3, 1e3, 1e3))).scale((1e-3, 1e-3, 1e-3))
+        return Solid(design=d, manifold=made, volume_m3=float(made.volume()), length_m=plain.length_m,
+                     bodies=len(made.decompose()))
     f = build_features(d, segments=segments)
     cutter = f.cutter()
     solid_mm = f.block - cutter
@@ -528,16 +600,32 @@ def build_solid(d: CCMDesign, check: bool = True, segments: int = CIRCLE_SEGMENT
 
 # --- presets ------------------------------------------------------------------
 
+#: FSCM474A as made (§5.6.1): spar bores of the leading-edge spar's Ø3.96 mm (SPEC §2) in both
+#: ends, and the end taper whose end-face side is fitted ONCE to the 7.4 g it weighed
+#: (docs/decisions.md "CCM readings (issue 15)"; no other design was made, so no held-out mass)
+AS_MADE_BORE_MM = 3.96
+AS_MADE_END_SIDE_MM = 7.32
+
 DESIGN_PRESETS: dict[str, CCMDesign] = {
     "btscm456a": CCMDesign.from_deg_mm("btscm", 84.3, 121.2, 3.4, 4.0, name="BTSCM456A"),
     "btscm354b": CCMDesign.from_deg_mm("btscm", 74.2, 116.6, 3.5, 3.2, name="BTSCM354B"),
-    "fscm474a": CCMDesign.from_deg_mm("fscm", 66.0, 105.0, 3.6, 3.6, theta_a_deg=120.0, name="FSCM474A"),
+    "fscm474a": CCMDesign.from_deg_mm("fscm", 66.0, 105.0, 3.6, 3.6, theta_a_deg=120.0, name="FSCM474A",
+                                      bore_mm=AS_MADE_BORE_MM, end_side_mm=AS_MADE_END_SIDE_MM),
     "fscm145b": CCMDesign.from_deg_mm("fscm", 98.0, 99.0, 3.8, 2.9, theta_a_deg=132.0, name="FSCM145B"),
 }
 
 
+def plain(d: CCMDesign) -> CCMDesign:
+    """The design without spar bores and end taper (the geometry of the §2.3/§5.3 FE)."""
+    import dataclasses
+    return dataclasses.replace(d, bore_diameter_m=0.0, end_side_m=None) if d.as_made else d
+
+
 def design_preset(name: str) -> CCMDesign:
-    """One of the four reference designs of SPEC §3 (btscm456a, btscm354b, fscm474a, fscm145b)."""
+    """One of the four reference designs of SPEC §3 (btscm456a, btscm354b, fscm474a, fscm145b).
+
+    fscm474a is the part as made (spar bores and end taper, §5.6.1); the other three were
+    never made and are the optimisation geometry. :func:`plain` strips the as-made features."""
     key = str(name).lower()
     check_choice("preset", key, tuple(DESIGN_PRESETS))
     return DESIGN_PRESETS[key]

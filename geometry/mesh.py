@@ -38,7 +38,7 @@ import numpy as np
 from .validate import check_choice, check_positive
 
 __all__ = ["TetMesh", "MeshQuality", "mesh_box", "mesh_ccm", "TET10_EDGES", "CCM_FACE_GROUPS",
-           "CCM_ELEM_GROUPS"]
+           "CCM_ELEM_GROUPS", "MESH_DENSITIES_M", "mesh_density_kwargs"]
 
 #: local vertex pairs of the six midside nodes (nodes 4..9) of a quadratic tet
 TET10_EDGES: tuple[tuple[int, int], ...] = ((0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3))
@@ -364,10 +364,21 @@ def mesh_box(lx: float, ly: float, lz: float, order: int = 2, size_m: Optional[f
 DEFAULT_SIZE_M = 2.4e-3
 DEFAULT_GAP_SIZE_M = 1.0e-3
 SIZE_GRADING = 0.5  # element size grows by this much per unit distance from a refined zone
+#: named mesh densities: (global, hinge, gap) sizes in metres, None = the default rule of
+#: :func:`mesh_ccm`. "coarse" is CI's (≈4 % stiff in rotation, Fig. 2.9 study in
+#: docs/decisions.md), "default" is converged to ≈0.1 %, "fine" is the study's check.
+MESH_DENSITIES_M = {"coarse": (4.0e-3, 2.0e-3, 2.0e-3), "default": (None, None, None),
+                    "fine": (1.2e-3, 0.8e-3, 0.5e-3)}
+
+
+def mesh_density_kwargs(name: str) -> dict:
+    """:func:`mesh_ccm` keyword sizes of a named density (see MESH_DENSITIES_M)."""
+    check_choice("mesh", name, tuple(MESH_DENSITIES_M))
+    return {k: v for k, v in zip(("size_m", "hinge_size_m", "gap_size_m"), MESH_DENSITIES_M[name]) if v is not None}
 
 
 def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_m: Optional[float] = None,
-             gap_size_m: Optional[float] = None,
+             gap_size_m: Optional[float] = None, rigid_bores: bool = True,
              progress: Optional[Callable[[float, str], None]] = None) -> TetMesh:
     """Tet mesh of a CCM (``geometry.ccm.CCMDesign``; refused designs raise ValueError).
 
@@ -378,6 +389,10 @@ def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_
     ``gap_size_m`` on the gap faces (default 1.0 mm); the size grows by
     SIZE_GRADING per unit distance away from the refined zones. ``progress(frac, msg)``
     is called a few times. Straight-sided quadratic tets (order 2) by default.
+    ``rigid_bores`` (as-made designs only): the bonded spar makes each spar bore's wall and
+    bottom part of the rigid root / tip (default); False leaves only the end faces rigid, the
+    bore empty (the hypothesis "rigid root and tip surfaces" of §2.3.1 read literally, tested
+    in docs/decisions.md, issue 15).
     """
     from .ccm import CCMDesign, build_solid, gap_faces, joint_frame
     if not isinstance(design, CCMDesign):
@@ -425,7 +440,10 @@ def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_
         tag = gmsh.model.addDiscreteEntity(2)
         gmsh.model.mesh.addNodes(2, tag, np.arange(1, len(verts_mm) + 1), verts_mm.ravel())
         gmsh.model.mesh.addElementsByType(tag, 2, np.arange(1, len(faces) + 1), (faces + 1).ravel())
-        gmsh.model.mesh.classifySurfaces(math.radians(30.0), True, True, math.pi)
+        # 30° splits the block into its faces and keeps each 64-gon cylinder whole (5.6° facets); the
+        # as-made end taper meets the side faces at ~11°, so it needs 10° to stay a separate surface
+        gmsh.model.mesh.classifySurfaces(math.radians(10.0 if design.end_side_m is not None else 30.0),
+                                         True, True, math.pi)
         gmsh.model.mesh.createGeometry()
         surfs = [t for _, t in gmsh.model.getEntities(2)]
         loop = gmsh.model.geo.addSurfaceLoop(surfs)
@@ -455,6 +473,17 @@ def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_
         "gap_root_side": _pick_faces(pts, bf, gr.point_m, gr.normal, tol),
         "gap_tip_side": _pick_faces(pts, bf, gt.point_m, gt.normal, tol),
     }
+    if design.bore_diameter_m > 0.0 and rigid_bores:
+        # the spar is bonded into its bore (§5.6.1) and is ~100× stiffer than Delrin: the bore's
+        # wall and bottom belong to the rigid root / tip, like the end faces
+        from .ccm import end_regions_m
+        t0, t1 = end_regions_m(design)
+        rb = 0.5 * design.bore_diameter_m + tol
+        tri = pts[bf[:, :3]]
+        inside = (np.hypot(tri[..., 0], tri[..., 2]) <= rb).all(axis=1)
+        for name, sel in (("root", (tri[..., 1] <= t0 + tol).all(axis=1)),
+                          ("tip", (tri[..., 1] >= L - t1 - tol).all(axis=1))):
+            groups[name] = np.concatenate([groups[name], bf[inside & sel]])
     cen = pts[t[:, :4]].mean(axis=1)
     loc = jf.to_local(cen)
     rad = np.hypot(loc[:, 1], loc[:, 2])

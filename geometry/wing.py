@@ -33,7 +33,7 @@ from .validate import check_choice, check_finite, check_positive, check_range
 __all__ = [
     "Spar", "Driver", "CJPlacement", "WingLayout", "LAYOUT_PRESETS", "layout_preset",
     "layout_from_rig", "les_frac_from_half_span_pct", "ds_frac_from_tip_pct",
-    "benchtop_markers", "CJ_SLEEVE_WIDTH_M", "HALF_SPAN_M",
+    "benchtop_markers", "CJ_SLEEVE_WIDTH_M", "HALF_SPAN_M", "SPAR_MODULUS_NOMINAL_PA", "SPAR_MODULUS_TUNED_PA",
 ]
 
 #: Half wingspan R (m): body centre of mass to the LES tip, Table 6.1.
@@ -42,6 +42,11 @@ HALF_SPAN_M = 0.518
 CJ_SLEEVE_WIDTH_M = 0.0127
 #: Wing root to LES tip (m), Table 6.1 (l_LTWR).
 WING_ROOT_TO_TIP_M = 0.512
+#: Nominal spar modulus (Pa), SPEC §2 (maker's value; Table 6.2's 1.34 GPa read as 134 GPa).
+SPAR_MODULUS_NOMINAL_PA = 134e9
+#: The spar modulus the benchtop GA tuned (Table 3.4: Es 80 % of nominal, with βs 6.8e-4 s): the
+#: Chapter-4 wing presets carry it, as they carry the tuned βs (docs/decisions.md, "DSNM readings").
+SPAR_MODULUS_TUNED_PA = 0.8 * SPAR_MODULUS_NOMINAL_PA
 
 
 def _vec3(name: str, v: Any) -> tuple[float, float, float]:
@@ -501,6 +506,8 @@ def _full(name: str, placements: tuple[tuple[str, float, str], ...]) -> WingLayo
         frac = les_frac_from_half_span_pct(pct) if spar == "les" else ds_frac_from_tip_pct(pct)
         pl.append(CJPlacement(spar, frac, _cj(cjn)))
     return WingLayout(kind="full", placements=tuple(pl), name=name,
+                      les=Spar(0.503, 0.00396, modulus_pa=SPAR_MODULUS_TUNED_PA),
+                      ds=Spar(0.510, 0.00180, modulus_pa=SPAR_MODULUS_TUNED_PA),
                       markers=(("WR", 0.0), ("TIP", WING_ROOT_TO_TIP_M)))
 
 
@@ -533,7 +540,8 @@ def layout_preset(name: str) -> WingLayout:
 
     solid / configuration-1..3 / ga10-41 / ga20-15 / ga21-42: the full wing (LES + DS,
     clamped body, 4.3 Hz driver) of Ch. 4 with the chosen designs of Tables 4.5–4.7
-    (configuration-N is the chosen design of Configuration N). csa-40, csa-35, csb-40,
+    (configuration-N is the chosen design of Configuration N); spars at the Table 3.4 tuned
+    modulus (80 % of nominal, :data:`SPAR_MODULUS_TUNED_PA`). csa-40, csa-35, csb-40,
     benchtop-solid: the benchtop rig of §3.6 (Table 3.3 frequencies, §3.6.3 markers).
     """
     key = str(name).lower()

@@ -2,7 +2,7 @@
 
     python scripts/make_diagnose_example.py [--out sessions]
 
-The recording is synthetic (solvers.discrepancy.synthetic.make_case): the CSA-40
+The recording is synthetic (solvers.identify.cases.make_case): the CSA-40
 benchtop of §3.6 (0.5 m Ø4 mm LES, CCM at 40 %, five spar markers, the driver
 marker S020 on the driver arm), 4.3 Hz, 400 Hz sampling, 0.9 mm marker noise,
 5 % dropouts, 6 cycles, from the DSNM with a *concealed* aerodynamic drag on
@@ -24,9 +24,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 
-from solvers.discrepancy.synthetic import EXAMPLE_CONCEALED as CONCEALED  # noqa: E402
-from solvers.discrepancy.synthetic import EXAMPLE_MIS_SET as MIS_SET  # noqa: E402
-from solvers.discrepancy.synthetic import make_case  # noqa: E402
+from solvers.identify.cases import EXAMPLE_CONCEALED as CONCEALED  # noqa: E402
+from solvers.identify.cases import EXAMPLE_MIS_SET as MIS_SET  # noqa: E402
+from solvers.identify.cases import make_case  # noqa: E402
 from solvers.kinematics.recording import write_c3d  # noqa: E402
 from solvers.kinematics.rig import write_rig  # noqa: E402
 

@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from geometry.wing import benchtop_markers, layout_from_rig  # noqa: E402
-from solvers.calibrate.synthetic import default_driver, synthetic_benchtop  # noqa: E402
+from solvers.identify.synthetic import default_driver, synthetic_benchtop  # noqa: E402
 from solvers.kinematics.recording import write_c3d  # noqa: E402
 from solvers.kinematics.rig import parse_rig, write_rig  # noqa: E402
 

@@ -9,7 +9,10 @@ python -m pip install -q --upgrade pip
 python -m pip install -q -e ".[test]"
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 set +e
-python -m pytest -q "$@"
+# two worker processes (the CI machine has 2 cores; every test is single-threaded), one test file
+# per worker at a time so module fixtures are built once; a per-test timeout turns a hang into a
+# named failure instead of a CI run that never ends
+python -m pytest -q -n "${PYTEST_WORKERS:-2}" --dist loadfile --timeout "${PYTEST_TIMEOUT:-1500}" --durations=25 "$@"
 rc=$?
 set -e
 if [ "$rc" -eq 5 ]; then echo "pytest collected no tests: failing" >&2; exit 1; fi

@@ -10,6 +10,10 @@
 * ``matrix_plot_data`` — the columns of a scatter-matrix of variables and objectives.
 * ``sensitivity`` — backward-difference sensitivity around a design (eq. 6.1):
   ∂y/∂x ≈ [y(x) − y(x − Δx)] / Δx with Δx = δ·x (relative) or a given step.
+* ``select_designs`` — the §2.6 / §5.5 choice of designs from the APOF: declared filters,
+  sets by band (sweep, stress cutoff), each member run in the other stroke, the member
+  with the largest stroke ratio (ζUD, ψ ratio) chosen per set; ``SELECTION_2_6`` /
+  ``SELECTION_5_5`` carry the dissertation's bounds and the designs it chose.
 * ``hypervolume_history`` — hypervolume of the unpenalised front against the count of
   expensive evaluations (for comparing plain and surrogate-assisted runs).
 
@@ -25,7 +29,8 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 __all__ = ["nondominated_mask", "unique_unpenalised", "apof_indices", "apof", "FunnelStep", "funnel",
-           "ForestReport", "forests", "matrix_plot_data", "sensitivity", "hypervolume_history"]
+           "ForestReport", "forests", "matrix_plot_data", "sensitivity", "hypervolume_history", "SelectionSpec", "Selection",
+           "select_designs", "SELECTION_2_6", "SELECTION_5_5"]
 
 
 def nondominated_mask(F: np.ndarray) -> np.ndarray:
@@ -236,3 +241,111 @@ def hypervolume_history(records: Sequence[Mapping], ref_point: Sequence[float], 
                 P = P[nondominated_mask(P)]
             out.append((n, float(hv(P)) if len(P) else 0.0))
     return out
+
+
+# --------------------------------------------------------------------------- §2.6 / §5.5 selection
+@dataclass(frozen=True)
+class SelectionSpec:
+    """How designs are chosen from an APOF (§2.6, §5.5.1).
+
+    filters: funnel steps applied to the APOF (outputs of the study's own stroke);
+    sets: name → funnel steps of that set (applied after ``filters``); ratio: (output of
+    the study stroke, output of the other stroke) — a member's score is
+    ``sign·own[ratio[0]] / |other[ratio[1]]|`` (sign +1 or −1, so the score of the
+    reference designs is positive) and the member with the largest score is chosen;
+    other_case: the other stroke's name; reference: set name → (design name, the seed's
+    ratio or None where the text gives none, its :func:`geometry.ccm.design_preset` key,
+    i.e. Table 2.4 / 5.3) quoted for the comparison table.
+    """
+
+    filters: tuple
+    sets: Mapping[str, tuple]
+    ratio: tuple[str, str]
+    sign: float
+    other_case: str
+    ratio_name: str
+    reference: Mapping[str, tuple]
+
+
+#: §2.6 / Table 2.3–2.4 (BTSCM, upstroke study): 7.5° ≤ φtip ≤ 15°, θtip ≤ −1°, Set A
+#: 50–60 % and Set B 70–75 % of the cutoff stress; ζUD = φtip,up / |φtip,down|, the largest
+#: chosen: BTSCM456A (ζUD 1.24) and BTSCM354B (1.86).
+SELECTION_2_6 = SelectionSpec(
+    filters=(FunnelStep("phi_tip_deg", 7.5, 15.0, "7.5° ≤ φtip ≤ 15°"), FunnelStep("theta_tip_deg", None, -1.0, "θtip ≤ −1°")),
+    sets={"A": (FunnelStep("stress_ratio", 0.50, 0.60, "Set A: 50% ≤ σvM ≤ 60%"),),
+          "B": (FunnelStep("stress_ratio", 0.70, 0.75, "Set B: 70% ≤ σvM ≤ 75%"),)},
+    ratio=("phi_tip_deg", "phi_tip_deg"), sign=1.0, other_case="downstroke", ratio_name="ζUD",
+    reference={"A": ("BTSCM456A", 1.24, "btscm456a"), "B": ("BTSCM354B", 1.86, "btscm354b")})
+
+#: §5.5.1 / Table 5.3 (FSCM, downstroke study): forward sweep 2° ≤ −ψtip ≤ 6°; Set A
+#: 2–2.5° with σvM ≤ 60 %, Set B 5–5.5° with σvM ≤ 75 %; the score is the downstroke forward
+#: sweep over the upstroke sweep, ψtip / |ψtip,US| (sign −1: forward sweep is −ψ), the
+#: largest chosen (our reading: the text names the ratio, not its sense): FSCM474A, FSCM145B.
+SELECTION_5_5 = SelectionSpec(
+    filters=(FunnelStep("psi_tip_deg", -6.0, -2.0, "2° ≤ −ψtip ≤ 6°"),),
+    sets={"A": (FunnelStep("psi_tip_deg", -2.5, -2.0, "Set A: 2° ≤ −ψtip ≤ 2.5°"),
+                FunnelStep("stress_ratio", None, 0.60, "Set A: σvM ≤ 60%")),
+          "B": (FunnelStep("psi_tip_deg", -5.5, -5.0, "Set B: 5° ≤ −ψtip ≤ 5.5°"),
+                FunnelStep("stress_ratio", None, 0.75, "Set B: σvM ≤ 75%"))},
+    ratio=("psi_tip_deg", "psi_tip_deg"), sign=-1.0, other_case="upstroke", ratio_name="−ψ/|ψUS|",
+    reference={"A": ("FSCM474A", None, "fscm474a"), "B": ("FSCM145B", None, "fscm145b")})
+
+
+@dataclass
+class Selection:
+    """Result of :func:`select_designs`: funnel rows (step, criteria, remaining) down to the
+    filtered APOF; per set its rows, members [(record, other outputs, score)] and the chosen
+    member (None when the set is empty)."""
+
+    rows: list
+    sets: dict
+    chosen: dict
+
+    def table(self, spec: SelectionSpec, names: Sequence[str]) -> list[dict]:
+        """Comparison rows, one a set: our chosen design and the dissertation's."""
+        from geometry.ccm import design_preset
+        out = []
+        for k, ch in self.chosen.items():
+            ref = spec.reference.get(k, ("", None, None))
+            d = design_preset(ref[2]) if ref[2] else None
+            rin = {} if d is None else {"phi_c_deg": math.degrees(d.phi_c_rad), "phi_j_deg": math.degrees(d.phi_j_rad),
+                                        "theta_a_deg": math.degrees(d.theta_a_rad), "rc_mm": d.rc_m * 1e3,
+                                        "rt_mm": d.rt_m * 1e3}
+            row = {"set": k, "members": len(self.sets[k]["members"]), "ours": None, "score": None,
+                   "reference": ref[0], "reference_score": ref[1],
+                   "reference_inputs": {n: rin[n] for n in names if n in rin}}
+            if ch is not None:
+                rec, other, score = ch
+                row.update(ours={n: float(rec["inputs"][n]) for n in names}, score=score,
+                           own=dict(rec["outputs"]), other=dict(other))
+            out.append(row)
+        return out
+
+
+def select_designs(records: Sequence[Mapping], spec: SelectionSpec,
+                   other: Callable[[Mapping], Mapping[str, float]], tol: float = 0.0, lower=None,
+                   upper=None) -> Selection:
+    """§2.6 / §5.5.1 on an archive: APOF → ``spec.filters`` → each set → every member run in
+    the other stroke by ``other(record)`` (its outputs, e.g. the FE family re-evaluated with
+    ``case = spec.other_case``) → per set the member with the largest
+    ``spec.sign·own / |other|`` ratio. Only ``ok`` records (confirmed, for a multi-fidelity
+    study) take part, as in :func:`apof`."""
+    rows, cur = funnel(records, spec.filters, tol, lower, upper)
+    sets, chosen = {}, {}
+    for name, steps in spec.sets.items():
+        mem = list(cur)
+        srows = []
+        for st in steps:
+            lo = -math.inf if st.low is None else st.low
+            hi = math.inf if st.high is None else st.high
+            mem = [r for r in mem if lo <= _value(r, st.field) <= hi]
+            srows.append({"criteria": st.label or st.field, "remaining": len(mem)})
+        scored = []
+        for r in mem:
+            o = other(r)
+            den = abs(float(o[spec.ratio[1]]))
+            score = spec.sign * float(r["outputs"][spec.ratio[0]]) / den if den > 0 else math.inf
+            scored.append((r, dict(o), score))
+        sets[name] = {"rows": srows, "members": scored}
+        chosen[name] = max(scored, key=lambda t: t[2]) if scored else None
+    return Selection(rows, sets, chosen)

@@ -18,10 +18,14 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def copy_examples(dst: Path) -> Path:
+def copy_examples(dst: Path, extra: tuple = ()) -> Path:
+    """The example session/rig/study JSON files into ``dst``, plus the named ``extra`` files of sessions/
+    (recordings)."""
     dst.mkdir(parents=True, exist_ok=True)
     for p in (ROOT / "sessions").glob("*.json"):
         shutil.copy(p, dst / p.name)
+    for name in extra:
+        shutil.copy(ROOT / "sessions" / name, dst / name)
     return dst
 
 
@@ -41,13 +45,15 @@ def wait_until(cond, what: str, timeout: float = 120.0, every: float = 0.05):
 YAW_RAD = 0.020943951023931952
 
 
-def write_yawed_case(folder: Path) -> tuple[str, str]:
-    """Write a 6-cycle synthetic benchtop recording with a concealed camera yaw of 1.2° and its rig
-    into ``folder`` (solvers.discrepancy.synthetic); returns (recording name, rig name)."""
-    from solvers.discrepancy.synthetic import make_case
+def write_yawed_case(folder: Path, *, n_cycles: int = 6, solid: bool = False) -> tuple[str, str]:
+    """Write an ``n_cycles`` synthetic benchtop recording with a concealed camera yaw of 1.2° and its rig
+    into ``folder`` (solvers.identify.cases); ``solid``: the rig's spar has no CCM (its diagnosis
+    is quick: about 25 s CPU for 3 cycles and one candidate, against > 900 s on the CCM rig);
+    returns (recording name, rig name)."""
+    from solvers.identify.cases import make_case
     from solvers.kinematics import write_c3d, write_rig
 
-    case = make_case("gui", {"camera_yaw_rad": YAW_RAD}, {}, n_cycles=6, seed=14, dropout=0.02)
+    case = make_case("gui", {"camera_yaw_rad": YAW_RAD}, {}, n_cycles=n_cycles, seed=14, dropout=0.02, solid=solid)
     write_c3d(case.recording, folder / "yawed.c3d")
     write_rig(case.rig, folder / "yawed-rig.json")
     return "yawed.c3d", "yawed-rig.json"

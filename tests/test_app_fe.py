@@ -73,7 +73,9 @@ def test_make_compliant_joint_fills_the_wing_cj(tmp_path):
         rs = res["response"]
         resp = SimpleNamespace(cases={n: SimpleNamespace(**c) for n, c in rs["cases"].items()},
                                mass_kg=rs["mass_kg"], inertia_kg_m2=rs["inertia_kg_m2"])
-        assert sorted(resp.cases) == ["bend_neg", "bend_pos", "sweep", "twist"]
+        # the CJ load cases of solvers.fe.joint_from_design (both signs of twist and sweep, §5.6.1)
+        from solvers.fe.results import cj_cases
+        assert sorted(resp.cases) == sorted(c.name for c in cj_cases())
         want = cj_from_response(resp, length_m=rs["length_m"], beta_s=0.0014).joint
         got = w.layout.placements[0].cj
         assert got.to_dict() == want.to_dict()          # every number, exactly

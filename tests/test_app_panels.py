@@ -206,3 +206,52 @@ def test_session_tab_lists_only_session_files(tmp_path):
             assert sp.msg.content.startswith("Opened"), sp.msg.content
     finally:
         app.stop()
+
+
+def test_no_panel_imports_or_reaches_another_panel():
+    """Panels talk through the session: no panel module imports another panel module, none
+    holds the app (only its PanelContext), and no hand-kept ``_applying`` counter is left."""
+    import ast
+    panels = sorted((ROOT / "workbench" / "panels").glob("*.py"))
+    names = {p.stem for p in panels}
+    for p in panels:
+        tree = ast.parse(p.read_text())
+        for n in ast.walk(tree):
+            if isinstance(n, ast.ImportFrom):
+                mod = (n.module or "")
+                assert not (n.level == 1 and mod in names), f"{p.name} imports panel {mod}"
+                assert "panels" not in mod.split("."), f"{p.name} imports {mod}"
+            if isinstance(n, ast.Attribute):
+                assert n.attr != "app", f"{p.name}:{n.lineno} reaches the app (.app)"
+    for p in (ROOT / "workbench").rglob("*.py"):
+        assert "_applying" not in p.read_text(), f"{p} still keeps an _applying counter"
+
+
+def test_panels_follow_session_changes_made_elsewhere(app):
+    """A change made through one panel's context reaches the others (and not the maker): the
+    designer shows a design put into the session, the wing panel a wing, and the session's
+    wing-with-a-new-CJ (what 'make compliant joint' does) keeps spar and position."""
+    from geometry.joint import CJ_PRESETS
+    from geometry.wing import layout_preset
+    ctx = app.context("test")
+    heard = []
+    ctx.on_session(lambda s, changed: heard.append(changed))
+    ctx.change(wing=layout_preset("csa-40").to_dict())
+    assert app.wing.layout.kind == "benchtop" and app.wing.layout.to_dict() == app.session.wing
+    assert heard == []                                     # the maker does not hear its own change
+    app.context("other").change(dsnm={"cycles": 3})
+    assert heard == [frozenset({"dsnm"})] and app.dsnm.cycles.value == 3
+    cj = CJ_PRESETS["csa-40"] if "csa-40" in CJ_PRESETS else next(iter(CJ_PRESETS.values()))
+    before = app.wing.layout.placements[0]
+    ctx.change(wing=bridge.wing_with_cj(app.session.wing, 0, cj.to_dict()))
+    p = app.wing.layout.placements[0]
+    assert (p.spar, p.center_frac) == (before.spar, before.center_frac) and p.cj.to_dict() == cj.to_dict()
+    assert app.wing.fields["k_phiphi"].value == pytest.approx(cj.k_phiphi, abs=1e-6)
+    with pytest.raises(ValueError, match="selected CJ = 5"):
+        bridge.wing_with_cj(app.session.wing, 4, cj.to_dict())
+    if bridge.ccm_module() is not None:
+        d = bridge.design_preset_dict("btscm456a")
+        ctx.change(design=d)
+        assert app.designer.kind.value == "btscm"
+        wait_until(lambda: d == (app.designer.last_view.design.to_dict() if app.designer.last_view else None),
+                   "the designer builds the design put into the session")

@@ -322,3 +322,66 @@ def test_front_colour_legend_is_the_colour_by_objectives_range(tmp_path):
                    "the legend after filtering")
     finally:
         app.stop()
+
+
+@needs
+def test_dashboard_history_table_and_parallel_coordinates_share_the_selection(tmp_path):
+    """Study dashboard (issue 18) on a finished ZDT1 study: the hypervolume per generation is
+    pymoo's HV of the non-dominated designs up to that generation (never decreasing), the best
+    objective is the minimum so far; the trial table lists the spheres' designs sorted; picking a
+    trial in Insight's parallel coordinates selects the same design in the Study tab (sphere,
+    table mark, Design dropdown), and the parallel coordinates draw every evaluated design."""
+    from pymoo.indicators.hv import HV
+    from solvers.insight import nondominated_mask
+    from solvers.optimize import run_study_file
+    from _study_util import write_study, zdt1_doc
+    folder = copy_examples(tmp_path)
+    write_study(folder, zdt1_doc(pop=10, gens=3))
+    run_study_file(folder / "z.study.json", workers=1)
+    app = open_app(folder / "benchtop-csa40.json")
+    try:
+        p, ins = app.study, app.insight
+        p.load_file("z.study.json")
+        wait_until(lambda: p.history is not None and p.front, "the history and the front")
+        st = p.state
+        ok = [r for r in st.records if r["status"] == "ok" and (r.get("penalty") or 0) <= 0]
+        h = p.history
+        assert h["generation"] == sorted({int(r["gen"]) for r in st.records})
+        for g, hv, best in zip(h["generation"], h["hypervolume"], h["best"]):
+            F = np.array([r["F"] for r in ok if int(r["gen"]) <= g])
+            P = F[nondominated_mask(F)]
+            P = P[np.all(P < np.asarray(st.ref_point), axis=1)]
+            assert hv == pytest.approx(float(HV(ref_point=np.asarray(st.ref_point))(P)) if len(P) else 0.0)
+            assert best == pytest.approx(list(F.min(axis=0)))
+        assert all(b >= a - 1e-12 for a, b in zip(h["hypervolume"], h["hypervolume"][1:]))
+        assert h["hypervolume"][-1] == pytest.approx(st.hypervolume)
+        # the trial table: the front's designs, sorted by the chosen column
+        assert sorted(p.table_ids) == sorted(int(r["id"]) for r in p.front)
+        p.sort_by.value = "f2"
+        p.descending.value = True
+        f2 = {int(r["id"]): r["outputs"]["f2"] for r in p.front}
+        assert [f2[i] for i in p.table_ids] == sorted(f2.values(), reverse=True)
+        assert list(p.point.options[1:]) == [str(i) for i in p.table_ids]
+        with pytest.raises(ValueError, match="sort column"):
+            bridge.trial_rows(p.front, ["f1"], "nope")
+        # parallel coordinates over every evaluated design; a pick there is the Study's selection
+        wait_until(lambda: ins.pc_fig is not None, "the parallel coordinates")
+        dims = ins.pc_fig.data[0].dimensions
+        assert [d.label for d in dims] == ["x1", "x2", "x3", "f1", "f2"]
+        assert len(dims[0].values) == len([r for r in st.records if r["status"] == "ok" and r.get("outputs")])
+        rid = p.table_ids[-1]
+        ins.pc_pick.value = str(rid)
+        wait_until(lambda: p.selected_id == rid, "the Study tab follows the pick")
+        assert app.session.ui["study_selected"] == rid and p.point.value == str(rid)
+        assert f"| ▶ | {rid} |" in p.table_md.content
+        assert tuple(p._nodes[rid].color) == (230, 30, 30)                     # the red sphere
+        colors = list(ins.pc_fig.data[0].line.color)
+        ids = [int(r["id"]) for r in st.records if r["status"] == "ok" and r.get("outputs")]
+        assert colors[ids.index(rid)] == 1.0 and sum(colors) == 1.0           # one red line: the same design
+        # and a sphere click (Study's select) moves the parallel coordinates' red line
+        other = p.table_ids[0]
+        p.select(other)
+        wait_until(lambda: list(ins.pc_fig.data[0].line.color)[ids.index(other)] == 1.0, "the red line moved")
+        assert ins.pc_pick.value == str(other)
+    finally:
+        app.stop()

@@ -36,7 +36,7 @@ def browser():
 
 def _page(browser, url):
     page = browser.new_page(viewport={"width": 1100, "height": 720})
-    page.set_default_timeout(60_000)
+    page.set_default_timeout(180_000)   # a GPU-less chromium on a loaded machine draws the 3D scene slowly
     page.goto(url)
     page.get_by_role("tab", name="Designer").wait_for()
     return page
@@ -85,6 +85,7 @@ def _frame_no(page) -> int:
 
 @pytest.mark.skipif(bridge.ccm_module() is None or bridge.dsnm_module() is None,
                     reason="needs geometry.ccm and solvers.dsnm")
+@pytest.mark.slow      # 155 s wall at load ~12 on 2 cores
 def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
     import time
     _T0[0] = time.monotonic()
@@ -130,8 +131,8 @@ def test_user_story_two_tabs_save_and_reopen(browser, tmp_path):
         n_cj = len(app.wing.layout.placements)
         b.get_by_role("button", name="Add CJ").click()
         wait_until(lambda: len(app.wing.layout.placements) == n_cj + 1, "the CJ placed on the server")
-        sel = app.wing.cj_select.value
-        assert sel.startswith(f"{n_cj + 1}:")
+        # the layout is set before the handler refreshes the dropdown: wait for the handler to end
+        wait_until(lambda: app.wing.cj_select.value.startswith(f"{n_cj + 1}:"), "the new CJ selected on the server")
         sel_a = a.locator(f'[id="{_control_id(a, "Compliant joint")}"]')
         wait_until(lambda: sel_a.input_value().startswith(f"{n_cj + 1}:"), "tab A shows tab B's new CJ")
         _shot(b, "browser-wing.png")

@@ -15,8 +15,8 @@ from workbench import bridge
 pytestmark = pytest.mark.browser
 
 
-@pytest.mark.skipif(bridge.kinematics_module() is None or bridge._module("solvers.calibrate") is None,
-                    reason="needs solvers.kinematics and solvers.calibrate")
+@pytest.mark.skipif(bridge.kinematics_module() is None or bridge._module("solvers.identify") is None,
+                    reason="needs solvers.kinematics and solvers.identify")
 def test_load_example_recording_short_fit_shows_rmse(browser, tmp_path):
     from solvers.kinematics import read_recording
     folder = copy_examples(tmp_path / "sessions")
@@ -73,12 +73,17 @@ def test_load_example_recording_short_fit_shows_rmse(browser, tmp_path):
         app.stop()
 
 
-@pytest.mark.skipif(bridge._module("solvers.discrepancy") is None, reason="needs solvers.discrepancy")
+@pytest.mark.skipif(bridge._module("solvers.identify") is None, reason="needs solvers.identify")
+@pytest.mark.slow
 def test_diagnosis_in_the_browser_and_effect_toggle(browser, tmp_path):
     """Diagnose a synthetic recording with a concealed 1.2° camera yaw from the browser: the
-    finding is shown, and unticking "Apply the found effect" shows the re-tuned model's RMSE."""
+    finding is shown, the recorded markers play beside the model's coloured by their residual,
+    and unticking "Apply the found effect" shows the re-tuned model's RMSE. The rig is the solid
+    spar (no CCM) and the recording 3 cycles long, one candidate effect: a diagnosis of about
+    25 s CPU (the CCM rig's 3R baseline takes > 900 s on 2 cores). The GUI's diagnosis is the
+    CLI's: ``solvers.identify.diagnose`` on the same files gives the same numbers."""
     folder = copy_examples(tmp_path / "sessions")
-    write_yawed_case(folder)
+    write_yawed_case(folder, n_cycles=3, solid=True)
     app = open_app(folder / "benchtop-csa40.json")
     try:
         r = app.recordings
@@ -87,17 +92,29 @@ def test_diagnosis_in_the_browser_and_effect_toggle(browser, tmp_path):
         r.rec_file.value, r.rig_file.value = "yawed.c3d", "yawed-rig.json"
         page.get_by_role("button", name="Load recording").click()
         page.get_by_text(re.compile(r"yawed.c3d")).first.wait_for()
-        _fill(page, "Candidate effects", "camera_misalignment, aero_drag")
-        wait_until(lambda: r.candidates.value == "camera_misalignment, aero_drag", "candidates typed")
+        _fill(page, "Candidate effects", "camera_misalignment")
+        wait_until(lambda: r.candidates.value == "camera_misalignment", "candidates typed")
         page.get_by_role("button", name="Diagnose").click()
         page.get_by_text(re.compile(r"^Diagnosing")).first.wait_for()     # shown at once
         wait_until(lambda: r.diag_job is not None and r.diag_job.finished, "the diagnosis job", timeout=900)
         assert r.diag_job.state.value == "done", r.diag_job.error
         d = r.diag_job.result
         assert d["findings"][0]["effect"] == "camera_misalignment"
+        assert d["rmse_pct_final"] < d["rmse_pct_retuned"]          # the found effect pays
         page.get_by_text(f"Fit RMSE {d['rmse_pct_final']:.3f} %").first.wait_for()
         page.get_by_text(re.compile("Missing: camera-frame misalignment")).first.wait_for()
         _shot(page, "tour-diagnosis.png")
+        # the averaged recorded markers play beside the model's, each coloured by its residual (issue 18)
+        from workbench.views.meshes import colormap
+        f0 = r.frames_shown
+        wait_until(lambda: r.frames_shown > f0 + 2 and r.residual_colors is not None, "marker playback")
+        with r._lock:
+            rec, mod, _ = r._model_pair()
+            i, cols = r.frame, np.asarray(r.residual_colors)
+        res = np.linalg.norm(np.nan_to_num(rec[i]) - np.nan_to_num(mod[i]), axis=-1)
+        assert (cols == colormap(res / r.residual_max_m)).all() and len(set(map(tuple, cols))) > 1
+        page.get_by_text(re.compile("coloured by the residual")).first.wait_for()
+        page.screenshot(path=str(ROOT / "docs" / "img" / "diagnosis.png"))
         page.get_by_text("Apply the found effect").first.click()
         page.get_by_text(f"Fit RMSE {d['rmse_pct_retuned']:.3f} %").first.wait_for()
         assert r.effect.value is False and r.displayed_rmse_pct() == pytest.approx(d["rmse_pct_retuned"])
@@ -105,3 +122,11 @@ def test_diagnosis_in_the_browser_and_effect_toggle(browser, tmp_path):
         page.close()
     finally:
         app.stop()
+    # one entry point: the CLI's solvers.identify.diagnose on the same files, in this process
+    from solvers.identify import diagnose
+    from solvers.kinematics import read_recording, read_rig
+    ref = diagnose(read_recording(folder / "yawed.c3d"), read_rig(folder / "yawed-rig.json"),
+                   candidates=["camera_misalignment"]).to_dict()
+    assert [f["effect"] for f in ref["findings"]] == [f["effect"] for f in d["findings"]]
+    assert ref["rmse_pct_final"] == pytest.approx(d["rmse_pct_final"], rel=1e-6)
+    assert ref["rmse_pct_retuned"] == pytest.approx(d["rmse_pct_retuned"], rel=1e-6)

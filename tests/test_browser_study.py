@@ -17,7 +17,7 @@ import re
 import numpy as np
 import pytest
 
-from _apputil import copy_examples, wait_until, open_app
+from _apputil import ROOT, copy_examples, wait_until, open_app
 from test_browser import _fill, _log, _page, _shot, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
@@ -46,7 +46,7 @@ def _screen_xy(app, page, world):
 
 
 def _open_study(page, name):
-    page.get_by_role("tab", name="Study").click()
+    page.get_by_role("tab", name="Study").click(force=True)
     sel = page.locator(f'[id="{page.locator("label", has_text="Study file").first.get_attribute("for")}"]')
     sel.click()
     page.get_by_role("option", name=name).click()
@@ -54,6 +54,7 @@ def _open_study(page, name):
 
 
 @needs
+@pytest.mark.slow      # 177 s on the loaded 2-core machine (most of it the GPU-less chromium drawing)
 def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
     folder = copy_examples(tmp_path / "sessions")
     doc = json.loads((folder / "dsnm-config1.study.json").read_text())
@@ -72,6 +73,8 @@ def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
         page.get_by_text(re.compile(r"Starting|running")).first.wait_for()     # shown at once
         wait_until(lambda: app.study.job is not None and app.study.job.finished, "the study", timeout=600)
         assert app.study.job.state.value == "done", app.study.job.error
+        # the monitor reads the archive twice a second: wait for it to hold the whole generation
+        wait_until(lambda: app.study.state is not None and len(app.study.state.records) == 4, "the archive read")
         wait_until(lambda: len(app.study._nodes) > 0, "the front drawn")
         st = app.study.state
         assert st.evaluations + st.infeasible == 4
@@ -94,18 +97,36 @@ def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
         page.get_by_text(f"Design {rid}").first.wait_for()
         k = rec["inputs"]["k_phiphi"]
         page.get_by_text(f"{k:.5g}").first.wait_for()
-        cj = app.session.wing["placements"][0]["cj"]
-        assert abs(cj["ks_nm_per_rad"][0][0] - k) < 1e-9
+        wait_until(lambda: abs(app.session.wing["placements"][0]["cj"]["ks_nm_per_rad"][0][0] - k) < 1e-9,
+                   "the design in the session's wing")
+        # the dashboard shares the selection (issue 18): the trial table marks it, the Design list
+        # holds it, Insight's parallel coordinates draw it as the one red line
+        assert f"| ▶ | {rid} |" in app.study.table_md.content and app.study.point.value == str(rid)
+        ins = app.insight
+        wait_until(lambda: ins.pc_fig is not None and ins.pc_pick.value == str(rid), "the parallel coordinates")
+        ids = [int(r["id"]) for r in app.study.state.records if r["status"] == "ok" and r.get("outputs")]
+        assert list(ins.pc_fig.data[0].line.color) == [1.0 if i == rid else 0.0 for i in ids]
         # its kinematics animate: the DSNM of that design runs, then frames advance in the browser
-        wait_until(lambda: app.dsnm.job is not None and app.dsnm.job.finished, "its DSNM run", timeout=600)
-        assert app.dsnm.job.state.value == "done", app.dsnm.job.error
+        wait_until(lambda: app.study.dsnm_job is not None and app.study.dsnm_job.finished, "its DSNM run",
+                   timeout=900)
+        assert app.study.dsnm_job.state.value == "done", app.study.dsnm_job.error
         wait_until(lambda: app.dsnm.anim is not None and app.dsnm.playing, "playback")
-        page.get_by_role("tab", name="DSNM").click()
+        assert app.views["wing"]._membrane is not None        # the design's whole wing, membrane included
+        page.get_by_role("tab", name="DSNM").click(force=True)
         loc = page.locator("p", has_text=re.compile(r"^Frame \d+ /")).first
         loc.wait_for()
         f1 = loc.inner_text()
         wait_until(lambda: loc.inner_text() != f1, "frames to advance")
         _shot(page, "tour-dsnm-from-study.png")
+        page.screenshot(path=str(ROOT / "docs" / "img" / "dsnm-from-study.png"))
+        # a trial picked in Insight's parallel coordinates is the Study's selection (and sphere)
+        other = next(i for i in app.study.table_ids if i != rid)
+        page.get_by_role("tab", name="Insight").click(force=True)
+        ins.pc_pick.value = str(other)
+        wait_until(lambda: app.study.selected_id == other and app.study.point.value == str(other), "the pick")
+        assert tuple(app.study._nodes[other].color) == (230, 30, 30)
+        page.get_by_text(re.compile(rf"design \*\*{other}\*\* in red|design {other} in red")).first.wait_for()
+        page.screenshot(path=str(ROOT / "docs" / "img" / "study-dashboard.png"))
         page.close()
     finally:
         app.stop()

@@ -166,6 +166,10 @@ def test_divergence_and_wall_cap_stop_with_message():
 
     with pytest.raises(DivergenceError, match=r"t = .*worst constraint"):
         simulate(lay, cycles=1, spar_flex=False, terms=[blow_up])
+    # an explicit method rejects a non-finite trial stage and shrinks its step; a state that stays
+    # non-finite still ends the run as a divergence (the step shrinks below what t can resolve)
+    with pytest.raises(DivergenceError, match=r"t = 0\.01"):
+        simulate(lay, cycles=1, spar_flex=False, terms=[blow_up], method="DOP853")
     with pytest.raises(WallTimeExceeded):
         simulate(lay, cycles=50, wall_time_s=1e-3)
     with pytest.raises(ValueError, match="cycles"):

@@ -55,10 +55,15 @@ def test_hinge_with_contact_matches_calculix_before_and_after_contact():
 def test_reference_design_matches_calculix_at_three_load_levels(preset):
     """Reference designs (coarse mesh), upstroke and downstroke with constant +Mz:
     tip rotations within 5 % before contact, 10 % after (FSCM474A closes its gap in upstroke)."""
-    from geometry.ccm import design_preset
+    import dataclasses
+
+    from geometry.ccm import design_preset, plain
     from geometry.mesh import mesh_ccm
     from solvers.fe.solver import standard_cases
-    mesh = mesh_ccm(design_preset(preset), size_m=4e-3, hinge_size_m=2e-3, gap_size_m=2e-3)
+    # the §5.3 FE solid at the 0.75 mm gap this comparison was set up with (issue 15 moved the
+    # default gap to 0.38 mm and made the fscm474a preset the part as made)
+    d = dataclasses.replace(plain(design_preset(preset)), gap_m=0.75e-3, clearance_m=0.75e-3)
+    mesh = mesh_ccm(d, size_m=4e-3, hinge_size_m=2e-3, gap_size_m=2e-3)
     cases = standard_cases(n_steps=4)
     nat = FESolver(mesh, MAT).run(cases)
     ccx = run_calculix(mesh, cases, MAT)

@@ -23,7 +23,9 @@ def _solve(design, cases):
 
 
 def _btscm(phi_c=84.3, phi_j=121.2, rc=3.4, rt=4.0):
-    return CCMDesign.from_deg_mm("btscm", phi_c, phi_j, rc, rt)
+    # the contact-asymmetry checks below were set up for the 0.75 mm gap of SPEC §3 (the default
+    # gap is now the 0.38 mm fitted to Table 5.4's φsc, issue 15); they keep the gap they test
+    return CCMDesign.from_deg_mm("btscm", phi_c, phi_j, rc, rt, gap_mm=0.75)
 
 
 def test_phi_j_above_90_twists_negative_in_upstroke():

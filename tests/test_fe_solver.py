@@ -207,3 +207,31 @@ def test_reduced_tangent_equals_the_sparse_triple_product(bar):
                                              np.tile(s.nfree + 3 + np.arange(3), 3))), shape=ref.shape)
     assert abs(Kr - ref).max() <= 1e-10 * abs(ref).max()
     assert np.allclose(Kr.toarray()[s.nfree:, s.nfree:], ref.toarray()[s.nfree:, s.nfree:], rtol=1e-9, atol=1e-9)
+
+
+def test_ramp_stops_at_the_stress_limit_as_the_cj_cases_do(bar):
+    """§3.6.2: the CJ ramps run "until the yield stress of the material was reached". The state
+    that would pass the limit is discarded, so every reported state is at or below it; the beam
+    stress 6M/(BH²) bounds the peak von Mises from below, so the ramp stops at or before the
+    moment at which the beam stress alone reaches the limit."""
+    limit = 20e6
+    m_beam = limit * B * H ** 2 / 6            # moment at which the beam stress is the limit
+    cap = 2.5 * m_beam
+    case = LoadCase("b", (cap, 0, 0), n_steps=10, stop_von_mises_pa=limit)
+    c = FESolver(bar, LinearElastic(E, NU)).run([case]).cases["b"]
+    assert c.stopped_at_limit and c.converged, c.status
+    vm = c.curve_von_mises_pa
+    assert vm.shape == (len(c.curve),) and vm[0] == 0.0
+    assert vm[-1] <= limit and vm[-1] == pytest.approx(c.peak_von_mises_pa, rel=1e-9)
+    assert np.all(np.diff(vm) > 0)                # monotone loading, monotone stress
+    m_last = c.curve[-1, 0]
+    assert m_last <= m_beam
+    # the next increment would have passed it: within one increment of where the peak reaches it
+    assert vm[-1] * (m_last + cap / 10) / m_last > limit
+    assert c.steps[-1].note == "past the stress limit: discarded"
+    assert np.allclose(c.tip_rad, c.curve[-1, 1:])   # the kept state is the reported one
+    with pytest.raises(ValueError, match="stop_von_mises_pa"):
+        LoadCase("b", (cap, 0, 0), stop_von_mises_pa=-1.0)
+    from solvers.fe.calculix import run_calculix
+    with pytest.raises(ValueError, match="not supported by the CalculiX backend"):
+        run_calculix(bar, [case])                     # it parses no stresses: refused, not ignored

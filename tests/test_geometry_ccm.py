@@ -212,7 +212,31 @@ def test_export_path_validated(tmp_path):
 
 @pytest.mark.parametrize("name", ["btscm456a", "fscm474a"])
 def test_volume_matches_independent_cad_kernel(name):
-    """OpenCASCADE (true circles) and manifold3d (64-gons) agree on the same features."""
+    """OpenCASCADE (true circles) and manifold3d (64-gons) agree on the same features
+    (the §5.3 FE solid; geometry.occ does not model the as-made bores and taper)."""
+    from geometry.ccm import plain
     from geometry.occ import occ_volume_m3
-    d = design_preset(name)
+    d = plain(design_preset(name))
     assert build_solid(d).volume_m3 == pytest.approx(occ_volume_m3(d), rel=1e-3)
+
+
+def test_as_made_bores_and_taper_remove_their_closed_form_volume():
+    """FSCM474A as made (§5.6.1) = the FE solid − two 64-gon bores − two frustum shells, each
+    over its end region; 7.4 g within 0.1 % (the taper's end side was fitted to it)."""
+    from geometry.ccm import end_regions_m, plain
+    d = design_preset("fscm474a")
+    assert d.as_made and not plain(d).as_made
+    t0, t1 = end_regions_m(d)
+    assert 10e-3 < t0 < 16e-3 and 10e-3 < t1 < 16e-3
+    lw, s_, r = d.lw_m, d.end_side_m, d.bore_diameter_m / 2
+    bore_area = 0.5 * 64 * r * r * math.sin(2 * math.pi / 64)
+    shell = lw * lw - (lw * lw + lw * s_ + s_ * s_) / 3          # mean removed area of a square frustum
+    expect = build_solid(plain(d)).volume_m3 - (t0 + t1) * (bore_area + shell)
+    made = build_solid(d)
+    assert made.volume_m3 == pytest.approx(expect, rel=1e-6)
+    assert made.watertight and made.bodies == 1
+    assert made.mass_kg * 1e3 == pytest.approx(7.4, rel=1e-3)
+    with pytest.raises(ValueError, match="end_side"):
+        CCMDesign.from_deg_mm("fscm", 66, 105, 3.6, 3.6, theta_a_deg=120, bore_mm=3.96, end_side_mm=5.0)
+    with pytest.raises(ValueError, match="bore_diameter"):
+        CCMDesign.from_deg_mm("fscm", 66, 105, 3.6, 3.6, theta_a_deg=120, bore_mm=11.0)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from solvers.calibrate.synthetic import rigid_spar_cycle, synthesize
+from solvers.identify.synthetic import rigid_spar_cycle, synthesize
 from solvers.kinematics.cycles import FourierSeries, ccm_angle, cycle_average, fourier_fit, mid_upstroke_crossings
 from solvers.kinematics import freeflight as ff
 

@@ -5,13 +5,14 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from geometry.ccm import CCMDesign, build_solid, design_preset, gap_faces, hinge_solid
+from geometry.ccm import CCMDesign, build_solid, design_preset, end_regions_m, gap_faces, hinge_solid, plain
 from geometry.mesh import CCM_ELEM_GROUPS, CCM_FACE_GROUPS, mesh_ccm
 
 
 @pytest.fixture(scope="module")
 def fscm474a_q():
-    return mesh_ccm(design_preset("fscm474a"), order=2)
+    """The §5.3 FE solid of FSCM474A (the preset is the part as made, with spar bores)."""
+    return mesh_ccm(plain(design_preset("fscm474a")), order=2)
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +29,7 @@ def _plane_fit(points):
 
 def test_fscm474a_quadratic_default_mesh(fscm474a_q):
     m = fscm474a_q
-    d = design_preset("fscm474a")
+    d = plain(design_preset("fscm474a"))
     q = m.quality()
     assert m.order == 2 and m.tets.shape[1] == 10
     assert 15_000 <= q.dofs <= 60_000, q
@@ -141,3 +142,22 @@ def test_progress_can_cancel_and_gmsh_recovers():
     assert [f for f, _ in seen] == [0.0, 0.1]
     from geometry.mesh import mesh_box
     assert mesh_box(0.01, 0.02, 0.004, order=1, size_m=0.004).volume_m3() == pytest.approx(8e-7)
+
+
+def test_as_made_spar_bores_belong_to_the_rigid_ends():
+    """FSCM474A as made: the bonded spar fills each bore, so the bore's wall and bottom join
+    the root / tip group (the mesh facets the Ø3.96 mm bore coarsely: its areas within 25 %,
+    the volume within 3 %; the CJ takes its mass from the exact solid, solvers.fe)."""
+    import math
+    d = design_preset("fscm474a")
+    m = mesh_ccm(d, order=1, size_m=4e-3, hinge_size_m=2e-3, gap_size_m=2e-3)
+    t0, t1 = end_regions_m(d)
+    r, s_ = d.bore_diameter_m / 2, d.end_side_m
+    for g, depth in (("root", t0), ("tip", t1)):
+        expect = s_ * s_ + 2 * math.pi * r * depth          # end face − bore + wall + bottom
+        assert m.face_area_m2(g) == pytest.approx(expect, rel=0.10)
+        assert m.face_area_m2(g) > s_ * s_ - math.pi * r * r + 0.75 * 2 * math.pi * r * depth
+    y = m.points_m[:, 1]
+    assert y[m.group_nodes("root")].max() == pytest.approx(t0, abs=1e-6)
+    assert y[m.group_nodes("tip")].min() == pytest.approx(d.length_m - t1, abs=1e-6)
+    assert m.volume_m3() == pytest.approx(build_solid(d).volume_m3, rel=3e-2)

@@ -4,7 +4,7 @@ import json
 import pytest
 
 from geometry.wing import benchtop_markers, layout_from_rig
-from solvers.calibrate.synthetic import default_driver, synthetic_benchtop
+from solvers.identify.synthetic import default_driver, synthetic_benchtop
 from solvers.kinematics.recording import write_c3d
 from workbench.cli import main
 
@@ -62,4 +62,4 @@ def test_fit_free_flight_rig_names_what_is_supported(files, capsys):
     rig.write_text(json.dumps({**RIG, "kind": "free_flight"}))
     assert main(["fit", str(files / "rec.c3d"), "--rig", str(rig), "--json"]) == 2
     err = json.loads(capsys.readouterr().out)["error"]
-    assert "free_flight" in err and "benchtop" in err and "solvers.kinematics.freeflight" in err
+    assert "free_flight" in err and "benchtop" in err and "workbench flight" in err

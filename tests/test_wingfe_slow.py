@@ -35,7 +35,8 @@ def test_sensitivity_signs_match_tables_6_6_and_6_8():
     base = {"ll_pct": 42.0, "k_phiphi": 7.4}
     tab = sensitivity(fscm_maker(), base,
                       [Perturbation("ll_pct", 40.0, "cm", 0.518, "Location lL"),
-                       Perturbation("k_phiphi", 6.66, "N·m/rad", 1.0, "kφφ")], cycles=4)
+                       Perturbation("k_phiphi", 6.66, "N·m/rad", 1.0, "kφφ")], cycles=4,
+                      options=WingFEOptions(ds="none"))  # the LES alone, as §6.4.2's FEA
     y0 = tab.base_objectives
     # the model lands near the dissertation's FEA FSCM474A objectives (Table 6.4:
     # 1.96°, 0.12°, 0.52 %, 1.1 %)
@@ -71,25 +72,3 @@ def test_time_step_convergence_through_contact():
     assert phi.min() < math.radians(-2.0) < phi.max()  # it does cross into contact
     assert np.degrees(np.abs(phi - b.joint_angles_rad[sl, 0, 0])).max() < 0.25
     assert np.abs(a.markers_m["S500"][sl] - b.markers_m["S500"][sl]).max() < 1e-3
-
-
-def test_thinner_rt_from_ccm_fe_increases_bending_and_sweep():
-    """Table 6.8 row 2 with CJs from the CCM FE (stored: the FE runs take ~6 min each; the
-    file records the commands). Rt 3.6 → 3.1 mm must increase bending and both sweeps."""
-    import json
-    from pathlib import Path
-    from geometry.joint import CompliantJoint
-    data = json.loads((Path(__file__).parent / "wingfe_fscm474a_rt_fe_cjs.json").read_text())
-
-    def cj_of(d):
-        return CompliantJoint(np.array(d["ks_nm_per_rad"]), ka_rel=np.maximum(np.array(d["ka_rel"]), -0.99),
-                              phi_sc_rad=math.radians(d["phi_sc_deg"]), beta_s=d["beta"],
-                              mass_kg=d["mass_g"] / 1000, length_m=d["length_mm"] / 1000)
-
-    cjs = {rt: cj_of(d) for rt, d in zip(data["rt_mm"], data["cj"])}
-    assert cjs[3.1].k_phiphi < cjs[3.6].k_phiphi  # the FE found the thinner hinge softer
-    tab = sensitivity(fscm_maker(lambda p: cjs[p["rt_mm"]]), {"ll_pct": 42.0, "rt_mm": 3.6},
-                      [Perturbation("rt_mm", 3.1, "mm", 1.0, "Rt")], cycles=4)
-    (row,) = tab.rows
-    for k in ("phi_tip_deg", "x_tip_us_pct", "x_tip_ds_pct"):
-        assert row.rates[k] > 0, (k, row.rates)

@@ -5,7 +5,13 @@ One :class:`WorkbenchApp` owns one viser server, one :class:`~workbench.session.
 :class:`~workbench.jobs.JobRunner`. Every GUI element lives on the server (not
 per client), so all browser tabs show and edit the same state. The app holds no
 physics: panels call ``geometry`` for live solids and run solvers as background
-jobs (``workbench.bridge`` holds the job functions).
+jobs (``workbench.bridges`` hold the job functions).
+
+Panels talk through the session, never to each other: each gets a
+:class:`PanelContext` (read and change the session, listen to its changes, submit a
+job, notify, show a view, and the shared scene views) and reacts to the session
+changes other panels (or opening a file) make. GUI values the program sets are set
+inside ``with app.programmatic():`` so the panels' own update callbacks ignore them.
 
 Scene frame: the project's axes (x forward, y to the right wing tip, z down,
 SPEC §1), metres; the viewer's up direction is −z.
@@ -15,25 +21,112 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Iterator, Optional
 
 import viser
 
 from .jobs import Job, JobRunner, JobState
-from .session import Session, SessionStore
+from .session import SESSION_FIELDS, Session, SessionStore
 
-__all__ = ["WorkbenchApp", "default_session"]
+__all__ = ["WorkbenchApp", "PanelContext", "default_session"]
 
 AUTOSAVE_PERIOD_S = 5.0
 
 
+#: listener of session changes: (the new session, the names of the fields that changed)
+SessionListener = Callable[[Session, frozenset], None]
+
+
 def default_session() -> Session:
     """A new session: the FSCM474A design and the GA10-41 wing when those presets exist."""
-    from . import bridge
-    return Session(name="untitled", design=bridge.default_design_dict(), wing=bridge.default_wing_dict(),
-                   presets={"design": bridge.DEFAULT_DESIGN_PRESET, "wing": bridge.DEFAULT_WING_PRESET})
+    from .bridges import ccm, common, wing
+    return Session(name="untitled", design=ccm.default_design_dict(), wing=wing.default_wing_dict(),
+                   presets={"design": common.DEFAULT_DESIGN_PRESET, "wing": common.DEFAULT_WING_PRESET})
+
+
+class PanelContext:
+    """What a panel may do — the narrow door between a panel and the rest of the app.
+
+    Read the session (``session``) and change it (``change``, ``set_ui``: every other
+    panel's listener hears it), listen to changes made elsewhere (``on_session``),
+    run a background job (``submit``), notify every browser tab (``notify``), switch the
+    3D view (``show_view``), set GUI values as the program (``programmatic``), and use
+    the shared scene views (``views``: ``"wing"`` the wing/benchtop drawing) and the
+    sessions folder (``store``). ``gui``/``scene`` build the panel's own controls and nodes.
+    """
+
+    def __init__(self, app: "WorkbenchApp", name: str) -> None:
+        self._app = app
+        self.name = name
+        self.server = app.server
+        self.gui = app.server.gui
+        self.scene = app.server.scene
+        self.store = app.store
+        self.views = app.views
+        self.errors = app.errors
+
+    @property
+    def session(self) -> Session:
+        return self._app.session
+
+    @property
+    def applying(self) -> bool:
+        """True inside ``programmatic()`` on this thread (a GUI value the program set, not the user)."""
+        return self._app.applying
+
+    def programmatic(self):
+        return self._app.programmatic()
+
+    def change(self, **changes: Any) -> Session:
+        """Replace fields of the session (marks it unsaved); the other panels' listeners hear it."""
+        return self._app.update_session(_source=self.name, **changes)
+
+    def set_ui(self, **ui: Any) -> Session:
+        return self._app.set_ui(_source=self.name, **ui)
+
+    def on_session(self, listener: SessionListener) -> None:
+        """Call ``listener(session, changed_fields)`` after every change made by *another* panel or
+        by opening a session (then every field has changed). Runs inside ``programmatic()``."""
+        self._app._listeners.append((self.name, listener))
+
+    def publish(self, topic: str, value: Any) -> None:
+        """Share a value that is not part of the session (e.g. ``"study"``: the loaded study and its
+        archive state); subscribers of ``topic`` in other panels are called with it."""
+        self._app._publish(self.name, topic, value)
+
+    def latest(self, topic: str) -> Any:
+        """The last value published on ``topic`` (None before any)."""
+        return self._app._topics.get(topic)
+
+    def subscribe(self, topic: str, fn: Callable[[Any], None]) -> None:
+        self._app._subs.append((self.name, topic, fn))
+
+    def submit(self, fn: Callable[..., Any], *args: Any, name: str,
+               on_done: Callable[[Job], None] | None = None, **kwargs: Any) -> Job:
+        return self._app.submit(fn, *args, name=name, on_done=on_done, **kwargs)
+
+    def notify(self, title: str, body: str, color: str | None = None, seconds: float | None = 6.0) -> None:
+        self._app.notify(title, body, color=color, seconds=seconds)
+
+    def show_view(self, view: str) -> None:
+        self._app.show_view(view)
+
+    def open_session(self, session: Session, *, dirty: bool = False) -> None:
+        """Show ``session`` in every panel (a file opened or recovered); ``dirty``: unsaved."""
+        self._app.apply_session(session)
+        self._app.dirty = dirty
+        self._app._update_status()
+
+    def mark_saved(self) -> None:
+        self._app.dirty = False
+        self._app._update_status()
+
+    def result_name(self) -> str:
+        """The session's file name to derive result file names from ("untitled" before it is saved)."""
+        return self.store.current.name if self.store.current is not None else "untitled"
 
 
 class WorkbenchApp:
@@ -61,13 +154,17 @@ class WorkbenchApp:
             self.session = default_session()
         self.jobs = JobRunner(max_workers=max_workers, on_update=self._on_job_update)
         self._job_done_cbs: dict[int, Callable[[Job], None]] = {}
+        self._listeners: list[tuple[str, SessionListener]] = []
+        self._topics: dict[str, Any] = {}
+        self._subs: list[tuple[str, str, Callable[[Any], None]]] = []
 
         self.server = viser.ViserServer(host=host, port=port, label="CCM workbench", verbose=verbose)
         self.server.gui.configure_theme(show_share_button=False, show_logo=False, control_width="large",
                                         dark_mode=False)
         self.server.scene.set_up_direction("-z")
-        self.server.scene.add_grid("/grid", width=1.2, height=1.2, cell_size=0.05, plane="xy",
-                                   position=(0.0, 0.3, 0.05))
+        self._add_floor()
+        from .views.wing import WingView
+        self.views = {"wing": WingView(self.server.scene)}
         self._build_gui()
         self.server.on_client_connect(self._on_connect)
         self.apply_session(self.session)
@@ -92,29 +189,46 @@ class WorkbenchApp:
         self.status_md = gui.add_markdown("")
         self.view = gui.add_dropdown("View", ("CCM", "Wing", "Front"), initial_value="CCM")
         self.view.on_update(lambda _: self._on_view())
+        from .views.wing import CAMERA_PRESETS
+        self.camera_btns = gui.add_button_group("Camera", CAMERA_PRESETS)
+        self.camera_btns.on_click(lambda ev: self.set_camera(ev.target.value))
         self.tabs = gui.add_tab_group()
+        ctx = self.context
         with self.tabs.add_tab("Designer", viser.Icon.CUBE):
-            self.designer = DesignerPanel(self)
+            self.designer = DesignerPanel(ctx("designer"))
         with self.tabs.add_tab("Wing", viser.Icon.FEATHER):
-            self.wing = WingPanel(self)
+            self.wing = WingPanel(ctx("wing"))
         with self.tabs.add_tab("DSNM", viser.Icon.PLAYER_PLAY):
-            self.dsnm = DsnmPanel(self)
+            self.dsnm = DsnmPanel(ctx("dsnm"))
         with self.tabs.add_tab("FE", viser.Icon.GRID_DOTS):
-            self.fe = FePanel(self)
+            self.fe = FePanel(ctx("fe"))
         with self.tabs.add_tab("Study", viser.Icon.CHART_DOTS):
-            self.study = StudyPanel(self)
+            self.study = StudyPanel(ctx("study"))
         with self.tabs.add_tab("Insight", viser.Icon.BULB):
-            self.insight = InsightPanel(self)
+            self.insight = InsightPanel(ctx("insight"))
         with self.tabs.add_tab("Recordings", viser.Icon.VIDEO):
-            self.recordings = RecordingsPanel(self)
+            self.recordings = RecordingsPanel(ctx("recordings"))
         with self.tabs.add_tab("Session", viser.Icon.DEVICE_FLOPPY):
-            self.session_panel = SessionPanel(self)
+            self.session_panel = SessionPanel(ctx("session"))
         with gui.add_folder("Jobs", expand_by_default=True):
             self.job_md = gui.add_markdown("No jobs yet.")
             self.job_bar = gui.add_progress_bar(0.0, visible=False, animated=True)
             self.job_cancel = gui.add_button("Cancel job", color="red", visible=False)
             self.job_cancel.on_click(lambda _: self.cancel_jobs())
         self._update_status()
+
+    def _add_floor(self) -> None:
+        """A 1.4 m floor grid 50 mm below the body (z down) as plain line segments: viser's shader
+        grid costs most of a software-rendered (headless, GPU-less) browser's frame time."""
+        import numpy as np
+        t = np.arange(-0.7, 0.7 + 1e-9, 0.1)
+        segs = [[(x, -0.7, 0.05), (x, 0.7, 0.05)] for x in t] + [[(-0.7, y, 0.05), (0.7, y, 0.05)] for y in t]
+        self.server.scene.add_line_segments("/grid", np.asarray(segs, np.float32), colors=(205, 205, 210),
+                                            line_width=1.0)
+
+    def context(self, name: str) -> PanelContext:
+        """A panel's narrow door to the app (``name`` tells whose changes a listener hears)."""
+        return PanelContext(self, name)
 
     def show_view(self, view: str) -> None:
         """Switch the 3D view to "CCM" or "Wing" (only when it changes: cameras reset then)."""
@@ -126,10 +240,25 @@ class WorkbenchApp:
         if not self.applying:
             self.set_ui(tab={"CCM": "designer", "Wing": "wing", "Front": "study"}[v])
         self.designer.set_visible(v == "CCM")
-        self.wing.set_visible(v == "Wing")
+        self.views["wing"].set_visible(v == "Wing")
         self.study.set_visible(v == "Front")
         for c in self.server.get_clients().values():
             self._frame_camera(c)
+
+    def set_camera(self, preset: str) -> None:
+        """Camera preset of the wing view for every tab: front, top, side, or follow the tip
+        (the camera then tracks the right LES tip every frame of the animation)."""
+        wv = self.views["wing"]
+        pos, look = wv.camera(preset)
+        wv.follow_tip = preset == "follow tip"
+        self.show_view("Wing")
+        for c in list(self.server.get_clients().values()):
+            try:
+                c.camera.position = pos
+                c.camera.look_at = look
+            except Exception:  # a tab that left
+                pass
+        self.set_ui(camera_preset=preset)
 
     def _frame_camera(self, client: viser.ClientHandle) -> None:
         pos, look = self._view_camera()
@@ -141,7 +270,7 @@ class WorkbenchApp:
             return (0.07, -0.03, -0.05), (0.0, 0.025, 0.0)
         if self.view.value == "Front":
             return (0.55, -0.3, -0.45), (0.15, 0.15, -0.12)
-        return (0.45, -0.2, -0.5), (0.0, 0.28, 0.0)
+        return self.views["wing"].camera("3/4")
 
     def _on_connect(self, client: viser.ClientHandle) -> None:
         cam = self.session.ui.get("camera")
@@ -165,51 +294,62 @@ class WorkbenchApp:
                 self.session = replace(self.session, ui=ui)
 
     # -------------------------------------------------------------- state
-    @property
-    def _applying(self) -> int:
-        """Depth of programmatic GUI updates on *this* thread (viser runs update callbacks
-        synchronously in the setter, so our own sets are recognised; other threads' user
-        edits are not suppressed)."""
-        return getattr(self._tl, "n", 0)
-
-    @_applying.setter
-    def _applying(self, n: int) -> None:
-        self._tl.n = n
+    @contextmanager
+    def programmatic(self) -> Iterator[None]:
+        """GUI values set inside this block are the program's: panels' update callbacks see
+        ``applying`` and ignore them. Per thread (viser runs update callbacks synchronously in
+        the setter, so our own sets are recognised; other threads' user edits are not suppressed)."""
+        self._tl.depth = getattr(self._tl, "depth", 0) + 1
+        try:
+            yield
+        finally:
+            self._tl.depth -= 1
 
     @property
     def applying(self) -> bool:
-        """True while the GUI is being set from a session (panels ignore their callbacks)."""
-        return self._applying > 0
+        """True inside :meth:`programmatic` on this thread."""
+        return getattr(self._tl, "depth", 0) > 0
+
+    def _tell(self, source: str, changed: frozenset) -> None:
+        """Call the listeners of every panel but ``source`` with the session and what changed."""
+        with self.programmatic():
+            for name, fn in list(self._listeners):
+                if name != source:
+                    fn(self.session, changed)
+
+    def _publish(self, source: str, topic: str, value: Any) -> None:
+        self._topics[topic] = value
+        for name, t, fn in list(self._subs):
+            if t == topic and name != source:
+                fn(value)
 
     def apply_session(self, session: Session) -> None:
         """Show ``session`` in every panel (used at start and when a file is opened)."""
         with self._lock:
-            self._applying += 1
-            try:
-                self.session = session
-                self.designer.load(session)
-                self.wing.load(session)
-                self.dsnm.load(session)
-                self.session_panel.load(session)
-                self.study.load(session)
+            self.session = session
+            self._tell("open", SESSION_FIELDS)
+            with self.programmatic():
                 tab = session.ui.get("tab")
                 self.view.value = "Wing" if tab in ("wing", "dsnm") else "Front" if tab == "study" else "CCM"
                 self._on_view()
-            finally:
-                self._applying -= 1
             self._update_status()
 
-    def update_session(self, **changes: Any) -> Session:
-        """Replace fields of the current session (from a panel) and mark it unsaved."""
+    def update_session(self, _source: str = "app", **changes: Any) -> Session:
+        """Replace fields of the current session and mark it unsaved; the listeners of the
+        other panels hear which fields changed (this is what a panel's ``ctx.change`` does)."""
         with self._lock:
-            self.session = replace(self.session, **changes)
+            old = self.session
+            self.session = replace(old, **changes)
             self.dirty = True
             self._update_status()
+            changed = frozenset(k for k in changes if getattr(old, k) != getattr(self.session, k))
+            if changed:
+                self._tell(_source, changed)
             return self.session
 
-    def set_ui(self, **ui: Any) -> None:
+    def set_ui(self, _source: str = "app", **ui: Any) -> Session:
         with self._lock:
-            self.update_session(ui={**self.session.ui, **ui})
+            return self.update_session(_source, ui={**self.session.ui, **ui})
 
     def _update_status(self) -> None:
         name = self.store.current.name if self.store.current is not None else "(not saved yet)"

@@ -26,7 +26,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "study": ("workbench.commands.study", "run or resume a design study"),
     "wingfe": ("workbench.commands.wingfe", "run the dynamic wing FE model"),
     "fit": ("workbench.commands.fit", "calibrate the model to a recording"),
+    "flight": ("workbench.commands.flight", "free-flight analysis: attitude, advance ratio, pitch agility"),
     "diagnose": ("workbench.commands.diagnose", "find the physics a calibrated model misses"),
+    "reproduce": ("workbench.commands.reproduce", "rerun the dissertation's tables; write docs/reproduction.md"),
 }
 
 

@@ -21,7 +21,7 @@ import copy
 import json
 import math
 import os
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -91,6 +91,9 @@ SESSION_SCHEMA: dict = {
                 "loop": {"type": "boolean"},
                 "show_axes": {"type": "boolean"},
                 "study_selected": {"type": "integer", "minimum": 0},
+                "cj_designs": {"type": "object", "additionalProperties": {"type": "object"}},
+                "camera_preset": {"enum": ["3/4", "front", "top", "side", "follow tip"]},
+                "color_by": {"enum": ["joint angle", "tip deviation"]},
             },
         },
     },
@@ -262,6 +265,10 @@ class Session:
         s = replace(self, **changes)
         validate_session_dict(s.to_dict())
         return s
+
+
+#: every field of a Session: the ``changed`` set panels hear when a whole session is shown (a file opened)
+SESSION_FIELDS = frozenset(f.name for f in fields(Session))
 
 
 def load_session(path: str | os.PathLike) -> Session:

@@ -14,13 +14,15 @@ right-hand side (:func:`kernel.rhs`), the compiled finite-difference Jacobian
 (:func:`kernel.fd_jacobian`) and the LU factorisation (LAPACK getrf through
 numba) stay in machine code, with no Python call per RHS evaluation. Used by
 :func:`solvers.dsnm.simulate` (method "BDF") when the driver is the layout's
-sinusoid (:class:`geometry.wing.Driver`) and no Python load terms are
-registered; otherwise scipy's BDF runs the same model (method "scipy-BDF"
-forces it).
+sinusoid (:class:`geometry.wing.Driver`) or a Fourier series (a recording's
+driver, :class:`solvers.kinematics.cycles.FourierSeries`), both compiled
+(:func:`driver_array`), and every load term has its compiled form
+(:mod:`solvers.dsnm.terms`); otherwise scipy's BDF runs the same model
+(method "scipy-BDF" forces it).
 
 State between calls (so a run can pause for wall-time checks and progress
 reports, and resume exactly): ``st = [t, h_abs, order, n_equal_steps,
-lu_valid, nfev, njev, nlu, nsteps, c of the LU]``, the difference array ``D``, the
+lu_valid, nfev, njev, nlu, nsteps, c of the LU, consecutive steps below h_min]``, the difference array ``D``, the
 Jacobian ``J`` and the LU factors.
 """
 from __future__ import annotations
@@ -34,7 +36,7 @@ from numba.np.linalg import F_INT_nptype, _LAPACK, _dummy_liveness_func, ensure_
 
 from . import kernel
 
-__all__ = ["BdfState", "bdf_init", "bdf_advance"]
+__all__ = ["BdfState", "bdf_init", "bdf_advance", "driver_array"]
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 4
@@ -45,7 +47,18 @@ MAX_FACTOR = 10.0
 #: to 1.19e-4, at 0.1 it did not); scipy refactors at every step-size change. The Newton update is
 #: scaled by 2/(1 + c/c_LU) (CVODE's correction) and a failed iteration first refactors with the exact c.
 LU_C_CHANGE = 0.1
+#: a run stalls (status 4) after this many consecutive steps shorter than h_min: integrators take
+#: single tiny steps and recover (LSODA at a method switch, any at a contact onset)
+MIN_STEP_RUN = 50
 EPS = np.finfo(float).eps
+#: a Newton correction that does not contract (rate ≥ 1) but whose norm (error-test units,
+#: atol + rtol·|y|) is below NEWTON_FLOOR is rounding, not divergence: the iteration is taken as
+#: converged (CVODE's test del·min(1, rate) ≤ 0.1·(error bound); ode15s accepts 0.05). Contracting
+#: iterations keep scipy's tighter min(0.03, √rtol), so neighbouring parameter values still differ
+#: smoothly. scipy's rule alone failed such iterations and halved the step: a static run at rtol 1e-9,
+#: atol 1e-11 (velocities at rest, scale 1e-11, rounding of the constrained accelerations far above
+#: that) did so at every step down to 10⁻¹² s, where it stalled.
+NEWTON_FLOOR = 0.03
 
 # scipy's NDF coefficients
 _KAPPA = np.array([0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0])
@@ -127,10 +140,57 @@ def _change_D(D, order, factor):
 
 @njit(cache=True)
 def _drv(t, drv):
-    """Sinusoidal driver (geometry.wing.Driver): drv = (amplitude, ω, phase0, centre)."""
-    s = math.sin(drv[1] * t + drv[2])
-    c = math.cos(drv[1] * t + drv[2])
-    return drv[3] - drv[0] * s, -drv[0] * drv[1] * c, drv[0] * drv[1] * drv[1] * s
+    """The driver φDr(t), φ̇Dr, φ̈Dr (rad, rad/s, rad/s²) from its array (:func:`driver_array`):
+
+    * drv[0] = 0, sinusoid (geometry.wing.Driver): drv[1:5] = (amplitude, ω, phase0, centre),
+      φ = centre − amplitude · sin(ωt + phase0);
+    * drv[0] = 1, Fourier series (solvers.kinematics.cycles.FourierSeries): drv[1] = ω = 2π f0,
+      drv[2] = t0, drv[3] = K, then a_0 … a_K and b_0 … b_K:
+      φ = a_0 + Σ_k a_k cos(kω(t − t0)) + b_k sin(kω(t − t0)) (the same sums as ``FourierSeries.triple``).
+    """
+    if drv[0] == 0.0:
+        s = math.sin(drv[2] * t + drv[3])
+        c = math.cos(drv[2] * t + drv[3])
+        return drv[4] - drv[1] * s, -drv[1] * drv[2] * c, drv[1] * drv[2] * drv[2] * s
+    w = drv[1]
+    x = w * (t - drv[2])
+    K = int(drv[3])
+    phi = drv[4]
+    d1 = 0.0
+    d2 = 0.0
+    for k in range(1, K + 1):
+        wk = w * k
+        c = math.cos(k * x)
+        s = math.sin(k * x)
+        ak = drv[4 + k]
+        bk = drv[5 + K + k]
+        phi += ak * c + bk * s
+        d1 += wk * (bk * c - ak * s)
+        d2 -= wk * wk * (ak * c + bk * s)
+    return phi, d1, d2
+
+
+def driver_array(driver) -> np.ndarray | None:
+    """The compiled form of a DSNM driver (see :func:`_drv`), or None when the driver is an arbitrary
+    callable: a :class:`geometry.wing.Driver`, a :class:`~solvers.kinematics.cycles.FourierSeries`
+    or its ``as_driver()`` (the bound ``triple``)."""
+    from geometry.wing import Driver
+    from solvers.kinematics.cycles import FourierSeries
+
+    if type(driver) is Driver:
+        return np.array([0.0, driver.amplitude_rad, 2 * math.pi * driver.frequency_hz, driver.phase0_rad,
+                         driver.center_rad])
+    fs = getattr(driver, "__self__", None)
+    if isinstance(fs, FourierSeries) and getattr(driver, "__func__", None) is FourierSeries.triple:
+        driver = fs
+    if isinstance(driver, FourierSeries):
+        a = np.asarray(driver.a, float).reshape(-1)
+        b = np.asarray(driver.b, float).reshape(-1)
+        if a.shape != b.shape or a.size < 1:
+            return None
+        K = a.size - 1
+        return np.concatenate([[1.0, 2 * math.pi * float(driver.frequency_hz), float(driver.t0_s), float(K)], a, b])
+    return None
 
 
 @njit(cache=True)
@@ -200,10 +260,12 @@ def bdf_init(t0, y0, t_bound, rtol, atol, D, J, st, margs, drv, alpha, beta):
 
 @njit(cache=True)
 def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, max_steps, y_bad,
-                margs, drv, alpha, beta, lu_keep=LU_C_CHANGE):
+                margs, drv, alpha, beta, lu_keep=LU_C_CHANGE, h_min=0.0):
     """Take up to ``max_steps`` BDF steps toward ``t_bound``, writing the dense output at
     ``t_eval[k_eval:]`` into ``Y_out``. Returns (status, k_eval): 0 reached t_bound, 1 paused,
-    2 step size too small, 3 non-finite state or right-hand side (its t in st[0], y in y_bad)."""
+    2 step size too small (10 ulp of t), 3 non-finite state or right-hand side (its t in st[0], y in
+    y_bad), 4 more than MIN_STEP_RUN steps in a row shorter than ``h_min`` (s; the cost bound of a
+    stalling run; the last step's size in st[1])."""
     n = D.shape[1]
     gamma = np.empty(MAX_ORDER + 1)
     alpha_c = np.empty(MAX_ORDER + 1)
@@ -283,6 +345,13 @@ def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, 
                         dy *= cscale
                     dy_norm = _norm(dy / scale)
                     rate = -1.0 if dy_norm_old < 0 else dy_norm / dy_norm_old
+                    if rate >= 1 and dy_norm < max(NEWTON_FLOOR, newton_tol):
+                        # corrections at the rounding floor do not contract: the iterate is as good as
+                        # the right-hand side's rounding allows (CVODE's test, del·min(1, rate) ≤ tol)
+                        y += dy
+                        dd += dy
+                        converged = True
+                        break
                     if rate >= 0 and (rate >= 1 or rate ** (NEWTON_MAXITER - k) / (1 - rate) * dy_norm > newton_tol):
                         break
                     y += dy
@@ -326,6 +395,11 @@ def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, 
         st[8] += 1
         t_old = t
         st[0] = t_new
+        # cost bound: a run that keeps taking steps below h_min (MIN_STEP_RUN in a row) is stalled
+        if t_new - t < h_min:
+            st[10] += 1
+        else:
+            st[10] = 0.0
         st[1] = h_abs
         D[order + 2] = d - D[order + 1]
         D[order + 1] = d
@@ -350,6 +424,9 @@ def bdf_advance(st, D, J, LU, ipiv, t_bound, rtol, atol, t_eval, k_eval, Y_out, 
             _change_D(D, order, factor)
             st[3] = 0.0
         st[4] = 1.0 if lu_valid else 0.0
+        if st[10] > MIN_STEP_RUN:
+            st[1] = t_new - t_old
+            return 4, k_eval
         # dense output on (t_old, t_new] (scipy BdfDenseOutput with the post-step state)
         hh = st[1]
         while k_eval < t_eval.shape[0] and t_eval[k_eval] <= t_new:
@@ -370,18 +447,22 @@ class BdfState:
     """Persistent state of a compiled BDF run of one model (see module docstring)."""
 
     def __init__(self, y0: np.ndarray, t0: float, t_bound: float, rtol: float, atol: float, margs: tuple,
-                 drv: tuple, alpha: float, beta: float):
+                 drv, alpha: float, beta: float, h_min: float = 0.0):
         n = y0.shape[0]
         self.n = n
         self.D = np.zeros((MAX_ORDER + 3, n))
         self.J = np.zeros((n, n))
         self.LU = np.asfortranarray(np.zeros((n, n)))
         self.ipiv = np.zeros(n, dtype=F_INT_nptype)
-        self.st = np.zeros(10)
+        self.st = np.zeros(11)
         self.y_bad = np.zeros(n)
         self.rtol, self.atol = float(rtol), float(atol)
         self.lu_keep = LU_C_CHANGE
-        self.margs, self.drv, self.alpha, self.beta = margs, tuple(float(x) for x in drv), float(alpha), float(beta)
+        self.margs, self.alpha, self.beta = margs, float(alpha), float(beta)
+        self.drv = np.ascontiguousarray(drv, dtype=float)      # driver_array(); a 4-tuple = sinusoid
+        if self.drv.shape == (4,):
+            self.drv = np.r_[0.0, self.drv]
+        self.h_min = float(h_min)
         self.ok = bdf_init(float(t0), np.ascontiguousarray(y0, dtype=float), float(t_bound), self.rtol, self.atol,
                            self.D, self.J, self.st, margs, self.drv, self.alpha, self.beta)
 
@@ -396,8 +477,30 @@ class BdfState:
     def advance(self, t_bound: float, t_eval: np.ndarray, k_eval: int, Y_out: np.ndarray, max_steps: int):
         return bdf_advance(self.st, self.D, self.J, self.LU, self.ipiv, float(t_bound), self.rtol, self.atol,
                            t_eval, int(k_eval), Y_out, int(max_steps), self.y_bad, self.margs, self.drv,
-                           self.alpha, self.beta, self.lu_keep)
+                           self.alpha, self.beta, self.lu_keep, self.h_min)
 
     @property
     def stats(self) -> dict:
         return {"nfev": int(self.st[5]), "njev": int(self.st[6]), "nlu": int(self.st[7]), "nsteps": int(self.st[8])}
+
+
+@njit(cache=True)
+def driver_table(ts, drv):
+    """(φDr, φ̇Dr, φ̈Dr) (len(ts), 3) at every time of ``ts`` from the driver's array (:func:`_drv`)."""
+    out = np.empty((ts.shape[0], 3))
+    for k in range(ts.shape[0]):
+        a, b, c = _drv(ts[k], drv)
+        out[k, 0] = a
+        out[k, 1] = b
+        out[k, 2] = c
+    return out
+
+
+def driver_values(driver, ts: np.ndarray) -> np.ndarray:
+    """(φDr, φ̇Dr, φ̈Dr) (len(ts), 3) of any DSNM driver at times ``ts`` [s]: compiled for the drivers
+    :func:`driver_array` knows, one Python call per time otherwise."""
+    ts = np.ascontiguousarray(ts, dtype=float).reshape(-1)
+    arr = driver_array(driver)
+    if arr is not None:
+        return driver_table(ts, arr)
+    return np.array([[float(x) for x in driver(t)] for t in ts]).reshape(-1, 3)

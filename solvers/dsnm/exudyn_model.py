@@ -88,14 +88,18 @@ def _spring_law(K, KaK, phisc, qsc, beta):
 
 
 def simulate_exudyn(model: Model, t_end: float, step: float = 2e-4, stations_m=(), spectral_radius: float = 1.0,
-                    driver=None, spatial: bool | None = None, modified_newton: bool = False):
+                    driver=None, spatial: bool | None = None, modified_newton: bool = False,
+                    native: bool = False):
     """Integrate ``model`` in Exudyn to ``t_end`` (s) with a fixed ``step`` (s).
 
     Returns (t (nt,), points (nt, n, 3)) for spar-axis points at ``stations_m`` (m from the
     wing root, LES). spatial: None = planar revolute springs for benchtop models, the spatial
     builder (spherical joints + 3D spring law, collar) otherwise; True forces the spatial one.
-    modified_newton: reuse Exudyn's Jacobian across steps. Raises ValueError for models these
-    builders cannot represent.
+    modified_newton: reuse Exudyn's Jacobian across steps. native (planar builder, the model's own
+    sinusoid driver): Exudyn at its best — linear spring joints (3R: no contact) as C++ torsional
+    spring-dampers with constant stiffness and damping, the bilinear CJ law and the driver offset as
+    Exudyn symbolic user functions (evaluated in C++, no Python call per step); the same law as the
+    Python user functions. Raises ValueError for models these builders cannot represent.
     """
     lay = model.layout
     if spatial is None:
@@ -105,10 +109,9 @@ def simulate_exudyn(model: Model, t_end: float, step: float = 2e-4, stations_m=(
     drv = model.driver if driver is None else driver
     if abs(float(drv(0.0)[0])) > 1e-12:
         raise ValueError("simulate_exudyn expects the driver at 0 at t = 0 (phase A)")
-    if spatial:
-        if not model.body_clamped:
-            raise ValueError("the Exudyn builder needs a clamped body (benchtop or clamped full wing)")
-    else:
+    if not spatial and not model.body_clamped:
+        raise ValueError("a free body (symmetric flight) needs the spatial builder (spatial=True)")
+    if not spatial:
         if lay.kind != "benchtop":
             raise ValueError("simulate_exudyn builds LES-only (benchtop) models")
         K = model.sK
@@ -123,18 +126,38 @@ def simulate_exudyn(model: Model, t_end: float, step: float = 2e-4, stations_m=(
     mbs = SC.AddSystem()
     ground = mbs.CreateGround(referencePosition=[0, 0, 0])
     bodies, r0, A0 = _bodies(exu, mbs, model)
+    # the wing's base: ground for a clamped body; for a free body (§3.3.1 symmetric flight, link 0) the body,
+    # held to the inertial x–z plane with its pitch free: no y translation, no roll, no yaw
+    base = ground
+    if not model.body_clamped:
+        base = bodies[0]
+        mbs.CreateGenericJoint(bodyNumbers=[ground, base], position=list(r0[0]), rotationMatrixAxes=np.eye(3),
+                               constrainedAxes=[0, 1, 0, 1, 0, 1], useGlobalFrame=True)
 
     def offset(mbs_, t, itemNumber, pars):
         return [0, 0, 0, float(drv(t)[0]), 0, 0]
 
+    sym = None
+    if native:
+        from geometry.wing import Driver
+        if spatial or driver is not None or not isinstance(model.driver, Driver):
+            raise ValueError("native=True needs the planar builder and the layout's sinusoid driver")
+        sym = exu.symbolic
+        d = model.driver
+        w, ph, A, c = 2 * math.pi * d.frequency_hz, d.phase0_rad, d.amplitude_rad, d.center_rad
+
+        def offset(mbs_, t, itemNumber, pars):  # noqa: F811 - the same sinusoid, symbolic
+            return [0, 0, 0, c - A * sym.sin(w * t + ph), 0, 0]
+
     # driver (eq. 3.6 FRRD): the root link clamped to the body but for the prescribed rotation about x
-    mbs.CreateGenericJoint(bodyNumbers=[ground, bodies[model.root_link]], position=list(model.wing_root),
+    mbs.CreateGenericJoint(bodyNumbers=[base, bodies[model.root_link]], position=list(model.wing_root),
                            rotationMatrixAxes=np.eye(3), constrainedAxes=[1, 1, 1, 1, 1, 1], useGlobalFrame=True,
-                           offsetUserFunction=offset)
+                           offsetUserFunction=_symbolic(mbs, offset, "offsetUserFunction", "ObjectJointGeneric")
+                           if native else offset)
     if spatial:
-        _spatial_joints(exu, mbs, ground, bodies, r0, A0, model)
+        _spatial_joints(exu, mbs, base, bodies, r0, A0, model)
     else:
-        _planar_joints(mbs, bodies, r0, A0, model)
+        _planar_joints(mbs, bodies, r0, A0, model, sym)
     sensors = [mbs.AddSensor(exu.itemInterface.SensorBody(
         bodyNumber=bodies[k], localPosition=list(model.station_offset(k, "les", st)), storeInternal=True,
         outputVariableType=exu.OutputVariableType.Position))
@@ -158,6 +181,15 @@ def simulate_exudyn(model: Model, t_end: float, step: float = 2e-4, stations_m=(
     return t, pts
 
 
+def _symbolic(mbs, fn, name: str, item_type: str):
+    """An Exudyn symbolic user function (expression tree evaluated in C++) recorded from ``fn``; kept
+    alive in ``mbs.variables`` for the lifetime of the system, as Exudyn requires."""
+    from exudyn.advancedUtilities import CreateSymbolicUserFunction
+    uf = CreateSymbolicUserFunction(mbs, fn, name, itemTypeName=item_type)
+    mbs.variables.setdefault("_symbolic_user_functions", []).append(uf)
+    return uf
+
+
 def _bodies(exu, mbs, model: Model):
     """One Exudyn rigid body (Euler parameters) per DSNM link at the model's start state."""
     from exudyn.rigidBodyUtilities import RigidBodyInertia
@@ -177,9 +209,10 @@ def _bodies(exu, mbs, model: Model):
     return bodies, r0, A0
 
 
-def _planar_joints(mbs, bodies, r0, A0, model: Model) -> None:
+def _planar_joints(mbs, bodies, r0, A0, model: Model, sym=None) -> None:
     """Benchtop: every spring joint a revolute about the inner link's x axis with a torsional
-    spring-damper carrying the CJ law (eq. 3.26–3.27, bending row only)."""
+    spring-damper carrying the CJ law (eq. 3.26–3.27, bending row only). sym (exudyn.symbolic):
+    joints without contact get C++ constant stiffness/damping, the bilinear CJ a symbolic law."""
     K = model.sK
     for s, sp in enumerate(model.springs):
         i, j = sp.inner, sp.outer
@@ -198,13 +231,31 @@ def _planar_joints(mbs, bodies, r0, A0, model: Model) -> None:
             tq = k0 * rotation + (ka * (rotation - phisc) if on else 0.0)
             return tq + beta * (abs(k0) + (abs(ka) if on else 0.0)) * angularVelocity
 
+        if sym is None:
+            mbs.CreateTorsionalSpringDamper(bodyNumbers=[bodies[i], bodies[j]], position=list(pos), axis=list(axis),
+                                            useGlobalFrame=True, springTorqueUserFunction=torque)
+            continue
+        if phisc == 0.0 or ka == 0.0:        # linear: Exudyn's own C++ law, T = k·φ + β|k|·φ̇
+            mbs.CreateTorsionalSpringDamper(bodyNumbers=[bodies[i], bodies[j]], position=list(pos), axis=list(axis),
+                                            useGlobalFrame=True, stiffness=k0, damping=beta * abs(k0))
+            continue
+
+        def law(k0, ka, phisc, beta):
+            def sym_torque(mbs_, t, itemNumber, rotation, angularVelocity, stiffness, damping, offset):
+                on = sym.IfThenElse(rotation / phisc - 1.0 > 0.0, sym.Real(1.0), sym.Real(0.0))
+                return k0 * rotation + on * ka * (rotation - phisc) + beta * (abs(k0) + on * abs(ka)) * angularVelocity
+            return sym_torque
+
+        sym_torque = law(k0, ka, phisc, beta)
         mbs.CreateTorsionalSpringDamper(bodyNumbers=[bodies[i], bodies[j]], position=list(pos), axis=list(axis),
-                                        useGlobalFrame=True, springTorqueUserFunction=torque)
+                                        useGlobalFrame=True, springTorqueUserFunction=_symbolic(
+                                            mbs, sym_torque, "springTorqueUserFunction",
+                                            "ObjectConnectorTorsionalSpringDamper"))
 
 
-def _spatial_joints(exu, mbs, ground, bodies, r0, A0, model: Model) -> None:
+def _spatial_joints(exu, mbs, base, bodies, r0, A0, model: Model) -> None:
     """Spherical joints with the 3-D spring law at every spring joint; for a full wing the DS root
-    spherical joint and the LES–DS collar."""
+    spherical joint (on ``base``: ground, or the free body) and the LES–DS collar."""
     def glob(k, station):
         return r0[k] + A0[k] @ model.station_offset(k, model.links[k].spar, station)
 
@@ -228,7 +279,7 @@ def _spatial_joints(exu, mbs, ground, bodies, r0, A0, model: Model) -> None:
     if lay.kind == "full":
         ds = [k for k, L in enumerate(model.links) if L.spar == "ds"]
         les = [k for k, L in enumerate(model.links) if L.spar == "les"]
-        mbs.CreateSphericalJoint(bodyNumbers=[ground, bodies[ds[0]]], position=list(lay.ds_root), useGlobalFrame=True)
+        mbs.CreateSphericalJoint(bodyNumbers=[base, bodies[ds[0]]], position=list(lay.ds_root), useGlobalFrame=True)
         dtip = ds[-1]
         lk = model.link_at("les", lay.interface_station_m)
         assert lk in les

@@ -366,12 +366,14 @@ def _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T):
 
 
 @njit(cache=True)
-def _term_loads(A, v, wl, w, nb, mass, J, sint, sR0, tdi, tdf, tqi, tqf, tga, F, T):
+def _term_loads(A, v, wl, w, nb, mass, J, sint, sR0, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, F, T):
     """Add the compiled load terms (:class:`solvers.dsnm.model.KernelTerms`) to the inertial link
     forces F (nb×3) and torques T (nb+1×3): blade-element drag dF = −c|vn|vn at stations (tdi: link,
     tdf: arm′, axis′ in link axes, c = ½ρCd·area), Rayleigh mass damping −α(m v, A(J∘ω′)) (α =
     tga[0]) and torques at spring joints Tq = c0 + c1 q + c3 q³ + Tf tanh(q̇/v0) on the bending
-    angle (tqi: spring, tqf: c0, c1, c3, Tf, v0), mapped like the springs' (τ = −B Qᵀ[Tq, 0, 0])."""
+    angle (tqi: spring, tqf: c0, c1, c3, Tf, v0), mapped like the springs' (τ = −B Qᵀ[Tq, 0, 0]);
+    joint-law rows (jli, jld, jlk) and distributed per-direction forces (dsi, dsd), see
+    :class:`solvers.dsnm.terms.KernelTerms`."""
     for n in range(tdi.shape[0]):
         k = tdi[n]
         arm = mvA(A, k, (tdf[n, 0], tdf[n, 1], tdf[n, 2]))
@@ -399,6 +401,51 @@ def _term_loads(A, v, wl, w, nb, mass, J, sint, sR0, tdi, tdf, tqi, tqf, tga, F,
         if tqf[c, 3] != 0.0:
             tq += tqf[c, 3] * np.tanh(qd0 / tqf[c, 4])
         _joint_torque(T, B, Q, (tq, 0.0, 0.0), i, j, nb)
+    for c in range(jli.shape[0]):
+        # joint-law rows (terms/joint_law.py): gate · [poly(x) + pwl(x) + cv q̇ + Tf tanh(q̇/v0) + cq|q̇|q̇]
+        i, j, B, q, Q, wrel = _spring_joint(A, w, nb, sint, sR0, jli[c, 0])
+        ax = jli[c, 1]
+        gate = jli[c, 2]
+        x = q[ax] - jld[c, 1]
+        if gate == 1 and not jld[c, 0] * x > 0.0:
+            continue
+        if gate == 2 and not q[0] / jld[c, 2] - 1.0 > 0.0:
+            continue
+        qda = Q[ax, 0] * wrel[0] + Q[ax, 1] * wrel[1] + Q[ax, 2] * wrel[2]
+        tq = 0.0
+        for k in range(8, 2, -1):           # Horner over c5 … c0 (columns 3–8)
+            tq = tq * x + jld[c, k]
+        nk = jli[c, 4]
+        if nk > 0:
+            o = jli[c, 3]
+            m = 0
+            while m < nk - 2 and x > jlk[o + m + 1]:
+                m += 1
+            x0k = jlk[o + m]
+            tq += jlk[o + nk + m] + (jlk[o + nk + m + 1] - jlk[o + nk + m]) * (x - x0k) / (jlk[o + m + 1] - x0k)
+        tq += jld[c, 9] * qda + jld[c, 12] * abs(qda) * qda
+        if jld[c, 10] != 0.0:
+            tq += jld[c, 10] * np.tanh(qda / jld[c, 11])
+        if ax == 0:
+            _joint_torque(T, B, Q, (tq, 0.0, 0.0), i, j, nb)
+        elif ax == 1:
+            _joint_torque(T, B, Q, (0.0, tq, 0.0), i, j, nb)
+        else:
+            _joint_torque(T, B, Q, (0.0, 0.0, tq), i, j, nb)
+    for n in range(dsi.shape[0]):
+        # distributed per-direction forces (terms/distributed.py): f_d = −(lin_d u_d + quad_d |u_d| u_d), link axes
+        k = dsi[n]
+        arm = mvA(A, k, (dsd[n, 0], dsd[n, 1], dsd[n, 2]))
+        vel = ad((v[k, 0], v[k, 1], v[k, 2]), cr((w[k, 0], w[k, 1], w[k, 2]), arm))
+        u = mtvA(A, k, vel)
+        fl = (-(dsd[n, 3] * u[0] + dsd[n, 6] * abs(u[0]) * u[0]),
+              -(dsd[n, 4] * u[1] + dsd[n, 7] * abs(u[1]) * u[1]),
+              -(dsd[n, 5] * u[2] + dsd[n, 8] * abs(u[2]) * u[2]))
+        f = mvA(A, k, fl)
+        tq3 = cr(arm, f)
+        for a in range(3):
+            F[k, a] += f[a]
+            T[k, a] += tq3[a]
 
 
 @njit(cache=True)
@@ -464,13 +511,36 @@ def _finish(y, nb, m, C, rl, f, minv, lam, wl, v):
 
 
 @njit(cache=True)
+def _chol_solve(L, b):
+    """x with L Lᵀ x = b (L lower triangular, the Cholesky factor of the Schur matrix S): backward
+    stable, unlike a product with S⁻¹."""
+    m = b.shape[0]
+    x = b.copy()
+    for i in range(m):
+        acc = x[i]
+        for k in range(i):
+            acc -= L[i, k] * x[k]
+        x[i] = acc / L[i, i]
+    for i in range(m - 1, -1, -1):
+        acc = x[i]
+        for k in range(i + 1, m):
+            acc -= L[k, i] * x[k]
+        x[i] = acc / L[i, i]
+    return x
+
+
+@njit(cache=True)
 def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-              Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, have_sinv, lam0=None):
-    """ẏ, the Schur matrix S and the multipliers λ. With ``have_sinv`` the given S⁻¹ of a base
-    state is used instead of a solve: exact for velocity perturbations (S depends on positions and
-    orientations only); with ``lam0`` (the base multipliers) one refinement step
-    λ = λ0 + S⁻¹(b − C M⁻¹ Cᵀ λ0) is taken instead, exact to first order in the perturbation of
-    S (so a finite-difference column with it equals the solved one to O(h²))."""
+              Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, have_sinv, lam0=None):
+    """ẏ, the Schur matrix S and the multipliers λ. With ``have_sinv`` the given Cholesky factor L
+    (S = L Lᵀ) of a base state's S is used instead of a new factorisation (argument ``Sinv``): exact
+    for velocity perturbations (S depends on positions and orientations only); with ``lam0`` (the
+    base multipliers) one refinement step λ = λ0 + S⁻¹(b − C M⁻¹ Cᵀ λ0) is taken instead, exact to
+    first order in the perturbation of S (so a finite-difference column with it equals the solved
+    one to O(h²)). A factor, not S⁻¹: S is badly scaled (a 0.2 g driven root piece beside a 10 g
+    spar: diagonal 2·10² … 3·10⁹, cond 10⁸), and S⁻¹b is not backward stable — its λ misses the
+    acceleration constraints of the light link by ~cond·ε, which 1/J of that link (10⁹) and a
+    difference step of 10⁻¹⁰ turned into Jacobian entries of 10⁴ 1/s where the true ones are 0."""
     C, gam, Phi, dPhi, r, A, v, wl, w = _constraints(y, nb, cint, cdat, nrows, phi_dr, dphi_dr, ddphi_dr)
     T = np.zeros((nb + 1, 3))
     F = np.empty((nb, 3))
@@ -479,7 +549,7 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
             T[i, k] = Text[i, k]
             F[i, k] = Fext[i, k]
     _spring_loads(r, A, w, nb, sint, sK, sKa, sphisc, sqsc, sbeta, sR0, T)
-    _term_loads(A, v, wl, w, nb, mass, J, sint, sR0, tdi, tdf, tqi, tqf, tga, F, T)
+    _term_loads(A, v, wl, w, nb, mass, J, sint, sR0, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, F, T)
     n = 6 * nb
     f = np.empty(n)
     minv = np.empty(n)
@@ -511,7 +581,7 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
         b[a] = acc - (gam[a] - 2.0 * alpha * dPhi[a] - beta * beta * Phi[a])
     if have_sinv:
         if lam0 is None:
-            lam = Sinv @ b
+            lam = _chol_solve(Sinv, b)
         else:
             # residual b − C M⁻¹ Cᵀ λ0 without forming S
             u = _ct_times(C, rl, lam0, n)
@@ -525,7 +595,7 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
                     for k in range(6 * L, 6 * L + 6):
                         acc += CM[a, k] * u[k]
                 res[a] -= acc
-            lam = lam0 + Sinv @ res
+            lam = lam0 + _chol_solve(Sinv, res)
         return _finish(y, nb, m, C, rl, f, minv, lam, wl, v), np.zeros((1, 1)), lam
     S = np.zeros((m, m))
     for a in range(m):
@@ -545,11 +615,11 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
 
 @njit(cache=True)
 def rhs(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-        Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
+        Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
     """ẏ for the DSNM state y (see module docstring). Fext, Text: inertial extra loads (nb×3);
     tdi … tga: the compiled load terms (:func:`_term_loads`; empty arrays and α = 0 for none)."""
     yd, S, lam = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-                           Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
+                           Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
     return yd
 
 
@@ -577,27 +647,78 @@ def spring_state(y, nb, sint, sR0):
 
 @njit(cache=True)
 def fd_jacobian(t, y, f0, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-                Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
+                Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr, alpha, beta):
     """Forward-difference Jacobian ∂ẏ/∂y (n×n) of :func:`rhs` at (t, y), all compiled. No column
-    solves the Schur system again: velocity columns reuse S⁻¹ of the base point (exact: S does not
+    factorises the Schur system again: velocity columns reuse the Cholesky factor of the base point's S (exact: S does not
     depend on velocities), position and orientation columns take one refinement step from the base
     multipliers (exact to first order, see :func:`_rhs_impl`)."""
     n = y.shape[0]
     Jm = np.empty((n, n))
     yy = y.copy()
     fb, S, lam0 = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
-                            Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
-    Sinv = np.linalg.inv(S)
+                            Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr, alpha, beta, np.zeros((1, 1)), False)
+    Sinv = np.linalg.cholesky(S)     # the factor L (S = L Lᵀ, SPD), see _rhs_impl
+    # the base point of each column computed as its columns are (velocity columns: a solve with L;
+    # position/orientation columns: the refinement from λ0), so their rounding cancels in the quotient
+    fv, S2, l2 = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+                           Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr,
+                           alpha, beta, Sinv, True)
+    fp, S2, l2 = _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
+                           Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr,
+                           alpha, beta, Sinv, True, lam0)
     for c in range(n):
-        h = 1.49e-8 * max(abs(y[c]), 1e-2)
+        # difference step √ε·max(|y|, floor): floor 1e-2 m for positions, 1 for the Euler parameters
+        # and the (angular) velocities in m/s, rad/s. A floor of 1e-2 for those gave steps of 1.5e-10
+        # at rest, and the rounding of the constrained accelerations (~1e-7 rad/s² on a light driven
+        # link) over such a step made entries of 10³ 1/s where the true ones are 0 — with them the BDF's
+        # Newton iteration failed at every other step of a static run until it stalled. ẏ is linear
+        # in the velocities but for the gyroscopic, γ and drag terms, so the larger step costs nothing.
+        h = 1.49e-8 * max(abs(y[c]), 1e-2 if c < 3 * nb else 1.0)
         yy[c] = y[c] + h
         if c >= 7 * nb:
             fc, S2, l2 = _rhs_impl(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta,
-                                   sR0, Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True)
+                                   sR0, Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True)
         else:
             fc, S2, l2 = _rhs_impl(t, yy, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta,
-                                   sR0, Fext, Text, tdi, tdf, tqi, tqf, tga, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True, lam0)
-        for r in range(n):
-            Jm[r, c] = (fc[r] - fb[r]) / h
+                                   sR0, Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, True, lam0)
+        if c >= 7 * nb:
+            for r in range(n):
+                Jm[r, c] = (fc[r] - fv[r]) / h
+        else:
+            for r in range(n):
+                Jm[r, c] = (fc[r] - fp[r]) / h
         yy[c] = y[c]
     return Jm
+
+
+@njit(cache=True)
+def trajectory_checks(Y, nb, cint, cdat, nrows, sint, sR0, drvtab):
+    """Over every sample k of a trajectory Y (n × 13·nb) with the driver's (φ, φ̇, φ̈) in drvtab (n × 3):
+    max |Φ| and max |Φ̇| (eq. 3.19–3.20), the row of the worst |Φ|, and the spring joints' q, q̇
+    (n × ns × 3) — :func:`constraint_residuals` and :func:`spring_state` at each sample, compiled."""
+    n = Y.shape[0]
+    ns = sint.shape[0]
+    pe = np.empty(n)
+    ve = np.empty(n)
+    worst = np.empty(n, dtype=np.int64)
+    qa = np.empty((n, ns, 3))
+    qda = np.empty((n, ns, 3))
+    for k in range(n):
+        P, V = constraint_residuals(Y[k], nb, cint, cdat, nrows, drvtab[k, 0], drvtab[k, 1], drvtab[k, 2])
+        bp = 0.0
+        bi = 0
+        for i in range(P.shape[0]):
+            if abs(P[i]) > bp:
+                bp = abs(P[i])
+                bi = i
+        bv = 0.0
+        for i in range(V.shape[0]):
+            if abs(V[i]) > bv:
+                bv = abs(V[i])
+        pe[k] = bp
+        ve[k] = bv
+        worst[k] = bi
+        q, qd = spring_state(Y[k], nb, sint, sR0)
+        qa[k] = q
+        qda[k] = qd
+    return pe, ve, worst, qa, qda

@@ -31,6 +31,8 @@ from geometry.joint import CompliantJoint
 from geometry.wing import CJ_SLEEVE_WIDTH_M, CJPlacement, Spar, WingLayout
 from geometry.validate import check_finite, check_positive, check_range
 
+from .terms.base import KernelTerms  # the compiled load terms live with the terms (solvers/dsnm/terms)
+
 __all__ = ["Model", "KernelTerms", "LinkInfo", "SpringInfo", "build_model", "LoadTerm", "PARAMETER_NAMES",
            "PRB_3R_FRACTIONS", "PRB_3R_COEFFS", "DriverFn"]
 
@@ -60,46 +62,6 @@ class LoadTerm(Protocol):
 
     def __call__(self, t: float, r: np.ndarray, A: np.ndarray, v: np.ndarray, w: np.ndarray,
                  q: np.ndarray, qd: np.ndarray): ...
-
-
-@dataclass(frozen=True)
-class KernelTerms:
-    """Load terms evaluated inside the compiled kernel (``kernel._term_loads``), so a model with
-    them keeps the compiled right-hand side and Jacobian (Python :class:`LoadTerm` callables make
-    every evaluation a Python call and the integrator difference them itself). All SI.
-
-    drag_link (nd,) link of each blade-element station; drag_data (nd, 7): arm (3) from the link CM
-    and spar axis (3), both in link axes, and c = ½ ρ Cd · area (kg/m) — dF = −c |vn| vn with vn the
-    velocity normal to the axis; spring_index (nq,) spring joint (``Model.springs`` order) and
-    spring_data (nq, 5): c0 (N·m), c1 (N·m/rad), c3 (N·m/rad³), Tf (N·m), v0 (rad/s) of an extra
-    bending torque Tq = c0 + c1 q + c3 q³ + Tf tanh(q̇/v0) (sign of the spring's ks·q);
-    mass_damping (1,): α (1/s) of the Rayleigh term −α(m v, I ω).
-    """
-
-    drag_link: np.ndarray
-    drag_data: np.ndarray
-    spring_index: np.ndarray
-    spring_data: np.ndarray
-    mass_damping: np.ndarray
-
-    @classmethod
-    def empty(cls) -> "KernelTerms":
-        return cls(np.zeros(0, dtype=np.int64), np.zeros((0, 7)), np.zeros(0, dtype=np.int64), np.zeros((0, 5)),
-                   np.zeros(1))
-
-    def merged(self, o: "KernelTerms") -> "KernelTerms":
-        """Both sets of terms (mass-damping coefficients add)."""
-        return KernelTerms(np.concatenate([self.drag_link, o.drag_link]).astype(np.int64),
-                           np.concatenate([self.drag_data, o.drag_data]).reshape(-1, 7),
-                           np.concatenate([self.spring_index, o.spring_index]).astype(np.int64),
-                           np.concatenate([self.spring_data, o.spring_data]).reshape(-1, 5),
-                           self.mass_damping + o.mass_damping)
-
-    def arrays(self) -> tuple:
-        """The kernel's argument tuple (tdi, tdf, tqi, tqf, tga)."""
-        return (np.ascontiguousarray(self.drag_link, dtype=np.int64), np.ascontiguousarray(self.drag_data, float),
-                np.ascontiguousarray(self.spring_index, dtype=np.int64), np.ascontiguousarray(self.spring_data, float),
-                np.ascontiguousarray(self.mass_damping, float))
 
 
 @dataclass(frozen=True)
@@ -417,7 +379,7 @@ def _link_mass(pieces, s0, s1, spar_name):
 
 def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex: bool = True,
                 beta_s: float = DEFAULT_BETA_S, driver: DriverFn | None = None,
-                frequency_hz: float | None = None) -> Model:
+                frequency_hz: float | None = None, collar: str = "sliding") -> Model:
     """Assemble the DSNM model of a wing layout.
 
     layout: the wing; params: named overrides (:data:`PARAMETER_NAMES`);
@@ -425,8 +387,13 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
     (False = rigid spars, only CJs flex); beta_s: spar damping βs (s);
     driver: custom φDr(t) callable returning (φ, φ̇, φ̈) in rad (default: the
     layout's sinusoid); frequency_hz: cycle frequency for a custom driver
-    (default: the layout driver's).
+    (default: the layout driver's). collar: "sliding" (default, 4 rows: the DS tip link may slide
+    along its axis through the interface and turn about its z axis) or "pinned" (5 rows: the
+    interface point fixed on the DS tip link, only the turn about DS z free; the count Tables 3.2
+    and 4.2 imply, docs/decisions.md "DSNM readings (issue 15)").
     """
+    if collar not in ("sliding", "pinned"):
+        raise ValueError(f"collar = {collar!r}; allowed: 'sliding', 'pinned'")
     layout, beta_s = _apply_params(layout, params, beta_s)
     check_positive("beta_s", beta_s, "s", allow_zero=True)
     drv = driver if driver is not None else layout.driver
@@ -472,6 +439,7 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
         else:
             base = layout.ds_root
             ip = wr + R_les @ (layout.interface_point - wr)
+            ip_ds = ip
             axis = (ip - base) / np.linalg.norm(ip - base)
             # DS z: the part of the LES link z normal to the DS axis (so the collar holds at t=0)
             Rl = _frame(axis, R_les[:, 2])
@@ -547,6 +515,12 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
         # whole DS swings freely about its root in the wing plane (a zero-stiffness mode; decisions.md)
         cons.append((2, dtip, lk, np.r_[np.array([1.0, 0, 0]), np.zeros(3), s_int, np.zeros(3)],
                      "collar dot-2 in-plane (f_DS·d_ij)", 1))
+        if collar == "pinned":
+            # the interface point also fixed along the DS tip link axis (g_DS·d_ij = 0 with the
+            # DS-side point at the DS station of the interface): no sliding through the collar
+            s_ds = float(np.linalg.norm(ip_ds - layout.ds_root)) - links[dtip].cm_station_m
+            cons.append((2, dtip, lk, np.r_[np.array([0, 1.0, 0]), np.array([0, s_ds, 0.0]), s_int, np.zeros(3)],
+                         "collar dot-2 axial (g_DS·d_ij, pinned)", 1))
 
     nb = len(links)
     cint = np.array([[c[0], c[1], c[2]] for c in cons], dtype=np.int64)

@@ -9,7 +9,11 @@ steady-state rule of eq. 3.31 (run 5 cycles, then 2 at a time, until the
 largest per-link RMS distance between consecutive cycles is below 0.5 mm).
 Diverging or NaN states stop the run with :class:`DivergenceError` naming the
 time and the worst constraint; ``wall_time_s`` caps the run
-(:class:`WallTimeExceeded`).
+(:class:`WallTimeExceeded`). Every run has a cost bound (issue 16): at most
+``max_steps_per_cycle`` integrator steps per simulated cycle, a step size of at
+least ``min_step_s`` and, if given, ``cpu_time_s`` seconds of process CPU time; a
+model that turns stiff, chatters at a discontinuous law or crawls stops with
+:class:`SimulationStalled` (the simulated time reached and the reason).
 """
 from __future__ import annotations
 
@@ -18,9 +22,9 @@ import time
 from typing import Mapping, Sequence
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate._ivp.ivp import METHODS
 
-from geometry.wing import Driver, WingLayout
+from geometry.wing import WingLayout
 from solvers.progress import Progress, report
 
 from . import bdf as _bdf
@@ -28,8 +32,19 @@ from . import kernel
 from .model import DEFAULT_BETA_S, DriverFn, Model, build_model
 from .trajectory import Trajectory, rotation_matrices
 
-__all__ = ["spring_energy", "simulate", "DivergenceError", "WallTimeExceeded", "make_rhs", "make_jac", "steady_state_error",
-           "constraint_errors", "phase_times"]
+__all__ = ["spring_energy", "simulate", "DivergenceError", "WallTimeExceeded", "SimulationStalled", "make_rhs", "make_jac",
+           "steady_state_error", "constraint_errors", "phase_times", "DEFAULT_MAX_STEPS_PER_CYCLE",
+           "DEFAULT_MIN_STEP_CYCLES"]
+
+#: default cost bound: integrator steps per simulated cycle. A steady benchtop cycle takes ~100–1500
+#: steps at rtol 1e-4…1e-8 (compiled BDF or LSODA); 20 000 is > 10× the dearest seen (docs/decisions.md).
+DEFAULT_MAX_STEPS_PER_CYCLE = 20000
+#: default smallest step size as a fraction of the cycle period (2.5e-10 s at 4 Hz); contact onsets
+#: and the tanh friction law need steps of ~1e-6 s at most
+DEFAULT_MIN_STEP_CYCLES = 1e-9
+#: scipy's integrators: right-hand-side evaluations allowed per allowed step (their own difference
+#: Jacobians cost 13·nb evaluations each); bounds a run stuck inside steps
+RHS_PER_STEP = 200
 
 
 class DivergenceError(RuntimeError):
@@ -38,6 +53,60 @@ class DivergenceError(RuntimeError):
 
 class WallTimeExceeded(RuntimeError):
     """The run exceeded its wall-time cap."""
+
+
+class SimulationStalled(RuntimeError):
+    """The run hit its cost bound (too many steps, a run of steps below the minimum size, or its CPU time).
+
+    Attributes: ``t_s`` the simulated time reached (s), ``t_end_s`` the end time of the current
+    integration span (s), ``reason`` (one of "max_steps", "min_step", "cpu_time"), ``detail`` (words),
+    ``steps`` integrator steps taken, ``cpu_s`` CPU seconds spent in the run, ``step_s`` the last step
+    size (s) when known."""
+
+    def __init__(self, reason: str, detail: str, t_s: float, t_end_s: float, steps: int, cpu_s: float,
+                 step_s: float | None = None):
+        self.reason, self.detail, self.t_s, self.t_end_s = reason, detail, float(t_s), float(t_end_s)
+        self.steps, self.cpu_s, self.step_s = int(steps), float(cpu_s), step_s
+        h = "" if step_s is None else f", step size {step_s:.3g} s"
+        super().__init__(f"DSNM run stalled at t = {t_s:.6g} s (of {t_end_s:.6g} s): {detail} "
+                         f"[{reason}; {steps} steps, {cpu_s:.3g} s CPU{h}]")
+
+    def __reduce__(self):
+        return (type(self), (self.reason, self.detail, self.t_s, self.t_end_s, self.steps, self.cpu_s, self.step_s))
+
+
+class _Budget:
+    """The cost bound of one run: steps per simulated cycle, minimum step size, CPU seconds."""
+
+    def __init__(self, period_s: float, max_steps_per_cycle: int | None, min_step_s: float | None,
+                 cpu_time_s: float | None):
+        self.cpu0 = time.process_time()
+        self.max_per_cycle = max_steps_per_cycle
+        self.min_step = 0.0 if min_step_s is None else float(min_step_s)
+        self.cpu_time_s = cpu_time_s
+        self.period = period_s
+        self.steps = 0
+
+    def limit(self, t: float) -> float:
+        """Steps allowed by simulated time t: ``max_steps_per_cycle`` × (cycles simulated + 1)."""
+        return math.inf if self.max_per_cycle is None else self.max_per_cycle * (t / self.period + 1.0)
+
+    def cpu(self) -> float:
+        return time.process_time() - self.cpu0
+
+    def check(self, t: float, t_end: float, h: float | None = None) -> None:
+        if self.steps > self.limit(t):
+            raise SimulationStalled("max_steps", f"more than {self.max_per_cycle} integrator steps per cycle "
+                                    f"({self.steps} steps by t = {t:.4g} s)", t, t_end, self.steps, self.cpu(), h)
+        if h is not None and h < self.min_step:
+            raise SimulationStalled("min_step", f"more than {_bdf.MIN_STEP_RUN} steps in a row below the minimum "
+                                    f"step size {self.min_step:.3g} s (last {h:.3g} s)", t, t_end, self.steps,
+                                    self.cpu(), h)
+        if self.cpu_time_s is not None:
+            c = self.cpu()
+            if c > self.cpu_time_s:
+                raise SimulationStalled("cpu_time", f"CPU time {c:.3g} s exceeded the cap of {self.cpu_time_s:g} s",
+                                        t, t_end, self.steps, c, h)
 
 
 def _extra_loads(model: Model, t: float, y: np.ndarray):
@@ -78,7 +147,13 @@ def make_rhs(model: Model, alpha: float = 20.0, beta: float = 20.0):
             F, T = _extra_loads(model, t, y)
         else:
             F, T = zeros, zeros
-        return kernel.rhs(t, y, *args, F, T, *kt, float(phi), float(dphi), float(ddphi), alpha, beta)
+        try:
+            return kernel.rhs(t, y, *args, F, T, *kt, float(phi), float(dphi), float(ddphi), alpha, beta)
+        except (ZeroDivisionError, np.linalg.LinAlgError):
+            # a trial state far outside the physical one (an explicit method's first step from rest is
+            # sized by ẏ ≈ 0 and can span the whole interval): non-finite, so the step control rejects
+            # it and shrinks the step, instead of the run ending on an exception
+            return np.full_like(y, np.nan)
 
     return f
 
@@ -101,8 +176,10 @@ def make_jac(model: Model, alpha: float = 20.0, beta: float = 20.0):
 
 
 def _compilable(model: Model) -> bool:
-    """The compiled BDF runs models without Python load terms driven by the layout's sinusoid."""
-    return not model.terms and type(model.driver) is Driver
+    """The compiled BDF runs every model whose load terms all have their compiled form
+    (:mod:`solvers.dsnm.terms`, ``Model.compiled_terms``) and whose driver is the layout's sinusoid
+    or a Fourier series (a recording's driver; :func:`.bdf.driver_array`)."""
+    return not model.terms and _bdf.driver_array(model.driver) is not None
 
 
 def _args(model: Model) -> tuple:
@@ -116,18 +193,17 @@ def _margs(model: Model) -> tuple:
     return (*_args(model), np.zeros((nb, 3)), np.zeros((nb, 3)), *model.kterms.arrays())
 
 
-def _driver_tuple(d: Driver) -> tuple:
-    return (d.amplitude_rad, 2 * math.pi * d.frequency_hz, d.phase0_rad, d.center_rad)
-
-
 def _advance_compiled(model: Model, state, t1: float, t_eval: np.ndarray, progress, t_start: float,
-                      wall_time_s: float | None, t_total: float) -> np.ndarray:
-    """Run the compiled BDF to t1 in slices of 100 steps (wall-time cap and progress between slices)."""
+                      wall_time_s: float | None, t_total: float, budget: _Budget) -> np.ndarray:
+    """Run the compiled BDF to t1 in slices of 100 steps (cost bound, wall-time cap and progress
+    between slices; the minimum step size inside)."""
     Y = np.full((len(t_eval), state.n), np.nan)
     k = 0
     last = time.perf_counter()
     while True:
+        n0 = state.stats["nsteps"]
         status, k = state.advance(t1, t_eval, k, Y, 100)
+        budget.steps += state.stats["nsteps"] - n0
         if status == 0:
             break
         if status == 2:
@@ -135,6 +211,9 @@ def _advance_compiled(model: Model, state, t1: float, t_eval: np.ndarray, progre
                                   f"{_divergence_message(model, state.t, state.y)}")
         if status == 3:
             raise DivergenceError(_divergence_message(model, state.t, state.y_bad))
+        if status == 4:
+            budget.check(state.t, t1, float(state.st[1]))
+        budget.check(state.t, t1, None)
         now = time.perf_counter()
         if wall_time_s is not None and now - t_start > wall_time_s:
             raise WallTimeExceeded(f"DSNM run exceeded its wall-time cap of {wall_time_s:g} s at t = {state.t:.5g} s")
@@ -143,6 +222,39 @@ def _advance_compiled(model: Model, state, t1: float, t_eval: np.ndarray, progre
             report(progress, state.t / t_total, f"t = {state.t:.3f} s")
     if k < len(t_eval):      # the last sample sits at t1 exactly
         Y[k:] = state.y
+    return Y
+
+
+def _advance_scipy(model: Model, f, method: str, t0: float, t1: float, y: np.ndarray, t_eval: np.ndarray,
+                   rtol: float, atol: float, kw: dict, budget: _Budget) -> np.ndarray:
+    """scipy's integrator ``method`` from t0 to t1, stepped here (what solve_ivp does, with its dense
+    output at t_eval) so the cost bound is checked after every step."""
+    try:
+        solver = METHODS[method](f, t0, y, t1, rtol=rtol, atol=atol, **kw)
+    except KeyError:
+        raise ValueError(f"method = {method!r} is unknown; allowed: 'auto', 'BDF', 'scipy-BDF', {sorted(METHODS)}") from None
+    Y = np.empty((len(t_eval), len(y)))
+    k = 0
+    tiny = 0
+    try:
+        while solver.status == "running":
+            msg = solver.step()
+            if solver.status == "failed":
+                raise DivergenceError(f"integrator failed: {msg}; {_divergence_message(model, solver.t, solver.y)}")
+            budget.steps += 1
+            t_new = solver.t
+            k2 = int(np.searchsorted(t_eval, t_new, side="right"))
+            if k2 > k:
+                Y[k:k2] = solver.dense_output()(t_eval[k:k2]).T
+                k = k2
+            # a stall is a run of steps below the minimum (single tiny steps happen: LSODA's method switches)
+            h = solver.step_size
+            tiny = tiny + 1 if solver.status == "running" and h < budget.min_step else 0
+            budget.check(t_new, t1, h if tiny > _bdf.MIN_STEP_RUN else None)
+    except (np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError) as e:
+        raise DivergenceError(f"{_divergence_message(model, solver.t, solver.y)} ({e})") from None
+    if k < len(t_eval):
+        Y[k:] = solver.y
     return Y
 
 
@@ -174,14 +286,16 @@ def phase_times(driver: DriverFn, t0: float, period: float, n: int = 2000) -> np
     """Times of phases A (φDr crosses 0 decreasing = moving up), B (UDT, min φDr), C (MDS, 0
     increasing), D (DUT, max φDr) in the cycle [t0, t0 + period]."""
     ts = t0 + np.linspace(0.0, period, n + 1)
-    ph = np.array([float(driver(x)[0]) for x in ts])
+    ph = _bdf.driver_values(driver, ts)[:, 0]
+    a_, b_ = ph[:-1], ph[1:]
 
     def cross(sign):
-        for k in range(n):
-            a, b = ph[k], ph[k + 1]
-            if (sign < 0 and a >= 0 > b) or (sign > 0 and a <= 0 < b):
-                return ts[k] + (ts[k + 1] - ts[k]) * a / (a - b)
-        return math.nan
+        hit = (a_ >= 0) & (b_ < 0) if sign < 0 else (a_ <= 0) & (b_ > 0)
+        if not hit.any():
+            return math.nan
+        k = int(np.argmax(hit))
+        a, b = ph[k], ph[k + 1]
+        return ts[k] + (ts[k + 1] - ts[k]) * a / (a - b)
 
     tA = cross(-1)
     if math.isnan(tA) or tA - t0 > 0.5 * period:
@@ -196,7 +310,9 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
              method: str = "BDF", rtol: float = 1e-4, atol: float = 1e-6,
              samples_per_cycle: int = 200, steady_tol_m: float = 5e-4, min_cycles: int = 5,
              max_cycles: int = 41, wall_time_s: float | None = None,
-             initial_state: np.ndarray | None = None, progress: Progress | None = None) -> Trajectory:
+             initial_state: np.ndarray | None = None, progress: Progress | None = None,
+             max_steps_per_cycle: int | None = DEFAULT_MAX_STEPS_PER_CYCLE, min_step_s: float | None = None,
+             cpu_time_s: float | None = None) -> Trajectory:
     """Simulate a wing layout (or a prebuilt :class:`Model`) and return a :class:`Trajectory`.
 
     cycles: a fixed number of flapping cycles; None = steady-state rule (eq. 3.31:
@@ -206,11 +322,17 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     ``PARAMETER_NAMES``: Es, Es_rel, beta_s, ks, ka, phi_sc, beta_c, optionally "cj<i>.").
     terms: extra load laws registered on the model (:class:`LoadTerm`).
     stabilize: Baumgarte stabilisation with α, β (1/s) per eq. 3.21.
-    method, rtol, atol: integrator and tolerances. "BDF" runs the compiled BDF of
-    :mod:`.bdf` when the driver is the layout sinusoid and no load terms are registered (else
-    scipy's BDF); "scipy-BDF" forces scipy's; any other solve_ivp method name runs scipy's.
+    method, rtol, atol: integrator and tolerances. "auto" is the compiled BDF where it runs the
+    model (below), LSODA otherwise (what calibration and diagnosis use). "BDF" runs the compiled BDF of
+    :mod:`.bdf` when the driver is the layout sinusoid or a Fourier series and every load term
+    has its compiled form (else scipy's BDF); "scipy-BDF" forces scipy's; any other solve_ivp
+    method name ("LSODA", "Radau", ...) runs scipy's.
     samples_per_cycle: fixed output step.
     wall_time_s: cap on the run's wall time (raises WallTimeExceeded).
+    max_steps_per_cycle, min_step_s, cpu_time_s: the cost bound (raises :class:`SimulationStalled`
+    with the simulated time reached): at most this many integrator steps per simulated cycle (by
+    time t: max_steps_per_cycle × (t/T + 1); None: no limit), no run of 50 steps shorter than min_step_s (default :data:`DEFAULT_MIN_STEP_CYCLES` × the period;
+    0: only the integrator's own floor), at most cpu_time_s of process CPU time (None: no cap).
     initial_state: the state at t = 0 (13·nb, the layout of ``Model.y0``) instead of the model's
     rest state, e.g. :meth:`Trajectory.final_state` of a run of a nearby model (a warm start:
     the driver is T-periodic, so the state at t = k·T is a valid start at t = 0; Baumgarte
@@ -236,6 +358,12 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         raise ValueError(f"samples_per_cycle = {samples_per_cycle} must be in [20, 100000]")
     if wall_time_s is not None and not wall_time_s > 0:
         raise ValueError(f"wall_time_s = {wall_time_s!r} must be > 0")
+    if max_steps_per_cycle is not None and (int(max_steps_per_cycle) != max_steps_per_cycle or max_steps_per_cycle < 1):
+        raise ValueError(f"max_steps_per_cycle = {max_steps_per_cycle!r} must be an integer ≥ 1 or None")
+    if min_step_s is not None and not (math.isfinite(min_step_s) and min_step_s >= 0):
+        raise ValueError(f"min_step_s = {min_step_s!r} must be a finite step size ≥ 0 s or None")
+    if cpu_time_s is not None and not cpu_time_s > 0:
+        raise ValueError(f"cpu_time_s = {cpu_time_s!r} must be > 0 s or None")
     if initial_state is None:
         y_init = model.y0
     else:
@@ -253,9 +381,18 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     last_report = [t_start]
     target_cycles = cycles if cycles is not None else min_cycles
     total_guess = float(target_cycles)
+    budget = _Budget(T, max_steps_per_cycle, DEFAULT_MIN_STEP_CYCLES * T if min_step_s is None else min_step_s,
+                     cpu_time_s)
 
     def guarded(t, y):
         ncalls[0] += 1
+        if ncalls[0] % 50 == 0:
+            if ncalls[0] > RHS_PER_STEP * budget.limit(t):
+                raise SimulationStalled("max_steps", f"more than {RHS_PER_STEP} right-hand-side evaluations per "
+                                        f"allowed step ({ncalls[0]} by t = {t:.4g} s)", t, t_end[0], budget.steps,
+                                        budget.cpu())
+            if cpu_time_s is not None:
+                budget.check(t, t_end[0], None)
         if ncalls[0] % 200 == 0:
             now = time.perf_counter()
             if wall_time_s is not None and now - t_start > wall_time_s:
@@ -265,17 +402,25 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
                 report(progress, t / (total_guess * T), f"t = {t:.3f} s")
         yd = f(t, y)
         if not np.all(np.isfinite(yd)) or not np.all(np.isfinite(y)):
+            if explicit:
+                # an explicit Runge–Kutta stage, not an accepted state: its step is rejected and shrunk
+                # (scipy's error norm is nan → not < 1); accepted states are checked below
+                return np.full_like(y, np.nan)
             raise DivergenceError(_divergence_message(model, t, y))
         return yd
 
     compiled = None
+    if method == "auto":          # the compiled BDF when it runs this model, else LSODA (no Python BDF)
+        method = "BDF" if _compilable(model) else "LSODA"
     if method == "scipy-BDF":
         method = "BDF"
     elif method == "BDF" and _compilable(model):
-        compiled = _bdf.BdfState(y_init, 0.0, target_cycles * T, rtol, atol, _margs(model), _driver_tuple(model.driver),
-                                 a, b)
+        compiled = _bdf.BdfState(y_init, 0.0, target_cycles * T, rtol, atol, _margs(model),
+                                 _bdf.driver_array(model.driver), a, b, h_min=budget.min_step)
         if not compiled.ok:
             raise DivergenceError(_divergence_message(model, 0.0, y_init))
+    explicit = method in ("RK45", "RK23", "DOP853")   # read by guarded() at call time
+    t_end = [0.0]
     ts_all = [np.array([0.0])]
     ys_all = [y_init[None, :]]
     y = y_init.copy()
@@ -287,20 +432,15 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         t0, t1 = done * T, (done + chunk) * T
         t_eval = t0 + T * np.arange(1, chunk * n + 1) / n
         t_eval[-1] = t1
+        t_end[0] = t1
         if compiled is not None:
-            Yc = _advance_compiled(model, compiled, t1, t_eval, progress, t_start, wall_time_s, total_guess * T)
+            Yc = _advance_compiled(model, compiled, t1, t_eval, progress, t_start, wall_time_s, total_guess * T,
+                                   budget)
             sol_t = t_eval
         else:
-            try:
-                kw = {} if jac is None or method in ("RK45", "RK23", "DOP853") else {"jac": jac}
-                sol = solve_ivp(guarded, (t0, t1), y, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
-            except (np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError) as e:
-                raise DivergenceError(f"{_divergence_message(model, t0, y)} ({e})") from None
-            if not sol.success:
-                raise DivergenceError(f"integrator failed: {sol.message}; "
-                                      f"{_divergence_message(model, float(sol.t[-1]) if len(sol.t) else t0, y)}")
-            Yc = sol.y.T
-            sol_t = sol.t
+            kw = {} if jac is None or method in ("RK45", "RK23", "DOP853") else {"jac": jac}
+            Yc = _advance_scipy(model, guarded, method, t0, t1, y, t_eval, rtol, atol, kw, budget)
+            sol_t = t_eval
         if not np.all(np.isfinite(Yc)):
             bad = int(np.argmax(~np.all(np.isfinite(Yc), axis=1)))
             raise DivergenceError(_divergence_message(model, float(sol_t[bad]), Yc[max(bad - 1, 0)]))
@@ -327,12 +467,11 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
 
     t = np.concatenate(ts_all)
     Y = np.concatenate(ys_all)
-    pe, ve, _ = constraint_errors(model, t, Y)
-    qa = np.empty((len(t), len(model.springs), 3))
-    qda = np.empty_like(qa)
-    for k in range(len(t)):
-        qa[k], qda[k] = kernel.spring_state(Y[k], nb, model.sint, model.sR0)
-    drv = np.array([float(model.driver(x)[0]) for x in t])
+    # constraint errors, spring states and the driver at every sample, compiled (one call, not one a sample)
+    dtab = _bdf.driver_values(model.driver, t)
+    pe, ve, _worst, qa, qda = kernel.trajectory_checks(np.ascontiguousarray(Y), nb, model.cint, model.cdat,
+                                                       model.nrows, model.sint, model.sR0, dtab)
+    drv = dtab[:, 0].copy()
     phases = np.array([phase_times(model.driver, k * T, T) for k in range(done)])
     lay = model.layout
     mk = [m for m in lay.markers]

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["deformation_gradient", "element_forces_tangent"]
+__all__ = ["deformation_gradient", "green_lagrange", "element_forces_tangent", "csr_pattern"]
 
 _PAIRS = np.array([[0, 0], [1, 1], [2, 2], [1, 2], [0, 2], [0, 1]], dtype=np.int64)
 
@@ -34,6 +34,114 @@ def deformation_gradient(u, tets, dN):
                     for j in range(3):
                         F[e, q, i, j] += ui * dN[e, q, a, j]
     return F
+
+
+@njit(cache=True)
+def green_lagrange(F):
+    """Green–Lagrange strain E = ½(FᵀF − I) (ne, nq, 3, 3) and the smallest det F of F (ne, nq, 3, 3)."""
+    ne, nq = F.shape[0], F.shape[1]
+    E = np.empty((ne, nq, 3, 3))
+    dmin = np.inf
+    for e in range(ne):
+        for q in range(nq):
+            f = F[e, q]
+            d = (f[0, 0] * (f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1])
+                 - f[0, 1] * (f[1, 0] * f[2, 2] - f[1, 2] * f[2, 0])
+                 + f[0, 2] * (f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]))
+            if d < dmin:
+                dmin = d
+            for i in range(3):
+                for j in range(i, 3):
+                    s = f[0, i] * f[0, j] + f[1, i] * f[1, j] + f[2, i] * f[2, j]
+                    if i == j:
+                        s -= 1.0
+                    E[e, q, i, j] = 0.5 * s
+                    E[e, q, j, i] = 0.5 * s
+    return E, dmin
+
+
+@njit(cache=True)
+def csr_pattern(tets, nn):
+    """Sparsity pattern of the 3-DOF-per-node stiffness of a mesh and the scatter map.
+
+    tets (ne, 10) node ids, nn nodes. Returns (indptr (3nn+1,), indices (nnz,), scatter
+    (ne·900,)): rows and columns sorted as scipy's canonical CSR; scatter[e·900 + 30m + n]
+    is the data slot of element entry (m, n), m = 3a + i for local node a, direction i.
+    """
+    ne, nen = tets.shape
+    # node -> elements
+    eptr = np.zeros(nn + 1, np.int64)
+    for e in range(ne):
+        for a in range(nen):
+            eptr[tets[e, a] + 1] += 1
+    for n in range(nn):
+        eptr[n + 1] += eptr[n]
+    elist = np.empty(eptr[nn], np.int64)
+    fill = eptr[:-1].copy()
+    for e in range(ne):
+        for a in range(nen):
+            n = tets[e, a]
+            elist[fill[n]] = e
+            fill[n] += 1
+    # node adjacency (sorted, unique)
+    mark = np.full(nn, -1, np.int64)
+    deg = np.zeros(nn, np.int64)
+    for n in range(nn):
+        for k in range(eptr[n], eptr[n + 1]):
+            e = elist[k]
+            for a in range(nen):
+                m = tets[e, a]
+                if mark[m] != n:
+                    mark[m] = n
+                    deg[n] += 1
+    nptr = np.zeros(nn + 1, np.int64)
+    for n in range(nn):
+        nptr[n + 1] = nptr[n] + deg[n]
+    nbr = np.empty(nptr[nn], np.int64)
+    mark[:] = -1
+    for n in range(nn):
+        c = nptr[n]
+        for k in range(eptr[n], eptr[n + 1]):
+            e = elist[k]
+            for a in range(nen):
+                m = tets[e, a]
+                if mark[m] != n:
+                    mark[m] = n
+                    nbr[c] = m
+                    c += 1
+        nbr[nptr[n]:nptr[n + 1]] = np.sort(nbr[nptr[n]:nptr[n + 1]])
+    # DOF rows: row 3n + i holds columns 3m + j for m in nbr(n), j = 0, 1, 2
+    indptr = np.zeros(3 * nn + 1, np.int64)
+    for n in range(nn):
+        for i in range(3):
+            indptr[3 * n + i + 1] = 9 * nptr[n] + 3 * deg[n] * (i + 1)
+    indices = np.empty(indptr[3 * nn], np.int32)
+    for n in range(nn):
+        for i in range(3):
+            s0 = indptr[3 * n + i]
+            for k in range(deg[n]):
+                for j in range(3):
+                    indices[s0 + 3 * k + j] = 3 * nbr[nptr[n] + k] + j
+    scatter = np.empty(ne * 900, np.int64)
+    for e in range(ne):
+        for a in range(nen):
+            na = tets[e, a]
+            lo0 = nptr[na]
+            for b in range(nen):
+                nb = tets[e, b]
+                lo, hi = lo0, nptr[na + 1] - 1
+                while lo < hi:                       # binary search of nb in nbr(na)
+                    mid = (lo + hi) // 2
+                    if nbr[mid] < nb:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+                k = lo - lo0
+                for i in range(3):
+                    s0 = indptr[3 * na + i] + 3 * k
+                    for j in range(3):
+                        scatter[e * 900 + 30 * (3 * a + i) + 3 * b + j] = s0 + j
+    return indptr, indices, scatter
 
 
 @njit(cache=True)

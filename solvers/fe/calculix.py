@@ -34,6 +34,7 @@ from solvers.progress import Progress, report
 
 from .material import LinearElastic, MultilinearElastic, delrin
 from .mesh import as_femesh
+from .results import CaseResult, CCMResponse, mass_properties
 
 __all__ = ["ccx_available", "write_inp", "run_calculix"]
 
@@ -163,7 +164,10 @@ def run_calculix(mesh, cases, material=None, progress: Progress | None = None, w
                  contact: bool | None = None, contact_penalty: float = 10.0, keep: bool = False, **_ignored):
     """Run the cases in CalculiX; return a CCMResponse with curves (tip rotations only;
     stress fields are not parsed: peak von Mises is NaN)."""
-    from .solver import CaseResult, CCMResponse, FESolver
+    stopping = [c.name for c in cases if getattr(c, "stop_von_mises_pa", None) is not None]
+    if stopping:
+        raise ValueError(f"load cases {stopping}: stop_von_mises_pa is not supported by the CalculiX backend "
+                         "(it parses no stresses); give the ramp's moment instead")
     exe = ccx_available()
     if exe is None:
         raise RuntimeError("CalculiX (ccx) is not on PATH; install Debian package calculix-ccx")
@@ -186,7 +190,8 @@ def run_calculix(mesh, cases, material=None, progress: Progress | None = None, w
             steps[k][-1] = (tval - k, v)          # the step end is printed twice
         else:
             steps[k].append((tval - k, v))
-    fe = FESolver(mesh, material, contact=contact, contact_penalty=contact_penalty)
+    fm = as_femesh(mesh)
+    mp = mass_properties(fm.points_m, fm.tets, material.rho_kg_m3)
     out = {}
     k = 0
     err_tail = "\n".join((proc.stdout + proc.stderr).splitlines()[-5:])
@@ -219,14 +224,14 @@ def run_calculix(mesh, cases, material=None, progress: Progress | None = None, w
             pass
         status = "converged" if ok else f"CalculiX stopped before the end of case {c.name!r}: {err_tail}"
         tip = rots[-1]
-        nn = fe.nn
+        nn = fm.n_nodes
         out[c.name] = CaseResult(c.name, np.array(moments), np.array(rots), np.array(curve) if curve else np.zeros((0, 4)),
-                                 np.asarray(tip), float("nan"), np.full(len(fe.mesh.tets), np.nan),
+                                 np.asarray(tip), float("nan"), np.full(len(fm.tets), np.nan),
                                  np.full(nn, np.nan), np.zeros((nn, 3)), ok, status, (), 0)
         if not ok:
             break
     if not keep and workdir is None:
         shutil.rmtree(tmp, ignore_errors=True)
     report(progress, 1.0, "ccx done")
-    return CCMResponse(out, fe.mass_kg, fe.volume_m3, fe.centroid_m, fe.inertia_kg_m2, info["ndof"] - 3 * len(fe.mesh.nodes["root"]),
-                       time.perf_counter() - t0, "calculix", fe.X, fe.mesh.tets)
+    return CCMResponse(out, mp.mass_kg, mp.volume_m3, mp.centroid_m, mp.inertia_kg_m2, info["ndof"] - 3 * len(fm.nodes["root"]),
+                       time.perf_counter() - t0, "calculix", fm.points_m, fm.tets)

@@ -8,11 +8,15 @@ fitted together by the continuous bilinear law of eq. 3.26 restricted to φ::
 (least squares; for a fixed φsc the law is linear in kφφ and ka·kφφ, and φsc
 is found by a bounded 1-D search in every interval between data angles on
 both sides of 0, so a noise-free bilinear curve is recovered exactly). R² is
-reported. Twist and sweep stiffnesses kθθ, kψψ come from the independent
-twist (+My) and sweep (+Mz) cases as secant M/angle; the couplings follow
+reported. Twist and sweep stiffnesses kθθ, kψψ are the pre-contact slopes of the same
+bilinear fit on the independent ±My and ±Mz cases (an FSCM's gap also closes in sweep,
+§5.6.1's "asymmetry in sweep of 115 %"; their ka is reported, the CJ law keeps ka,φφ
+only, Chapter 4), or secants of single +My / +Mz cases; the couplings follow
 eq. 5.9, kθφ = kθθ·θ/φ and kψφ = kψψ·ψ/φ, with θ/φ and ψ/φ the least-squares
 slopes of the pure bending case on its pre-contact (flexible) side. Mass and
-inertia come from the meshed solid (∫ρ dV).
+inertia come from the meshed solid (∫ρ dV). A ramp stopped at the yield stress
+(``LoadCase.stop_von_mises_pa``, §3.6.2: "from zero until the yield stress of the material was
+reached") contributes its states up to the limit (the solver discards the state past it).
 """
 from __future__ import annotations
 
@@ -99,10 +103,25 @@ class CJExtraction:
     inertia_kg_m2: np.ndarray
     theta_per_phi: float
     psi_per_phi: float
+    response: object = None  # the solvers.fe.results.CCMResponse the CJ came from
+    fits: dict = None        # bilinear fits by axis ("phi", and "twist"/"sweep" when both signs ran)
 
     def to_json(self) -> dict:
         j = self.joint
-        return {"ks_nm_per_rad": j.ks_nm_per_rad.tolist(), "ka_rel": j.ka_rel.tolist(),
+        K = j.ks_nm_per_rad
+        # Table 5.4's names: the diagonal and the couplings kθφ, kψφ (SPEC Ks holds −kθφ, −kψφ)
+        table = {"phi_phi": float(K[0, 0]), "theta_theta": float(K[1, 1]), "theta_phi": float(-K[1, 0]),
+                 "psi_psi": float(K[2, 2]), "psi_phi": float(-K[2, 0]), "ka_phi_phi_pct": 100 * float(j.ka_rel[0, 0])}
+        for axis in ("twist", "sweep"):   # asymmetry of twist / sweep (evidence; the CJ law keeps ka,φφ only)
+            if self.fits and axis in self.fits:
+                table[f"ka_{axis}_pct"] = 100 * self.fits[axis].ka_rel
+        ramps = {}
+        for name, c in (getattr(self.response, "cases", None) or {}).items():
+            used = c.curve                    # the states the fit saw (§3.6.2: up to the yield stress)
+            ramps[name] = {"points": int(len(used) - 1), "max_moment_nm": float(used[-1, 0]) if len(used) else 0.0,
+                           "stopped_at_yield": bool(getattr(c, "stopped_at_limit", False))}
+        return {"ks_nm_per_rad": j.ks_nm_per_rad.tolist(), "ka_rel": j.ka_rel.tolist(), "table_5_4": table,
+                "ramps": ramps,
                 "phi_sc_deg": math.degrees(j.phi_sc_rad), "beta": j.beta_s, "mass_g": 1000 * j.mass_kg,
                 "r2": self.fit.r2, "length_mm": 1000 * j.length_m,
                 "inertia_kg_m2": self.inertia_kg_m2.tolist()}
@@ -117,29 +136,44 @@ def _secant(case, axis):
 
 
 def cj_from_response(resp, length_m: float = 0.0, beta_s: float = 0.0014, name: str = "") -> CJExtraction:
-    """CJ from a CCMResponse with cases bend_pos, bend_neg, twist, sweep
-    (``standard_cases(which="all")``); upstroke/downstroke stand in for bend_pos/bend_neg."""
+    """CJ from a CCMResponse with cases bend_pos, bend_neg and twist_pos/_neg, sweep_pos/_neg
+    (``solvers.fe.results.cj_cases``) or single twist, sweep cases (``standard_cases(which="all")``);
+    upstroke/downstroke stand in for bend_pos/bend_neg."""
     cases = resp.cases
     pos = cases.get("bend_pos", cases.get("upstroke"))
     neg = cases.get("bend_neg", cases.get("downstroke"))
     if pos is None or neg is None:
         raise ValueError(f"CJ extraction needs positive and negative bending cases; got {sorted(cases)}")
-    phi = np.concatenate([pos.curve[1:, 1], neg.curve[1:, 1]])
-    mom = np.concatenate([pos.curve[1:, 0], neg.curve[1:, 0]])
+    pc, nc = pos.curve, neg.curve
+    phi = np.concatenate([pc[1:, 1], nc[1:, 1]])
+    mom = np.concatenate([pc[1:, 0], nc[1:, 0]])
     if "bend_pos" not in cases:      # subtract the rotation the constant sweep preload caused
-        phi = np.concatenate([pos.curve[1:, 1] - pos.curve[0, 1], neg.curve[1:, 1] - neg.curve[0, 1]])
+        phi = np.concatenate([pc[1:, 1] - pc[0, 1], nc[1:, 1] - nc[0, 1]])
     fit = fit_bilinear(phi, mom)
-    flex = neg if fit.phi_sc_rad > 0 else pos          # the side without contact
-    c = flex.curve
+    c = nc if fit.phi_sc_rad > 0 else pc               # the side without contact
     dphi = c[:, 1] - c[0, 1]
     tpp = float(np.dot(dphi, c[:, 2] - c[0, 2]) / np.dot(dphi, dphi))
     ppp = float(np.dot(dphi, c[:, 3] - c[0, 3]) / np.dot(dphi, dphi))
-    ktt = _secant(cases["twist"], 1) if "twist" in cases else fit.k_nm_per_rad
-    kpsi = _secant(cases["sweep"], 2) if "sweep" in cases else fit.k_nm_per_rad
+    fits = {"phi": fit}
+    ktt, kpsi = fit.k_nm_per_rad, fit.k_nm_per_rad
+    for axis, name in ((1, "twist"), (2, "sweep")):
+        if f"{name}_pos" in cases and f"{name}_neg" in cases:     # pre-contact slope of both signs
+            a, b = cases[f"{name}_pos"].curve, cases[f"{name}_neg"].curve
+            f = fit_bilinear(np.concatenate([a[1:, 1 + axis], b[1:, 1 + axis]]), np.concatenate([a[1:, 0], b[1:, 0]]))
+            fits[name] = f
+            k = f.k_nm_per_rad
+        elif name in cases:
+            k = _secant(cases[name], axis)
+        else:
+            continue
+        if axis == 1:
+            ktt = k
+        else:
+            kpsi = k
     ks = ks_matrix(fit.k_nm_per_rad, ktt, kpsi, k_thetaphi=ktt * tpp, k_psiphi=kpsi * ppp)
     ka = np.zeros((3, 3))
     ka[0, 0] = max(fit.ka_rel, -0.999)
     phi_sc = fit.phi_sc_rad if abs(fit.phi_sc_rad) > 1e-9 else math.copysign(1e-9, fit.phi_sc_rad)
     joint = CompliantJoint(ks, ka, phi_sc_rad=phi_sc, beta_s=beta_s, mass_kg=resp.mass_kg,
                            length_m=length_m, q_sc_rad=(tpp * phi_sc, ppp * phi_sc), name=name)
-    return CJExtraction(joint, fit, np.asarray(resp.inertia_kg_m2), tpp, ppp)
+    return CJExtraction(joint, fit, np.asarray(resp.inertia_kg_m2), tpp, ppp, resp, fits)

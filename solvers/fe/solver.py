@@ -16,154 +16,25 @@ vector of the tip face's rigid rotation (rad).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 import time
-from dataclasses import dataclass, field
-
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from geometry.validate import check_finite, check_positive, check_range
+from geometry.validate import check_positive, check_range
 from solvers.progress import Progress, report
 
 from .contact import PenaltyContact
-from ._assemble import deformation_gradient, element_forces_tangent
-from .elements import QP, QW, geometry_at_qp, shape
+from ._assemble import csr_pattern, deformation_gradient, element_forces_tangent, green_lagrange
+from .elements import geometry_at_qp
 from .material import LinearElastic, MultilinearElastic, delrin
 from .mesh import FEMesh, as_femesh
+# the value types live in .results (re-exported here for compatibility)
+from .results import CaseResult, CCMResponse, LoadCase, StepStatus, mass_properties, standard_cases
 
 __all__ = ["LoadCase", "StepStatus", "CaseResult", "CCMResponse", "FESolver", "standard_cases",
            "rotvec_to_matrix", "solve_ccm"]
-
-
-# --------------------------------------------------------------------------- values
-@dataclass(frozen=True)
-class LoadCase:
-    """A moment history on the tip reference point (N·m, CCM frame x, y, z).
-
-    ``preload_nm`` is applied first in ``preload_steps`` increments and held
-    constant; ``moment_nm`` is then ramped from 0 in ``n_steps`` increments.
-    ``curve_axis`` (0, 1, 2) says which ramped component the curve reports.
-    """
-
-    name: str
-    moment_nm: tuple[float, float, float]
-    preload_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    n_steps: int = 10
-    preload_steps: int = 2
-
-    def __post_init__(self) -> None:
-        m = tuple(check_finite(f"moment_nm[{i}]", v) for i, v in enumerate(self.moment_nm))
-        p = tuple(check_finite(f"preload_nm[{i}]", v) for i, v in enumerate(self.preload_nm))
-        if len(m) != 3 or len(p) != 3:
-            raise ValueError("moment_nm and preload_nm must have 3 components (Mx, My, Mz) N·m")
-        if not any(m):
-            raise ValueError(f"load case {self.name!r}: moment_nm is zero; a ramped moment is required")
-        check_range("n_steps", self.n_steps, 1, 1000)
-        check_range("preload_steps", self.preload_steps, 1, 100)
-        object.__setattr__(self, "moment_nm", m)
-        object.__setattr__(self, "preload_nm", p)
-
-    @property
-    def curve_axis(self) -> int:
-        return int(np.argmax(np.abs(self.moment_nm)))
-
-
-def standard_cases(bending_nm: float = 0.635, sweep_nm: float = 0.1, n_steps: int = 10,
-                   which: str = "both") -> list[LoadCase]:
-    """SPEC §4 / App. A.2 cases: upstroke +Mx and downstroke −Mx, each with constant +Mz.
-
-    which: "upstroke", "downstroke", "both", or "all" (both plus independent
-    moments about each axis: bend_pos, bend_neg, twist (+My), sweep (+Mz)).
-    """
-    check_positive("bending_nm", bending_nm, "N·m")
-    check_positive("sweep_nm", sweep_nm, "N·m", allow_zero=True)
-    up = LoadCase("upstroke", (bending_nm, 0, 0), (0, 0, sweep_nm), n_steps)
-    down = LoadCase("downstroke", (-bending_nm, 0, 0), (0, 0, sweep_nm), n_steps)
-    if which == "upstroke":
-        return [up]
-    if which == "downstroke":
-        return [down]
-    if which == "both":
-        return [up, down]
-    if which == "all":
-        return [up, down,
-                LoadCase("bend_pos", (bending_nm, 0, 0), n_steps=n_steps),
-                LoadCase("bend_neg", (-bending_nm, 0, 0), n_steps=n_steps),
-                LoadCase("twist", (0, bending_nm, 0), n_steps=n_steps),
-                LoadCase("sweep", (0, 0, bending_nm), n_steps=n_steps)]
-    raise ValueError(f"which = {which!r} is not allowed; choose one of ['all', 'both', 'downstroke', 'upstroke']")
-
-
-@dataclass(frozen=True)
-class StepStatus:
-    """One load increment: load fraction reached, Newton iterations, converged flag, note."""
-
-    load_fraction: float
-    iterations: int
-    converged: bool
-    residual: float
-    contact_nodes: int
-    note: str = ""
-
-
-@dataclass(frozen=True)
-class CaseResult:
-    """Result of one load case (SI units; angles rad).
-
-    moments_nm (n,3): applied tip moment at each converged state (row 0 = unloaded);
-    rotations_rad (n,3): tip rotation vector (φ, θ, ψ) at those states;
-    curve: (n,4) [ramped moment component, φ, θ, ψ] over the ramp (rad);
-    tip_rad: final (φ, θ, ψ); peak_von_mises_pa: max Cauchy von Mises at the
-    quadrature points of the final state; element_von_mises_pa (ne,) element
-    maxima and nodal_von_mises_pa (n,) nodal averages for display;
-    displacement_m (n,3) final; converged: every step converged; status text.
-    """
-
-    name: str
-    moments_nm: np.ndarray
-    rotations_rad: np.ndarray
-    curve: np.ndarray
-    tip_rad: np.ndarray
-    peak_von_mises_pa: float
-    element_von_mises_pa: np.ndarray
-    nodal_von_mises_pa: np.ndarray
-    displacement_m: np.ndarray
-    converged: bool
-    status: str
-    steps: tuple[StepStatus, ...]
-    contact_nodes: int
-
-
-@dataclass(frozen=True)
-class CCMResponse:
-    """FE response of a CCM: cases by name, mass (kg), volume (m³), inertia about the
-    centroid (kg·m², CCM axes), centroid_m, dofs, seconds, backend, the mesh's points and tets."""
-
-    cases: dict
-    mass_kg: float
-    volume_m3: float
-    centroid_m: np.ndarray
-    inertia_kg_m2: np.ndarray
-    dofs: int
-    seconds: float
-    backend: str
-    points_m: np.ndarray
-    tets: np.ndarray
-
-    def to_json(self) -> dict:
-        """The SPEC §9 `workbench fe` object (degrees, grams at this edge)."""
-        out = {}
-        for name, c in self.cases.items():
-            out[name] = {
-                "tip_deg": dict(zip(("phi", "theta", "psi"), np.degrees(c.tip_rad).tolist())),
-                "peak_von_mises_pa": c.peak_von_mises_pa,
-                "converged": c.converged,
-                "status": c.status,
-                "curve": [[r[0], *np.degrees(r[1:]).tolist()] for r in c.curve.tolist()],
-            }
-        return {"cases": out, "mass_g": 1000 * self.mass_kg, "dofs": self.dofs,
-                "seconds": self.seconds, "backend": self.backend}
 
 
 # --------------------------------------------------------------------------- rotations
@@ -195,6 +66,11 @@ def _rot_derivs(th: np.ndarray, h1: float = 1e-5, h: float = 1e-4):
 
 
 # --------------------------------------------------------------------------- solver
+try:                                       # CHOLMOD (SuiteSparse, LGPL) through scikit-sparse (BSD)
+    from sksparse import cholmod as _cholmod
+except ImportError:                        # pragma: no cover - optional fast path
+    _cholmod = None
+
 import os as _os
 _DEBUG = bool(_os.environ.get("FE_DEBUG"))
 
@@ -212,9 +88,12 @@ class FESolver:
     has both gap groups), True requires them, False turns it off.
     """
 
+    #: changes whenever a change of the solver can change its results (evaluation caches key on it)
+    VERSION = "2"
+
     def __init__(self, mesh, material: LinearElastic | MultilinearElastic | None = None,
                  contact: bool | None = None, contact_penalty: float = 10.0,
-                 max_iter: int = 25, tol: float = 1e-7, linear_solver: str = "auto"):
+                 max_iter: int = 25, tol: float = 1e-6, linear_solver: str = "auto"):
         self.material = material or delrin()
         has_gap = hasattr(mesh, "face_groups") and {"gap_root_side", "gap_tip_side"} <= set(dict(mesh.face_groups))
         if contact is None:
@@ -233,29 +112,19 @@ class FESolver:
         self.nn = len(X)
         self.dN, self.wdet, _ = geometry_at_qp(X, T)
         self.edofs = (3 * T[:, :, None] + np.arange(3)).reshape(len(T), 30)
-        # CSR pattern for element matrices (scatter index into data array)
-        r = np.repeat(self.edofs, 30, axis=1).ravel()
-        c = np.tile(self.edofs, (1, 30)).ravel()
-        A = sp.coo_matrix((np.arange(1, len(r) + 1, dtype=float), (r, c)), shape=(3 * self.nn,) * 2).tocsr()
-        A.sum_duplicates()
-        lin = r * (3 * self.nn) + c
-        order = np.unique(lin, return_inverse=True)[1].ravel()
+        # CSR pattern for element matrices (scatter index into the data array)
+        indptr, indices, scatter = csr_pattern(np.ascontiguousarray(T, dtype=np.int64), self.nn)
+        A = sp.csr_matrix((np.ones(len(indices)), indices, indptr), shape=(3 * self.nn,) * 2)
         self._pattern = A
-        self._scatter = np.ascontiguousarray(order, dtype=np.int64)
+        self._scatter = scatter
+        self._tets64 = np.ascontiguousarray(T, dtype=np.int64)
         self.dN = np.ascontiguousarray(self.dN)
         self.wdet = np.ascontiguousarray(self.wdet)
         self._ndata = A.nnz
-        # mass properties
-        N = shape(QP)
-        xq = np.einsum("qa,eai->eqi", N, X[T])
-        V = self.wdet.sum()
-        self.volume_m3 = float(V)
-        self.mass_kg = float(self.material.rho_kg_m3 * V)
-        self.centroid_m = (xq * self.wdet[..., None]).sum(axis=(0, 1)) / V
-        d = xq - self.centroid_m
-        r2 = (d ** 2).sum(-1)
-        self.inertia_kg_m2 = self.material.rho_kg_m3 * np.einsum(
-            "eq,eqij->ij", self.wdet, r2[..., None, None] * np.eye(3) - d[..., :, None] * d[..., None, :])
+        # mass properties (eq. 2.3)
+        mp = mass_properties(X, T, self.material.rho_kg_m3)
+        self.volume_m3, self.mass_kg = mp.volume_m3, mp.mass_kg
+        self.centroid_m, self.inertia_kg_m2 = mp.centroid_m, mp.inertia_kg_m2
         # boundary sets
         root, tip = m.nodes["root"], m.nodes["tip"]
         self.tip_nodes = tip
@@ -273,8 +142,15 @@ class FESolver:
             self.contact = PenaltyContact(X, m.faces["gap_tip_side"], m.faces["gap_root_side"],
                                           self.material.E_pa, contact_penalty)
         self.E_scale = self.material.E_pa
-        self._lu = None
+        self._preload_done = {}           # (preload, steps) -> converged preload states
+        self._fac = None                  # solve callable of the last factorised tangent
+        self._chol_symbolic = None        # (CHOLMOD symbolic factor, indices, indptr)
         self.gmres_restart = 40
+        self.refactor_after = 40
+        #: predictive contact set in the Newton step (see :meth:`_contact_step`); off by default:
+        #: on BTSCM456A's downstroke (default mesh) it re-solved each step up to 6 times for the
+        #: same Newton iteration count and the same tip angles (43 s vs 32 s CPU, decisions.md)
+        self.predictive_contact = False
         self._amg_failed = False
         self.n_factor = 0
         self.n_gmres_iter = 0
@@ -310,11 +186,10 @@ class FESolver:
     def _internal(self, u: np.ndarray, want_K: bool = True):
         """Internal nodal forces f (3N,) N and tangent K (3N×3N CSR) N/m at displacement
         u (N,3) m, by the compiled element loops of :mod:`solvers.fe._assemble`."""
-        F = deformation_gradient(u, self.mesh.tets, self.dN)
-        detF = np.linalg.det(F)
-        if not np.all(detF > 0):
+        F = deformation_gradient(u, self._tets64, self.dN)
+        Eg, detmin = green_lagrange(F)
+        if not detmin > 0:
             raise _Diverged("an element inverted (det F <= 0)")
-        Eg = 0.5 * (np.einsum("eqki,eqkj->eqij", F, F) - np.eye(3))
         ne, nq = Eg.shape[:2]
         S6, D = self.material.stress_tangent(Eg.reshape(-1, 3, 3))
         S6 = np.ascontiguousarray(S6.reshape(ne, nq, 6))
@@ -491,12 +366,12 @@ class FESolver:
             self._amg_failed = True
             # CG did not reach the tolerance (the 6 rigid tip unknowns sit badly in the
             # aggregation): fall through to the direct path rather than return a poor step
-        if self._lu is not None:
-            # right preconditioning, K·LU⁻¹ y = r, x = LU⁻¹ y: GMRES then minimises the true
-            # residual (left preconditioning stopped on a tiny preconditioned residual whose
-            # true residual was 1e-7, so nearly every solve fell back to a new factorisation)
-            lu = self._lu
-            op = spla.LinearOperator(K.shape, matvec=lambda y: K @ lu.solve(y), dtype=float)
+        if self._fac is not None:
+            # right preconditioning, K·F⁻¹ y = r, x = F⁻¹ y with F the factor of a recent
+            # tangent: GMRES then minimises the true residual (left preconditioning stopped
+            # on a tiny preconditioned residual whose true residual was 1e-7)
+            fac = self._fac
+            op = spla.LinearOperator(K.shape, matvec=lambda y: K @ fac(y), dtype=float)
             rn = float(np.linalg.norm(r))
             it = [0]
 
@@ -505,34 +380,63 @@ class FESolver:
             y, info = spla.gmres(op, r, rtol=rtol, atol=0.0, restart=self.gmres_restart, maxiter=1,
                                  callback=count, callback_type="pr_norm")
             self.n_gmres_iter += it[0]
-            x = lu.solve(y)
+            x = fac(y)
             if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= rtol * rn:
                 self.n_iterative += 1
+                if it[0] > self.refactor_after:
+                    self._fac = None                 # slow convergence: refactorise next time
                 return x
-        # K is symmetric (positive definite away from instability): symmetric-mode SuperLU
-        # (diagonal pivots, minimum degree on K + Kᵀ) fills 2 % less and factorises ~40 %
-        # faster than partial pivoting; if its solve is inaccurate, pivot as usual
-        Kc = K.tocsc()
+        return self._factorise(K, r, rtol)
+
+    def _factorise(self, K: sp.csr_matrix, r: np.ndarray, rtol: float) -> np.ndarray:
+        """Factorise K (kept as the preconditioner of later solves) and solve K x = r.
+
+        CHOLMOD's supernodal Cholesky (scikit-sparse) when it is installed: its symbolic
+        analysis (fill-reducing ordering) is kept while K's pattern stays the same, so a
+        refactorisation is numeric only; a K that is not positive definite, or no
+        scikit-sparse, falls back to SuperLU in symmetric mode (diagonal pivots, minimum
+        degree on K + Kᵀ), then to SuperLU with partial pivoting."""
         self.n_factor += 1
+        if _cholmod is not None:
+            # K is symmetric, so its CSR arrays are the CSC arrays of K (no copy)
+            Kc = sp.csc_matrix((K.data, K.indices, K.indptr), shape=K.shape)
+            try:
+                sym = self._chol_symbolic
+                if sym is None or not (len(sym[1]) == len(K.indices) and np.array_equal(sym[1], K.indices)
+                                       and np.array_equal(sym[2], K.indptr)):
+                    F = _cholmod.analyze(Kc, mode="supernodal")
+                    self._chol_symbolic = sym = (F, K.indices.copy(), K.indptr.copy())
+                F = sym[0]
+                F.cholesky_inplace(Kc)
+                x = F(r)
+                if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= max(rtol, 1e-8) * np.linalg.norm(r):
+                    self._fac = F
+                    return x
+            except _cholmod.CholmodError:                      # not positive definite
+                self._chol_symbolic = None
+            if _DEBUG:
+                print("  CHOLMOD refused: SuperLU", flush=True)
+        Kc = K.tocsc()
         try:
             lu = spla.splu(Kc, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                            options=dict(SymmetricMode=True))
             x = lu.solve(r)
             if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= max(rtol, 1e-8) * np.linalg.norm(r):
-                self._lu = lu
+                self._fac = lu.solve
                 return x
         except RuntimeError:                                  # exactly singular pivot
             pass
-        self._lu = spla.splu(Kc, permc_spec="MMD_AT_PLUS_A")
-        return self._lu.solve(r)
+        lu = spla.splu(Kc, permc_spec="MMD_AT_PLUS_A")
+        self._fac = lu.solve
+        return lu.solve(r)
 
     def _contact_step(self, K, r, rtol: float = 1e-9):
-        """Newton correction with a predictive active set for contact (semi-smooth Newton):
-        separated slave nodes that the linearised step would push through the master
+        """Newton correction; with ``predictive_contact`` a predictive active set (semi-smooth
+        Newton): separated slave nodes that the linearised step would push through the master
         surface get their penalty term (linearised about the current gap) added, and the
         step is re-solved until the set stops growing (≤ 6 passes)."""
         dq = self._solve(K, -r, rtol)
-        if self.contact is None or len(self.contact.candidates[2]) == 0:
+        if self.contact is None or len(self.contact.candidates[2]) == 0 or not self.predictive_contact:
             return dq
         dofs, dg, g0, k = self.contact.candidates
         P = self._P_last
@@ -569,11 +473,16 @@ class FESolver:
     def _newton(self, q: np.ndarray, M: np.ndarray, ref: float):
         """Newton with backtracking line search. Returns (q, iterations, residual, converged, contact)."""
         r, K, nc = self._system(q, M)
+        if _DEBUG:
+            print(f"  start |r| {np.linalg.norm(r):.3e}", flush=True)
         for it in range(1, self.max_iter + 1):
             # inexact Newton: the linear residual need only be a tenth of the Newton
-            # tolerance (it then cannot decide convergence), never looser than 1e-4·‖r‖
+            # tolerance in absolute terms (it then cannot decide convergence), and at
+            # most half of ‖r‖ (a descent step). Eisenstat–Walker forcing, looser on early
+            # iterations, was tried: the inexact first step cost an extra Newton
+            # iteration more often than it saved.
             rn = float(np.linalg.norm(r))
-            eta = float(np.clip(0.1 * self.tol * ref / max(rn, 1e-300), 1e-9, 1e-4))
+            eta = float(np.clip(0.1 * self.tol * ref / max(rn, 1e-300), 1e-9, 0.5))
             dq = self._contact_step(K, r, eta)
             if not np.all(np.isfinite(dq)):
                 return q, it, np.inf, False, nc
@@ -605,6 +514,25 @@ class FESolver:
             r, K, nc = self._system(q, M)
         return q, self.max_iter, float(np.linalg.norm(r)), False, nc
 
+    @staticmethod
+    def _predict(hist: list, lam: float) -> np.ndarray:
+        """Start of the Newton iteration at load fraction λ: the Lagrange polynomial through
+        the last (up to three) converged states of the phase, extrapolated to λ. Quadratic
+        extrapolation carries the second-order part of the tip's rigid rotation (the
+        linear one leaves an O(Δθ²·d) mismatch between the tip face and the free nodes
+        next to it, whose residual then costs a Newton iteration per increment)."""
+        if len(hist) == 1:
+            return hist[0][1].copy()
+        lams = [h[0] for h in hist]
+        q = np.zeros_like(hist[0][1])
+        for i, (li, qi) in enumerate(hist):
+            c = 1.0
+            for j, lj in enumerate(lams):
+                if j != i:
+                    c *= (lam - lj) / (li - lj)
+            q += c * qi
+        return q
+
     def run_case(self, case: LoadCase, progress: Progress | None = None, frac0: float = 0.0,
                  frac1: float = 1.0) -> CaseResult:
         """Solve one load case; never raises for non-convergence (see CaseResult.status)."""
@@ -628,30 +556,60 @@ class FESolver:
         ncon = 0
         total_steps = sum(p[3] for p in phases)
         done_steps = 0
+        limit = case.stop_von_mises_pa
+        curve_vm: list[float] = []
+        stopped = False
         for pname, target, base, nsteps in phases:
             if pname == "ramp":
                 curve.append([0.0, *q[self.nfree + 3:]])
+                if limit is not None:
+                    curve_vm.append(float(self._stress(self._full_u(q)).max()))
+            key = (tuple(target), nsteps)
+            if pname == "preload" and key in self._preload_done:
+                # the same preload path on the same model was solved by an earlier case
+                # (upstroke and downstroke share their +Mz preload): reuse its states
+                q, pm, pr, ps, ncon = self._preload_done[key]
+                q = q.copy()
+                moments += [m.copy() for m in pm]
+                rots += [x.copy() for x in pr]
+                steps += [replace(st, note="preload reused from an earlier case") for st in ps]
+                done_steps += nsteps
+                continue
+            n_moments, n_steps0 = len(moments), len(steps)
             lam, dlam = 0.0, 1.0 / nsteps
-            dq_prev, dl_prev = np.zeros_like(q), 0.0
+            hist = [(0.0, q.copy())]                 # converged (λ, q) of this phase
             min_dlam = 1.0 / nsteps / 64
             while lam < 1.0 - 1e-12:
                 dl = min(dlam, 1.0 - lam)
                 M = base + (lam + dl) * target
-                q_start = q + dq_prev * (dl / dl_prev) if dl_prev > 0 else q.copy()
+                q_start = self._predict(hist, lam + dl)
                 try:
-                    self._internal(self._full_u(q_start), want_K=False)
-                except _Diverged:
-                    q_start = q.copy()
-                qn, its, res, ok, nc = self._newton(q_start, M, ref)
+                    qn, its, res, ok, nc = self._newton(q_start, M, ref)
+                except _Diverged:                    # the predictor inverted an element
+                    ok = False
+                if not ok and len(hist) > 1:         # retry from the last converged state
+                    qn, its, res, ok, nc = self._newton(q.copy(), M, ref)
+                if ok and pname == "ramp" and limit is not None:
+                    vm_new = float(self._stress(self._full_u(qn)).max())
+                    if vm_new > limit:               # past the limit: discard this state and stop
+                        stopped = True
+                        steps.append(StepStatus(float(lam + dl), its, True, float(res), int(nc),
+                                                "past the stress limit: discarded"))
+                        status = (f"stopped: peak von Mises {vm_new / 1e6:.1f} MPa would pass the "
+                                  f"{limit / 1e6:.1f} MPa limit at {100 * (lam + dl):.1f}% of the ramp; "
+                                  f"kept the state at {100 * lam:.1f}%")
+                        break
                 if ok:
                     lam += dl
-                    dq_prev, dl_prev = qn - q, dl
                     q = qn
+                    hist = (hist + [(lam, q.copy())])[-4:]
                     ncon = nc
                     moments.append(M.copy())
                     rots.append(q[self.nfree + 3:].copy())
                     if pname == "ramp":
                         curve.append([lam * target[case.curve_axis], *q[self.nfree + 3:]])
+                        if limit is not None:
+                            curve_vm.append(vm_new)
                     steps.append(StepStatus(float(lam), its, True, float(res), int(nc)))
                     done_steps = done_steps + dl * nsteps
                     report(progress, frac0 + (frac1 - frac0) * done_steps / total_steps,
@@ -669,6 +627,9 @@ class FESolver:
                         break
             if not ok_all:
                 break
+            if pname == "preload":
+                self._preload_done[key] = (q.copy(), moments[n_moments:], rots[n_moments:],
+                                           tuple(steps[n_steps0:]), ncon)
         u = self._full_u(q)
         vm = self._stress(u)
         nodal = np.zeros(self.nn)
@@ -678,7 +639,7 @@ class FESolver:
         curve_a = np.array(curve) if curve else np.zeros((0, 4))
         return CaseResult(case.name, np.array(moments), np.array(rots), curve_a, q[self.nfree + 3:].copy(),
                           float(vm.max()), vm.max(axis=1), nodal / np.maximum(cnt, 1), u, ok_all, status,
-                          tuple(steps), ncon)
+                          tuple(steps), ncon, np.array(curve_vm) if limit is not None else None, stopped)
 
     def run(self, cases: list[LoadCase], progress: Progress | None = None) -> CCMResponse:
         """Run the cases in order; a case that does not converge keeps its last state."""

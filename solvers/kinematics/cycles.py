@@ -35,7 +35,8 @@ from .recording import Recording
 
 __all__ = [
     "FourierSeries", "CycleAverage", "driver_angle", "line_angle", "mid_upstroke_crossings", "refine_crossings",
-    "fourier_fit", "cycle_average", "ccm_angle", "ccm_marker_pairs", "PHASES",
+    "fourier_fit", "fourier_design", "phase_locked_starts", "cycle_average", "ccm_angle", "ccm_marker_pairs",
+    "PHASES",
 ]
 
 PHASES = ("A", "B", "C", "D")
@@ -252,6 +253,86 @@ def refine_crossings(t: np.ndarray, phi: np.ndarray, starts: np.ndarray, max_har
                 new[j] = c + delta
         starts = new
     return starts
+
+
+def fourier_design(tau: np.ndarray, harmonics: int) -> np.ndarray:
+    """Design matrix [1, cos 2πkτ, sin 2πkτ] (k = 1..H) for periodic least squares."""
+    tau = np.asarray(tau, float)
+    k = np.arange(1, harmonics + 1)
+    arg = 2 * np.pi * np.multiply.outer(tau, k)
+    return np.concatenate([np.ones((tau.size, 1)), np.cos(arg), np.sin(arg)], axis=1)
+
+
+def phase_locked_starts(t: np.ndarray, phi: np.ndarray, raw: np.ndarray, channels: np.ndarray,
+                         harmonics: int = 8) -> np.ndarray:
+    """Cycle boundaries from one phase model fitted to the whole recording.
+
+    Single crossings carry the driver marker's noise (≈1–3 ms at 20 mm from the root, i.e.
+    millimetres at the tip), which would add cycle-to-cycle timing scatter. Instead one phase
+    τ(t) = f·(t − t0) (one frequency for the recording) is fitted to the driver angle and to
+    every spar-marker coordinate in ``channels`` (n, C) at once, each channel with its own
+    Fourier series of ``harmonics`` in τ solved linearly inside (variable projection) and
+    weighted by its own scatter; the spar markers fix the frequency far better than the
+    20 mm driver line can. The origin τ = 0 is then put where the driver's fitted series
+    crosses 0 downward (phase A), as the crossings define it. Period changes within the
+    recording are left to the cycle-to-cycle scatter (the noise floor).
+    """
+    from scipy.optimize import least_squares
+
+    raw = np.asarray(raw, float)
+    channels = np.asarray(channels, float).reshape(len(t), -1)
+
+    chans = [phi] + [channels[:, i] for i in range(channels.shape[1])]
+    masks = [np.isfinite(c) for c in chans]
+    # robust start: the median crossing interval, each crossing given its integer cycle index (a
+    # missed or spurious crossing then does not shift the others), and a line through them
+    f_med = float(1.0 / np.median(np.diff(raw)))
+    k = np.round((raw - raw[0]) * f_med)
+    keep = np.abs((raw - raw[0]) * f_med - k) < 0.25
+    if keep.sum() >= 2 and np.ptp(k[keep]) > 0:
+        slope, t00 = np.polyfit(k[keep], raw[keep], 1)
+        f0 = float(1.0 / slope)
+        t00 = float(t00)
+    else:
+        f0, t00 = f_med, float(raw[0])
+    w = np.ones(len(chans))
+
+    def per_channel(x):
+        out = []
+        for c, m in zip(chans, masks):
+            X = fourier_design((x[1] * (t[m] - x[0])) % 1.0, harmonics)
+            coef, *_ = np.linalg.lstsq(X, c[m], rcond=None)
+            out.append((c[m] - X @ coef, coef))
+        return out
+
+    def resid(x):
+        return np.concatenate([wi * r for wi, (r, _) in zip(w, per_channel(x))])
+
+    T0 = 1.0 / f0
+    x = np.array([t00, f0])
+    x_init = x.copy()
+    for _ in range(2):  # weights from each channel's scatter, then refit
+        w = np.array([1.0 / max(float(np.std(r)), 1e-12) for r, _ in per_channel(x)])
+        x_new = least_squares(resid, x, x_scale=np.array([1e-3 * T0, 1e-3 * f0]), method="lm").x
+        # a phase model may only refine the crossings, never jump to another frequency
+        if abs(x_new[1] / f0 - 1) < 0.01 and np.sum(resid(x_new) ** 2) <= np.sum(resid(x) ** 2):
+            x = x_new
+    if abs(x[1] / f0 - 1) >= 0.01:
+        x = x_init
+    coef = per_channel(x)[0][1]
+    fine = np.linspace(0, 1, 20001)[:-1]
+    v = fourier_design(fine, harmonics) @ coef
+    down = np.flatnonzero((v >= 0) & (np.roll(v, -1) < 0))
+    if down.size == 0:
+        return raw
+    i = int(down[np.argmin(np.abs(((fine[down] + 0.5) % 1.0) - 0.5))])
+    off = fine[i] + v[i] / (v[i] - v[(i + 1) % v.size]) * (fine[1] - fine[0])
+    t0, f = x
+    ok = np.isfinite(phi)
+    n_lo = int(math.ceil(f * (t[ok][0] - t0) - off))
+    n_hi = int(math.floor(f * (t[ok][-1] - t0) - off))
+    out = np.array([t0 + (off + n) / f for n in range(n_lo, n_hi + 1)])
+    return out if out.size >= 2 else raw
 
 
 def fourier_fit(tau: np.ndarray, y: np.ndarray, max_harmonics: int = 30,

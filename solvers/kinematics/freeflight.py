@@ -103,6 +103,8 @@ def attitude_from_markers(head, nose, lsh, rsh, body: BodyMarkers) -> Attitude:
     to the body-frame head→nose vector (5.15), sign by comparing z (5.16); the
     LSH→RSH vector in yaw–pitched axes (5.17) gives φ (5.18), less its body-frame
     inclination; the CM from the head position (5.19). NaN markers give NaN.
+    Exact when the head→nose line is along body x (with a body-z component, roll leaks into
+    the yaw of 5.13 by about φ·Δz/Δx; use :func:`attitude_svd` then).
     """
     e_nh = _unit(np.asarray(nose, float) - np.asarray(head, float))
     ref = body.array()
@@ -124,6 +126,7 @@ def attitude_svd(markers_I: np.ndarray, body: BodyMarkers) -> Attitude:
     """Least-squares rigid fit (Kabsch) of the body markers: exact for any marker layout.
 
     markers_I: (n, 4, 3) inertial HEAD, NOSE, LSH, RSH [m]. Frames with a NaN marker give NaN.
+    Vectorised over frames (batched SVD).
     """
     ref = body.array()
     P = np.asarray(markers_I, float)
@@ -131,16 +134,19 @@ def attitude_svd(markers_I: np.ndarray, body: BodyMarkers) -> Attitude:
     R_all = np.full((n, 3, 3), np.nan)
     cm = np.full((n, 3), np.nan)
     rc = ref.mean(0)
-    for i in range(n):
-        if not np.all(np.isfinite(P[i])):
-            continue
-        pc = P[i].mean(0)
-        H = (ref - rc).T @ (P[i] - pc)          # p = Rᵀ r + cm, Rᵀ = R_IO
+    ok = np.all(np.isfinite(P), axis=(1, 2))
+    if ok.any():                                # batched Kabsch: p = R_IO r + cm, R_IO = R_OIᵀ
+        pc = P[ok].mean(1)
+        H = np.einsum("ki,nkj->nij", ref - rc, P[ok] - pc[:, None, :])
         U, _, Vt = np.linalg.svd(H)
-        d = np.sign(np.linalg.det(Vt.T @ U.T))
-        R_IO = Vt.T @ np.diag([1, 1, d]) @ U.T
-        R_all[i] = R_IO.T
-        cm[i] = pc - R_IO @ rc
+        V, Ut = np.swapaxes(Vt, 1, 2), np.swapaxes(U, 1, 2)
+        d = np.sign(np.linalg.det(V @ Ut))
+        D = np.zeros((d.size, 3, 3))
+        D[:, 0, 0] = D[:, 1, 1] = 1.0
+        D[:, 2, 2] = d
+        R_IO = V @ D @ Ut
+        R_all[ok] = np.swapaxes(R_IO, 1, 2)
+        cm[ok] = pc - np.einsum("nij,j->ni", R_IO, rc)
     # 3-2-1 angles from R_OI
     theta = -np.arcsin(np.clip(R_all[:, 0, 2], -1, 1))
     psi = np.arctan2(R_all[:, 0, 1], R_all[:, 0, 0])

@@ -77,6 +77,8 @@ RIG_SCHEMA: dict[str, Any] = {
         "driver_markers": {"type": "array", "minItems": 2, "maxItems": 2, "items": {"type": "string"}},
         "tether_length_m": _NUM,
         "half_span_m": _NUM,
+        "body_markers": {"type": "object", "additionalProperties": {
+            "type": "array", "minItems": 3, "maxItems": 3, "items": _NUM}},
     },
 }
 
@@ -133,6 +135,8 @@ class Rig:
     tether_length_m: float | None = None
     half_span_m: float | None = None
     name: str = ""
+    #: free flight: body-frame position [m] of each body marker relative to the reference CM
+    body_markers: dict[str, tuple[float, float, float]] = field(default_factory=dict)
 
     @property
     def reference_length_m(self) -> float:
@@ -177,6 +181,8 @@ class Rig:
             d["half_span_m"] = self.half_span_m
         if self.name:
             d["name"] = self.name
+        if self.body_markers:
+            d["body_markers"] = {k: list(v) for k, v in self.body_markers.items()}
         return d
 
 
@@ -250,10 +256,15 @@ def parse_rig(data: Mapping[str, Any], source: str = "rig") -> Rig:
     half = None
     if "half_span_m" in data:
         half = check_range(f"{source}: half_span_m", data["half_span_m"], 0.01, 5.0, "m")
+    body = {}
+    for lab, xyz in data.get("body_markers", {}).items():
+        body[str(lab)] = tuple(check_range(f"{source}: body_markers.{lab}[{i}]", v, -2.0, 2.0, "m")
+                               for i, v in enumerate(xyz))
     rig = Rig(kind=data["kind"], spar_length_m=L, spar_diameter_m=D, spar_modulus_pa=E,
               spar_density_kg_m3=rho, markers=markers, ccm=ccm, gravity_m_s2=grav,  # type: ignore[arg-type]
               sample_rate_hz=rate, label_map=dict(data.get("label_map", {})), driver_markers=dm,  # type: ignore[arg-type]
-              spar_beta_s=beta_s, tether_length_m=tether, half_span_m=half, name=str(data.get("name", "")))
+              spar_beta_s=beta_s, tether_length_m=tether, half_span_m=half, name=str(data.get("name", "")),
+              body_markers=body)  # type: ignore[arg-type]
     if rig.kind == "benchtop":
         rig.driver_pair()
     return rig

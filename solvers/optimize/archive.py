@@ -5,7 +5,7 @@ line is one record::
 
     {"type": "eval", "id": int, "gen": int, "slot": int, "inputs": {name: value},
      "outputs": {name: value} | null, "F": [..] | null, "penalty": Ω | null,
-     "cv": float, "status": "ok" | "failed" | "infeasible" | "duplicate",
+     "cv": float, "status": "ok" | "failed" | "infeasible" | "duplicate" | "screened",
      "source": id | null, "error": str | null, "time_s": float,
      "finished_utc": str, "seed": int}
 
@@ -15,7 +15,12 @@ at most one partial last line. Reading never trusts a line: corrupt or partial l
 are reported (line number and reason) and skipped, the intact records are kept.
 Nothing is unpickled or evaluated. ``duplicate`` records reuse the outputs of
 record ``source`` without evaluating; ``infeasible`` ones broke a linear/nonlinear
-constraint and were never sent to the model.
+constraint and were never sent to the model. ``screened`` records (multi-fidelity
+studies) hold a low-fidelity result (coarse mesh) that steered the search but is not
+a reported result: only ``ok`` records enter the APOF, so a screened design is shown
+as Pareto-optimal only after its confirmation run (a later ``ok`` record with
+``"fidelity": "confirm"`` and ``"screened_id"``). Records may carry ``"cached": true``
+(the result came from the evaluation cache, ``cache.py``).
 """
 from __future__ import annotations
 
@@ -29,7 +34,7 @@ from typing import Any, Iterable
 
 __all__ = ["ArchiveProblem", "ArchiveContents", "read_archive", "ArchiveWriter", "STATUSES"]
 
-STATUSES = ("ok", "failed", "infeasible", "duplicate")
+STATUSES = ("ok", "failed", "infeasible", "duplicate", "screened")
 _REQUIRED = {"id": int, "gen": int, "slot": int, "inputs": dict, "status": str, "seed": int}
 
 
@@ -75,9 +80,9 @@ def _check_record(rec: Any, names: list[str] | None) -> str | None:
     for v in rec["inputs"].values():
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             return f"input value {v!r} is not a finite number"
-    if rec["status"] in ("ok", "duplicate"):
+    if rec["status"] in ("ok", "duplicate", "screened"):
         if not isinstance(rec.get("outputs"), dict) or not isinstance(rec.get("F"), list):
-            return "an ok/duplicate record needs outputs and F"
+            return "an ok/duplicate/screened record needs outputs and F"
         if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in rec["F"]):
             return "F has a non-finite or non-numeric value"
     return None

@@ -18,14 +18,21 @@ __all__ = ["Executor", "make_executor"]
 
 
 class Executor:
-    """Serial executor; base class. ``map(family, params, inputs_list)`` yields result dicts in order."""
+    """Serial executor; base class. ``map(family, params, inputs_list, on_result=None)`` yields
+    result dicts in order; ``on_result(i, result)`` is called as soon as result i exists (in
+    completion order, possibly on another thread), so an evaluation cache keeps every
+    finished result even when the study is killed before consuming it."""
 
     kind = "serial"
     workers = 1
 
-    def map(self, family: str, params: Mapping[str, Any], inputs: Sequence[Mapping[str, float]]) -> Iterator[dict]:
-        for x in inputs:
-            yield evaluate_design(family, params, x)
+    def map(self, family: str, params: Mapping[str, Any], inputs: Sequence[Mapping[str, float]],
+            on_result=None) -> Iterator[dict]:
+        for i, x in enumerate(inputs):
+            res = evaluate_design(family, params, x)
+            if on_result is not None:
+                on_result(i, res)
+            yield res
 
     def close(self) -> None:
         pass
@@ -46,11 +53,12 @@ class PoolExecutor(Executor):
         self.workers = workers
         self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
 
-    def map(self, family, params, inputs):
-        n = len(inputs)
-        if n == 0:
-            return iter(())
-        return self._pool.map(evaluate_design, [family] * n, [dict(params)] * n, [dict(x) for x in inputs])
+    def map(self, family, params, inputs, on_result=None):
+        futs = [self._pool.submit(evaluate_design, family, dict(params), dict(x)) for x in inputs]
+        if on_result is not None:
+            for i, f in enumerate(futs):
+                f.add_done_callback(lambda f, i=i: f.exception() is None and on_result(i, f.result()))
+        return (f.result() for f in futs)
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
@@ -69,10 +77,13 @@ class DaskExecutor(Executor):
             raise ValueError(f"dask = {address!r}: cannot reach a Dask scheduler there ({e})") from None
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
-    def map(self, family, params, inputs):
+    def map(self, family, params, inputs, on_result=None):
         n = len(inputs)
         futs = self._client.map(evaluate_design, [family] * n, [dict(params)] * n, [dict(x) for x in inputs],
                                 pure=False)
+        if on_result is not None:
+            for i, f in enumerate(futs):
+                f.add_done_callback(lambda f, i=i: f.status == "finished" and on_result(i, f.result()))
         for f in futs:
             yield f.result()
 

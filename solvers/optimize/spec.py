@@ -15,7 +15,16 @@
  "operators": {"crossover_eta": num, "crossover_prob": num, "mutation_eta": num},
  "surrogate": null | {"model": "gp"|"forest", "candidates": int, "evaluations_per_generation": int,
                "exploration": num (β of the σ bonus, 1), "local_fraction": num (0.3)},
- "archive": "file name in the study file's folder"}
+ "archive": "file name in the study file's folder",
+ "cache": "file name in the study file's folder" | null,   # evaluation cache shared by studies
+ "confirm": null | {"family_params": {...}}}   # multi-fidelity: see below
+```
+With ``confirm``, every evaluation of the search is a screening run (``family_params``,
+e.g. the coarse mesh; archived ``screened``); when the search stops, each design of the
+screened APOF is run again with ``family_params`` updated by ``confirm.family_params``
+(e.g. the default mesh) and archived ``ok``: the reported APOF holds confirmed
+designs only.
+```
 ```
 Units are those of the variable and output names (deg, mm, N·m/rad, %), i.e. the
 edges; families convert to SI.
@@ -82,6 +91,9 @@ STUDY_SCHEMA: dict = {
             "exploration": {"type": "number", "minimum": 0},
             "local_fraction": {"type": "number", "minimum": 0, "maximum": 1}}},
         "archive": {"type": "string", "minLength": 1},
+        "cache": {"type": ["string", "null"], "minLength": 1},
+        "confirm": {"type": ["object", "null"], "additionalProperties": False, "required": ["family_params"],
+                    "properties": {"family_params": {"type": "object"}}},
     },
 }
 
@@ -133,6 +145,8 @@ class StudySpec:
     mutation_eta: float = 20.0
     surrogate: Mapping[str, Any] | None = None
     archive: str = "study.archive.jsonl"
+    cache: str | None = None
+    confirm: Mapping[str, Any] | None = None
     raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -197,7 +211,8 @@ def parse_study(doc: Any, where: str = "study") -> StudySpec:
         spread_tolerance=None if conv is None else float(conv.get("spread_tolerance", 1e-3)),
         duplicate_tolerance=float(doc.get("duplicate_tolerance", 1e-9)),
         crossover_eta=float(ops.get("crossover_eta", 15.0)), crossover_prob=float(ops.get("crossover_prob", 0.9)),
-        mutation_eta=float(ops.get("mutation_eta", 20.0)), surrogate=sur, archive=archive, raw=doc)
+        mutation_eta=float(ops.get("mutation_eta", 20.0)), surrogate=sur, archive=archive,
+        cache=doc.get("cache"), confirm=doc.get("confirm"), raw=doc)
 
 
 def load_study(path: str | Path) -> tuple[StudySpec, Path]:

@@ -31,6 +31,7 @@ from solvers.io import atomic_write_json, read_json
 from solvers.progress import Progress, report
 
 from .archive import ArchiveWriter, read_archive
+from .cache import EvalCache, cache_key
 from .families import get_family
 from .objectives import compose
 from .parallel import Executor, make_executor
@@ -106,9 +107,15 @@ class Study:
     """
 
     def __init__(self, spec: StudySpec, archive_path: str | Path, workers: int | None = None,
-                 dask: str | None = None):
+                 dask: str | None = None, cache_path: str | Path | None = None):
         self.spec = spec
         self.archive_path = Path(archive_path)
+        if cache_path is None and spec.cache:
+            from solvers.io import confined_path
+            cache_path = confined_path(self.archive_path.parent, spec.cache)
+        #: evaluation cache file shared by studies (None: no cache)
+        self.cache_path = None if cache_path is None else Path(cache_path)
+        self.cache: EvalCache | None = None
         self.checkpoint_path = self.archive_path.with_name(self.archive_path.name + ".checkpoint.json")
         self.workers, self.dask = workers, dask
         self.family = get_family(spec.family)
@@ -165,9 +172,12 @@ class Study:
                     raise ValueError(f"archive {str(self.archive_path)!r} belongs to another study: "
                                      f"{k} = {h.get(k)!r}, this study has {mine[k]!r}")
         self.records = contents.records
-        self.slot_index = {(r["gen"], r["slot"]): r for r in self.records}
+        self.slot_index = {(r["gen"], r["slot"]): r for r in self.records if r.get("fidelity") != "confirm"}
+        self.confirmed = {tuple(r["inputs"][n] for n in self.names): r for r in self.records
+                          if r.get("fidelity") == "confirm"}
         self.by_id = {r["id"]: r for r in self.records}
-        known = [r for r in self.records if r["status"] in ("ok", "failed")]
+        known = [r for r in self.records if r["status"] in ("ok", "failed", "screened")
+                 and r.get("fidelity") != "confirm"]
         self.known_ids = [r["id"] for r in known]
         self.known_X = np.array([[r["inputs"][n] for n in self.names] for r in known], float).reshape(-1, len(self.names))
         self.next_id = max((r["id"] for r in self.records), default=-1) + 1
@@ -189,21 +199,30 @@ class Study:
         self.known_ids.append(rec["id"])
 
     def evaluations(self) -> int:
-        return sum(1 for r in self.records if r["status"] in ("ok", "failed"))
+        """Model runs recorded (ok, failed, screened; cached results included)."""
+        return sum(1 for r in self.records if r["status"] in ("ok", "failed", "screened"))
 
-    def evaluate_batch(self, gen: int, X: np.ndarray, executor: Executor, writer: ArchiveWriter):
+    def evaluate_batch(self, gen: int, X: np.ndarray, executor: Executor, writer: ArchiveWriter,
+                       confirm: bool = False, screened_ids: list[int] | None = None):
         """Evaluate the designs X of generation ``gen`` (slot = row); returns (F, G).
 
         Records already in the archive for (gen, slot) are reused (resume); designs
         are checked against constraints and earlier designs before any model call.
+        In a multi-fidelity study the results are archived ``screened``; ``confirm``
+        runs X with the confirmation parameters instead (no reuse of screened results)
+        and archives them ``ok`` with ``fidelity`` "confirm" and ``screened_id``.
         """
+        params = self.params(confirm)
         plan: list[tuple] = []
         to_eval: list[dict] = []
         batch_X: list[np.ndarray] = []
         batch_slot: list[int] = []
         tol = self.spec.duplicate_tolerance * (self.xu - self.xl)
         for i, x in enumerate(X):
-            old = self.slot_index.get((gen, i))
+            old = self.confirmed.get(tuple(float(v) for v in x)) if confirm else self.slot_index.get((gen, i))
+            if old is not None and confirm:
+                plan.append(("reuse", old))
+                continue
             if old is not None:
                 xo = np.array([old["inputs"][n] for n in self.names])
                 if not np.array_equal(xo, x):
@@ -215,7 +234,7 @@ class Study:
             if g.size and np.any(g > 0):
                 plan.append(("infeasible", g))
                 continue
-            src = self._find_known(x)
+            src = None if confirm else self._find_known(x)
             if src is not None:
                 plan.append(("dup_id", src))
                 continue
@@ -227,7 +246,7 @@ class Study:
             to_eval.append(self.inputs_of(x))
             batch_X.append(x)
             batch_slot.append(i)
-        results = executor.map(self.spec.family, self.spec.family_params, to_eval)
+        results = self._cached_map(executor, to_eval, params)
         res_cache: dict[int, dict] = {}
         next_res = 0
         slot_rec: dict[int, dict] = {}
@@ -256,6 +275,12 @@ class Study:
                         next_res += 1
                     res = res_cache.pop(what)
                     rec.update(status=res["status"], outputs=res["outputs"], error=res["error"], time_s=res["time_s"])
+                    if res.get("cached"):
+                        rec["cached"] = True        # from the evaluation cache, not evaluated again
+                    if confirm:
+                        rec.update(fidelity="confirm", screened_id=screened_ids[i])
+                    elif self.spec.confirm and rec["status"] == "ok":
+                        rec["status"] = "screened"  # low fidelity: steers the search, never reported
                     if res["status"] == "ok":
                         try:
                             Fv, om = compose(res["outputs"], self.spec.objectives, self.spec.penalties)
@@ -265,7 +290,10 @@ class Study:
                 rec["finished_utc"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
                 writer.append(rec)
                 self.records.append(rec)
-                self.slot_index[(gen, i)] = rec
+                if confirm:
+                    self.confirmed[tuple(float(v) for v in x)] = rec
+                else:
+                    self.slot_index[(gen, i)] = rec
                 self.by_id[rec["id"]] = rec
                 self.next_id += 1
                 if rec["status"] in ("ok", "failed"):
@@ -276,6 +304,58 @@ class Study:
                             {"status": "failed" if rec["F"] is None else "ok"}, x)
             G[i] = gi
         return F, G
+
+    def params(self, confirm: bool = False) -> dict:
+        """Family parameters of the search, or (``confirm``) of the confirmation runs."""
+        p = dict(self.spec.family_params)
+        if confirm:
+            p.update(self.spec.confirm["family_params"])
+        return p
+
+    def _confirm(self, gen: int, executor: Executor, writer: ArchiveWriter) -> int:
+        """Run every design of the screened APOF at the confirmation fidelity (generation
+        ``gen``, archived ``ok``); returns how many were run or found in the archive."""
+        from solvers.insight import nondominated_mask
+        scr = [r for r in self.records if r["status"] == "screened" and (r.get("penalty") or 0.0) <= 0.0]
+        seen, cand = [], []
+        tol = self.spec.duplicate_tolerance * (self.xu - self.xl)
+        for r in scr:
+            x = np.array([r["inputs"][n] for n in self.names], float)
+            if any(np.all(np.abs(x - y) <= tol) for y in seen):
+                continue
+            seen.append(x)
+            cand.append(r)
+        if not cand:
+            return 0
+        nd = nondominated_mask(np.array([r["F"] for r in cand], float))
+        cand = [r for r, k in zip(cand, nd) if k]
+        X = np.array([[r["inputs"][n] for n in self.names] for r in cand], float)
+        self.evaluate_batch(gen, X, executor, writer, confirm=True, screened_ids=[r["id"] for r in cand])
+        return len(cand)
+
+    def _cached_map(self, executor: Executor, to_eval: list[dict], params: dict | None = None):
+        """Results of ``to_eval`` in order: from the evaluation cache where it has them, the
+        rest from the executor (each written to the cache the moment it finishes)."""
+        fam = self.spec.family
+        params = self.spec.family_params if params is None else params
+        if self.cache is None:
+            yield from executor.map(fam, params, to_eval)
+            return
+        version = self.family.model_version()
+        keys = [cache_key(fam, version, params, x) for x in to_eval]
+        got = [self.cache.get(k) for k in keys]
+        send = [i for i, g in enumerate(got) if g is None]
+        cache = self.cache
+
+        def store(j, res):
+            i = send[j]
+            cache.put(keys[i], fam, version, params, to_eval[i], res)
+        stream = executor.map(fam, params, [to_eval[i] for i in send], on_result=store)
+        for g in got:
+            if g is None:
+                yield next(stream)
+            else:
+                yield dict(g, cached=True)
 
     # --------------------------------------------------------------- NSGA-II
     def _rng(self, gen: int, stage: int) -> np.random.Generator:
@@ -368,8 +448,10 @@ class Study:
         gen, pop, hist, ext, stop = -1, None, [], None, None
         if resume and self.checkpoint_path.exists():
             gen, pop, hist, ext, stop = self._load_checkpoint()
+        if self.cache_path is not None:
+            self.cache = EvalCache(self.cache_path)
         with ArchiveWriter(self.archive_path, self.header(), contents.ends_with_newline) as writer, \
-                make_executor(self.workers, self.dask) as ex:
+                make_executor(self.workers, self.dask) as ex, (self.cache or _Null()):
             if pop is None:
                 X0 = initial_population(self.xl, self.xu, s.population, self._rng(0, 2))
                 F, G = self.evaluate_batch(0, X0, ex, writer)
@@ -395,7 +477,15 @@ class Study:
                 gen = g
                 writer.sync()
                 self._save_checkpoint(gen, pop, hist, ext, None)
+            if s.confirm:
+                report(progress, 0.99, "confirming the screened APOF")
+                n_conf = self._confirm(gen + 1, ex, writer)
+                messages.append(f"{n_conf} screened APOF designs confirmed at "
+                                f"{self.spec.confirm['family_params']} (generation {gen + 1})")
             self._save_checkpoint(gen, pop, hist, ext, stop)
+            if self.cache is not None:
+                messages.append(f"evaluation cache {self.cache_path.name}: {self.cache.hits} results reused, "
+                                f"{self.cache.stored} stored")
         from solvers.insight import apof_indices, unique_unpenalised
         uniq = unique_unpenalised(self.records, s.duplicate_tolerance, self.xl, self.xu, penalised_too=True)
         ap = apof_indices(self.records, s.duplicate_tolerance, self.xl, self.xu)
@@ -404,6 +494,14 @@ class Study:
                            apof_size=len(ap), generations=gen, stop_reason=stop, archive=str(self.archive_path),
                            seconds=time.perf_counter() - t0, corrupt_lines=len(contents.problems),
                            spread_history=tuple(hist), messages=tuple(messages))
+
+
+class _Null:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return None
 
 
 def run_study_file(path: str | Path, resume: bool = False, workers: int | None = None, dask: str | None = None,

@@ -168,7 +168,7 @@ def prescreen(study, candidates: np.ndarray, n: int, gen: int) -> np.ndarray:
     beta = float(sur.get("exploration", EXPLORATION))
     local_frac = float(sur.get("local_fraction", LOCAL_FRACTION))
     span = study.xu - study.xl
-    ok = [r for r in study.records if r["status"] == "ok" and r.get("outputs")]
+    ok = [r for r in study.records if r["status"] in ("ok", "screened") and r.get("outputs")]
     front_recs = [r for r in ok if (r.get("penalty") or 0.0) <= 0.0]
     front = np.array([r["F"] for r in front_recs], float).reshape(-1, len(spec.objectives))
     if len(front):

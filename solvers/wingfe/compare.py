@@ -81,7 +81,7 @@ def compare_with_dsnm(layout: WingLayout, cycles: int = 6, options: WingFEOption
         qa = d.q_rad[sl_d, k, 0]
         qb = fe_result.joint_angles_rad[sl_f, 0, 0]
         cj_rmse = math.degrees(float(np.sqrt(np.mean((qa - qb) ** 2))))
-    note = ("" if layout.kind == "benchtop" else
-            "full wing: the DSNM includes the diagonal spar and its collar; the wing FE models the LES only")
+    note = ("full wing: the DSNM includes the diagonal spar and its collar; the wing FE models the LES only"
+            if layout.kind == "full" and opt.ds == "none" else "")
     return ModelComparison(tip_rmse, allm, cj_rmse, dict(fe_result.objectives), dict(d.objectives()),
                            fe_result.seconds, secs_d, tip, note)

@@ -267,6 +267,10 @@ def _rigid_transport(s: Structure, q, v, t0: float, t1: float, h: float) -> np.n
     out[tr] = s.pivot + (r + h * vrel) @ dR.T - X
     psi = q[rt] + h * (v[rt] - w)
     out[rt] = logm(dR[None] @ expm(psi))
+    if s.grounded:  # nodes the shoulder does not carry (the DS): plain extrapolation
+        g = np.array(sorted(s.grounded), int)
+        gi = np.concatenate([tr[g].ravel(), rt[g].ravel()])
+        out[gi] = q[gi] + h * v[gi]
     return out
 
 
@@ -288,4 +292,9 @@ def _rigid_field(s: Structure, t: float):
     for i in s.clamped:
         q[s.dof[i]] = 0.0
         v[s.dof[i]] = 0.0
+    for i in s.grounded:
+        q[s.dof[i]] = 0.0
+        v[s.dof[i]] = 0.0
+    if s.initial_hook is not None:
+        q, v = s.initial_hook(q, v, t)
     return q, v

@@ -1,11 +1,13 @@
 """Assembled wing structure: nodes, co-rotational beams, joints, masses, supports.
 
 Unknowns per node: u (3, m, global) and ψ (3, rad, global rotation vector).
-Two nodes of a CCM joint share u. Supports: clamped nodes, and nodes carried
-rigidly by the shoulder, whose prescribed rotation about a fixed axis through
-the wing-root pivot is the driver angle φDr(t) (§6.3.1: rigid shoulder, zero
-displacement at the root, prescribed rotation). Gravity acts on every mass
-(+z down, SPEC §1).
+Two nodes of a CCM joint share u. Supports: clamped nodes, pinned nodes (zero
+displacement, free rotation: the DS root, §6.3.1), and nodes carried rigidly by
+the shoulder, whose prescribed rotation about a fixed axis through the
+wing-root pivot is the driver angle φDr(t) (§6.3.1: rigid shoulder, zero
+displacement at the root, prescribed rotation). A collar (:meth:`add_collar`)
+ties an LES node to a DS node the way the DSNM's LES–DS collar does (eq.
+3.6–3.7), by penalty. Gravity acts on every mass (+z down, SPEC §1).
 """
 from __future__ import annotations
 
@@ -45,6 +47,52 @@ class _Joint:
     S: np.ndarray
 
 
+@dataclass
+class _Collar:
+    """LES–DS collar (penalty form of the DSNM's eq. 3.6–3.7 collar).
+
+    les, ds: node indices; d0, n0: DS axis and DS z (wing-plane normal) at the
+    DS node in the reference pose; a1, a2: LES-node-fixed copies of the DS x and y
+    axes in the reference pose; k_t (N/m) on the interface point's distance from the
+    DS node's tangent line (sliding along the DS is free), k_r (N·m/rad) on
+    n·R_L·a1 and n·R_L·a2 (the DS z stays normal to two LES-fixed vectors);
+    beta (s): stiffness-proportional damping of the gap rates.
+    """
+
+    les: int
+    ds: int
+    d0: np.ndarray
+    n0: np.ndarray
+    a1: np.ndarray
+    a2: np.ndarray
+    k_t: float
+    k_r: float
+    beta: float
+
+
+def collar_gap(q12: np.ndarray, X_les: np.ndarray, X_ds: np.ndarray, c: _Collar) -> np.ndarray:
+    """Gaps (…, 5) of a collar: the LES point's offset normal to the DS tangent (3, m) and
+    n·R_L·a1, n·R_L·a2 (2, rad). q12 = [u_L, ψ_L, u_D, ψ_D] (…, 12)."""
+    xl = X_les + q12[..., 0:3]
+    xd = X_ds + q12[..., 6:9]
+    RL = expm(q12[..., 3:6])
+    RD = expm(q12[..., 9:12])
+    t = RD @ c.d0
+    n = RD @ c.n0
+    r = xl - xd
+    gt = r - np.einsum("...i,...i->...", r, t)[..., None] * t
+    g1 = np.einsum("...i,...i->...", n, RL @ c.a1)
+    g2 = np.einsum("...i,...i->...", n, RL @ c.a2)
+    return np.concatenate([gt, g1[..., None], g2[..., None]], -1)
+
+
+def collar_generalised(q12: np.ndarray, X_les, X_ds, c: _Collar, h: float = 1e-7):
+    """Gap g (5,) and J = ∂g/∂q12 (5×12) by central differences."""
+    P = np.concatenate([q12 + h * np.eye(12), q12 - h * np.eye(12), q12[None]], 0)
+    G = collar_gap(P, X_les, X_ds, c)
+    return G[24], (G[:12] - G[12:24]).T / (2 * h)
+
+
 class Structure:
     """Builder and evaluator of the wing FE model (SI units throughout).
 
@@ -60,8 +108,14 @@ class Structure:
         self._beams: list[tuple[int, int, BeamSection, np.ndarray]] = []
         self._masses: list[tuple[int, float, float]] = []
         self.joints: list[_Joint] = []
+        self.collars: list[_Collar] = []
         self._clamped: set[int] = set()
+        self._pinned: set[int] = set()
         self._carried: set[int] = set()
+        #: nodes not moved with the shoulder by the initial field and the predictor (the DS)
+        self.grounded: set[int] = set()
+        #: optional hook(q, v, t) -> (q, v) adjusting the initial rigid field (e.g. the DS)
+        self.initial_hook = None
         self.pivot = np.zeros(3)
         self.axis = np.array([1.0, 0.0, 0.0])
         self.driver: DriverFn | None = None
@@ -93,6 +147,22 @@ class Structure:
 
     def clamp(self, node: int) -> None:
         self._clamped.add(node)
+
+    def pin(self, node: int) -> None:
+        """Zero displacement, free rotation (a spherical joint to the ground)."""
+        self._pinned.add(node)
+
+    def add_collar(self, les_node: int, ds_node: int, ds_axis, ds_normal, k_t: float, k_r: float,
+                   beta: float = 0.0) -> None:
+        """LES–DS collar between two nodes at (nearly) the same point (see :class:`_Collar`).
+
+        ds_axis, ds_normal: DS axis and DS z in the reference pose (unit, orthogonal).
+        The LES node's reference rotation is the identity, so a1 = DS x, a2 = DS y there.
+        """
+        d = np.asarray(ds_axis, float) / np.linalg.norm(ds_axis)
+        n = np.asarray(ds_normal, float) / np.linalg.norm(ds_normal)
+        x = np.cross(d, n)
+        self.collars.append(_Collar(int(les_node), int(ds_node), d, n, x, d, float(k_t), float(k_r), float(beta)))
 
     def carry(self, node: int) -> None:
         """Node rigidly attached to the shoulder (moves with the driver)."""
@@ -129,10 +199,14 @@ class Structure:
         pres = set()
         for i in self._clamped | self._carried:
             pres.update(dof[i].tolist())
+        for i in self._pinned:
+            pres.update(dof[i, :3].tolist())
         self.presc = np.array(sorted(pres), int)
         self.free = np.setdiff1d(np.arange(k), self.presc)
         self.carried = sorted(self._carried)
         self.clamped = sorted(self._clamped)
+        self.pinned = sorted(self._pinned)
+        self.grounded = set(self.grounded) | self._pinned
         if self._carried and self.driver is None:
             raise ValueError("carried nodes need a driver (set_driver)")
         # elements
@@ -236,10 +310,29 @@ class Structure:
                 ix = np.ix_(idx, idx)
                 K[ix] += J.T @ Kj @ J
                 C[ix] += J.T @ Cj @ J
+        for c in self.collars:
+            idx = np.concatenate([self.dof[c.les], self.dof[c.ds]])
+            g, J = collar_generalised(q[idx], self.X[c.les], self.X[c.ds], c)
+            kd = np.array([c.k_t] * 3 + [c.k_r] * 2)
+            gd = J @ v[idx]
+            f[idx] += J.T @ (kd * (g + c.beta * gd))
+            if want_tangent:
+                ix = np.ix_(idx, idx)
+                Kc = J.T @ (kd[:, None] * J)   # Gauss–Newton (g ≈ 0 at the constraint)
+                K[ix] += Kc
+                C[ix] += c.beta * Kc
         f -= self.f_grav
         if want_tangent:
             return f, K, C
         return f
+
+    def collar_gaps(self, q: np.ndarray) -> np.ndarray:
+        """(ncollar, 5) gaps of every collar (m, m, m, rad, rad) for a state q (ndof,)."""
+        out = []
+        for c in self.collars:
+            idx = np.concatenate([self.dof[c.les], self.dof[c.ds]])
+            out.append(collar_gap(q[idx], self.X[c.les], self.X[c.ds], c))
+        return np.array(out).reshape(len(self.collars), 5)
 
     def strain_energy(self, q: np.ndarray) -> float:
         """Elastic energy of the beams ½Σ dᵀK_l d (J); joints excluded (non-conservative law)."""

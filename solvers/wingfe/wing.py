@@ -7,9 +7,12 @@ about the body x axis through the wing root is the driver angle φDr(t). Each
 CCM is two near-rigid bricks (its root and tip parts, §6.3.1) meeting at the
 CCM centre in a joint super-element (:mod:`solvers.wingfe.joint`); its mass is
 split half to each brick, as for a CJ (SPEC §5). Rayleigh damping is
-stiffness-proportional only (βs, §6.4.1), gravity +z. The diagonal spar is not
-modelled (§6.4.2 did the same: with a rigid LES–DS joint the COMSOL model did not
-converge); a full-wing layout runs its LES.
+stiffness-proportional only (βs, §6.4.1), gravity +z on every mass. On a full
+layout the diagonal spar (Ø1.8 mm, 510 mm, Table 6.1–6.2) is a second beam
+chain pinned at the DS root (zero displacement, free rotation, §6.3.1) and tied
+to the LES at the LES–DS interface (433 mm) by the DSNM's collar (the interface
+point slides along the DS; the DS z stays normal to two LES-fixed vectors), in
+penalty form; ``WingFEOptions(ds="none")`` runs the LES alone as §6.4.2's FEA did.
 
 Outputs mirror the DSNM's: fixed-step samples, phases A–D, tip relative to
 root (eq. 3.25 angles, x offset), markers at any LES station, CCM joint angles,
@@ -26,7 +29,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from geometry.joint import CompliantJoint
-from geometry.validate import check_positive, check_range
+from geometry.validate import check_choice, check_positive, check_range
 from geometry.wing import WingLayout
 from solvers.progress import Progress, report
 from .beam import BeamSection, circular_section
@@ -55,7 +58,12 @@ class WingFEOptions:
     lumped: lumped (True) or consistent translational mass; beta_s: spar Rayleigh
     coefficient (s); es_rel: spar modulus multiplier; rho_inf: generalised-α
     spectral radius; steps_per_cycle: largest step = period / this;
-    samples_per_cycle: output grid; atol_m / atol_rad: local error tolerances.
+    samples_per_cycle: output grid; atol_m / atol_rad: local error tolerances;
+    ds: "collar" models the diagonal spar of a full layout (beams pinned at the DS root,
+    §6.3.1) and its LES–DS collar, "none" the LES alone (as §6.4.2's FEA of FSCM474A did);
+    collar_k_n_per_m / collar_k_nm_per_rad: collar penalty stiffnesses (N/m on the
+    interface point's distance from the DS line, N·m/rad on the DS-normal alignment;
+    0 rad stiffness = a sliding point-on-line joint only).
     """
 
     refine: int = 3
@@ -67,8 +75,14 @@ class WingFEOptions:
     samples_per_cycle: int = 200
     atol_m: float = 5e-5
     atol_rad: float = 5e-4
+    ds: str = "collar"
+    collar_k_n_per_m: float = 1.0e4
+    collar_k_nm_per_rad: float = 50.0
 
     def __post_init__(self) -> None:
+        check_choice("ds", self.ds, ("collar", "none"))
+        check_positive("collar_k_n_per_m", self.collar_k_n_per_m, "N/m")
+        check_positive("collar_k_nm_per_rad", self.collar_k_nm_per_rad, "N·m/rad", allow_zero=True)
         if int(self.refine) != self.refine or not 1 <= self.refine <= 20:
             raise ValueError(f"refine = {self.refine!r} must be an integer in [1, 20]")
         check_positive("beta_s", self.beta_s, "s", allow_zero=True)
@@ -86,9 +100,10 @@ class WingFEOptions:
 class WingFEModel:
     """An assembled wing FE model: the structure plus where things are.
 
-    stations_m: LES station of every node (m from the wing root); elements:
+    stations_m: LES station of every LES node (m from the wing root); elements:
     (element index, s0, s1) along the LES; root_node, tip_node; joints:
-    (inner node, outer node, centre station m, name) per CCM.
+    (inner node, outer node, centre station m, name) per CCM; ds_nodes,
+    ds_elements: the same for the DS (stations from the DS root), empty without it.
     """
 
     layout: WingLayout
@@ -99,6 +114,8 @@ class WingFEModel:
     tip_node: int
     joints: list
     options: WingFEOptions
+    ds_nodes: list = field(default_factory=list)
+    ds_elements: list = field(default_factory=list)
 
     @property
     def dof(self) -> int:
@@ -136,92 +153,164 @@ def _segment_stations(a: float, b: float, refine: int) -> list[float]:
     return pts
 
 
+def _rod_section(sp, opt: "WingFEOptions") -> BeamSection:
+    rod = circular_section(sp.diameter_m, sp.modulus_pa * opt.es_rel, sp.density_kg_m3, beta_s=opt.beta_s)
+    return BeamSection(rod.ea_n, sp.shear_modulus_pa * sp.polar_moment_m4, rod.ei2_nm2, rod.ei3_nm2,
+                       rod.mass_per_m, rod.rot_inertia_per_m, opt.beta_s)
+
+
+def _brick_section(rod: BeamSection, opt: "WingFEOptions") -> BeamSection:
+    k = BRICK_STIFFNESS_SCALE
+    return BeamSection(rod.ea_n * k, rod.gj_nm2 * k, rod.ei2_nm2 * k, rod.ei3_nm2 * k, 0.0, 0.0, opt.beta_s)
+
+
+def spar_frame(axis, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """Spar frame S (columns x, y, z): y along the spar, z the part of ``up`` normal to it,
+    x = y × z (LES at rest: the body axes; DS: the DSNM's DS link frame)."""
+    y = np.asarray(axis, float) / np.linalg.norm(axis)
+    z = np.asarray(up, float) - (np.asarray(up, float) @ y) * y
+    z /= np.linalg.norm(z)
+    return np.column_stack([np.cross(y, z), y, z])
+
+
 def build_wing(layout: WingLayout, options: WingFEOptions = WingFEOptions(),
                laws: Mapping[int, object] | None = None) -> WingFEModel:
-    """Assemble the LES of a layout (benchtop or full wing) as a wing FE model.
+    """Assemble a layout (benchtop or full wing) as a wing FE model.
 
-    laws: optional joint law per LES placement index (default: the CJ's
-    bilinear law, eq. 3.26); e.g. a :class:`~solvers.wingfe.joint.CurveLaw` from FE curves.
+    The LES always; on a full layout with ``options.ds`` = "collar" also the DS
+    (pinned at its root, §6.3.1) and the LES–DS collar at the interface (§6.4.2;
+    the DSNM's collar manifold by penalty). laws: optional joint law per placement
+    index (default: the CJ's bilinear law, eq. 3.26); e.g. a
+    :class:`~solvers.wingfe.joint.CurveLaw` from FE curves.
     """
     if not isinstance(layout, WingLayout):
         raise ValueError(f"build_wing needs a WingLayout, got {type(layout).__name__}")
     if layout.body_mode != "clamped":
         raise ValueError("wing FE: body_mode = 'free' is not supported; the body is clamped (§6.3.1)")
     opt = options
-    sp = layout.les
-    E = sp.modulus_pa * opt.es_rel
-    rod = circular_section(sp.diameter_m, E, sp.density_kg_m3, beta_s=opt.beta_s)
-    rod = BeamSection(rod.ea_n, sp.shear_modulus_pa * sp.polar_moment_m4, rod.ei2_nm2, rod.ei3_nm2,
-                      rod.mass_per_m, rod.rot_inertia_per_m, opt.beta_s)
-    brick = BeamSection(rod.ea_n * BRICK_STIFFNESS_SCALE, rod.gj_nm2 * BRICK_STIFFNESS_SCALE,
-                        rod.ei2_nm2 * BRICK_STIFFNESS_SCALE, rod.ei3_nm2 * BRICK_STIFFNESS_SCALE,
-                        0.0, 0.0, opt.beta_s)
+    with_ds = layout.kind == "full" and opt.ds == "collar"
+    if not with_ds and any(p.spar == "ds" for p in layout.placements):
+        raise ValueError("wing FE: the layout has a CJ on the diagonal spar but options.ds = 'none'; "
+                         "use ds='collar' to model the DS")
     s = Structure(gravity=layout.gravity_m_s2, lumped=opt.lumped)
+    pl_index = {id(p): i for i, p in enumerate(layout.placements)}
+    stations, joints = [], []
+
+    def chain(spar: str, base: np.ndarray, d: np.ndarray, S: np.ndarray, extra_stations=()):
+        """Nodes and beams of one spar; returns (node list, element list, {station: node})."""
+        rod = _rod_section(layout.les if spar == "les" else layout.ds, opt)
+        brick = _brick_section(rod, opt)
+        nodes, elements, at = [], [], {}
+
+        def new_node(st, share=None):
+            n = s.add_node(base + st * d, share_translation_with=share)
+            stations.append(st)
+            nodes.append(n)
+            at.setdefault(round(st, 9), n)
+            return n
+
+        def beam(n1, n2, sec):
+            e = s.add_beam(n1, n2, sec, up=S[:, 2])
+            elements.append((e, stations[n1], stations[n2]))
+
+        rod0, reach = layout.spar_rod_start_m(spar), layout.reach_m(spar)
+        iv = layout.cj_intervals(spar)
+        cur = new_node(rod0)
+        edges = [rod0]
+        for a, c, b, p in iv:
+            edges += [a, b]
+        edges.append(reach)
+        for k in range(len(iv) + 1):
+            sa, sb = edges[2 * k], edges[2 * k + 1]
+            if sb - sa > 1e-9:
+                pts = _segment_stations(sa, sb, opt.refine)[1:]
+                for x in extra_stations:  # e.g. the DS node at the LES–DS interface
+                    if sa + 1e-6 < x < sb - 1e-6 and min(abs(x - y) for y in pts) > 1e-6:
+                        pts = sorted(pts + [x])
+                for st in pts:
+                    n = new_node(st)
+                    beam(cur, n, rod)
+                    cur = n
+            if k < len(iv):
+                a, c, b, p = iv[k]
+                cj: CompliantJoint = p.cj
+                m_half = cj.mass_kg / 2
+                if c - a > 1e-9:
+                    n = new_node(c)
+                    beam(cur, n, brick)
+                    J = _brick_inertia(m_half, c - a)
+                    s.add_mass(cur, m_half / 2, J)
+                    s.add_mass(n, m_half / 2, J)
+                    cur = n
+                inner = cur
+                outer = new_node(c, share=inner)
+                idx = pl_index[id(p)]
+                law = (laws or {}).get(idx, BilinearLaw(cj))
+                s.add_joint(inner, outer, law, S)
+                joints.append((inner, outer, c, cj.name or f"cj{idx}"))
+                cur = outer
+                if b - c > 1e-9:
+                    n = new_node(b)
+                    beam(cur, n, brick)
+                    J = _brick_inertia(m_half, b - c)
+                    s.add_mass(cur, m_half / 2, J)
+                    s.add_mass(n, m_half / 2, J)
+                    cur = n
+                else:
+                    s.add_mass(inner, 0.0, _brick_inertia(m_half, 0.0))
+                    s.add_mass(cur, m_half, _brick_inertia(m_half, 0.0))
+        return nodes, elements, at
+
     wr = layout.wing_root
     d = layout.les_direction
-    S = np.column_stack([np.array([1.0, 0.0, 0.0]), d, np.cross([1.0, 0.0, 0.0], d)])
-    rod0, reach = layout.spar_rod_start_m("les"), layout.les_reach_m
-    iv = layout.cj_intervals("les")
-    pl_index = {id(p): i for i, p in enumerate(layout.placements)}
-    stations, nodes, elements, joints = [], [], [], []
-
-    def new_node(st, share=None):
-        n = s.add_node(wr + st * d, share_translation_with=share)
-        stations.append(st)
-        nodes.append(n)
-        return n
-
-    def beam(n1, n2, sec):
-        e = s.add_beam(n1, n2, sec)
-        elements.append((e, stations[n1], stations[n2]))
-
-    cur = new_node(rod0)
-    root = cur
-    edges = [rod0]
-    for a, c, b, p in iv:
-        edges += [a, b]
-    edges.append(reach)
-    for k in range(len(iv) + 1):
-        sa, sb = edges[2 * k], edges[2 * k + 1]
-        if sb - sa > 1e-9:
-            for st in _segment_stations(sa, sb, opt.refine)[1:]:
-                n = new_node(st)
-                beam(cur, n, rod)
-                cur = n
-        if k < len(iv):
-            a, c, b, p = iv[k]
-            cj: CompliantJoint = p.cj
-            m_half = cj.mass_kg / 2
-            if c - a > 1e-9:
-                n = new_node(c)
-                beam(cur, n, brick)
-                J = _brick_inertia(m_half, c - a)
-                s.add_mass(cur, m_half / 2, J)
-                s.add_mass(n, m_half / 2, J)
-                cur = n
-            inner = cur
-            outer = new_node(c, share=inner)
-            idx = pl_index[id(p)]
-            law = (laws or {}).get(idx, BilinearLaw(cj))
-            s.add_joint(inner, outer, law, S)
-            joints.append((inner, outer, c, cj.name or f"cj{idx}"))
-            cur = outer
-            if b - c > 1e-9:
-                n = new_node(b)
-                beam(cur, n, brick)
-                J = _brick_inertia(m_half, b - c)
-                s.add_mass(cur, m_half / 2, J)
-                s.add_mass(n, m_half / 2, J)
-                cur = n
-            else:
-                s.add_mass(inner, 0.0, _brick_inertia(m_half, 0.0))
-                s.add_mass(cur, m_half, _brick_inertia(m_half, 0.0))
-    tip = cur
+    S = spar_frame(d)
+    extra = (layout.interface_station_m,) if with_ds else ()
+    les_nodes, elements, _ = chain("les", wr, d, S, extra)
+    root, tip = les_nodes[0], les_nodes[-1]
+    ds_nodes, ds_elements = [], []
+    if with_ds:
+        dd = layout.ds_direction
+        Sd = spar_frame(dd, S[:, 2])
+        s_int = float(np.linalg.norm(layout.interface_point - layout.ds_root))
+        ds_nodes, ds_elements, _ = chain("ds", layout.ds_root, dd, Sd, (s_int,))
+        s.pin(ds_nodes[0])
+        s.grounded.update(ds_nodes)
+        def node_at(nodes, st, what):
+            k = int(np.argmin([abs(stations[n] - st) for n in nodes]))
+            if abs(stations[nodes[k]] - st) > 1e-6:
+                raise ValueError(f"wing FE: the LES–DS interface ({what} station {st * 1e3:.1f} mm) lies inside a CJ; "
+                                 "the collar needs spar rod there (move the CJ or use ds='none')")
+            return nodes[k]
+        ln = node_at(les_nodes, layout.interface_station_m, "LES")
+        dn = node_at(ds_nodes, s_int, "DS")
+        s.add_collar(ln, dn, dd, Sd[:, 2], opt.collar_k_n_per_m, opt.collar_k_nm_per_rad, opt.beta_s)
+        s.initial_hook = _ds_initial_hook(s, ln, ds_nodes[0], ds_nodes)
     drv = layout.driver
     s.set_driver(lambda t: tuple(float(x) for x in drv(t)), pivot=wr, axis=(1.0, 0.0, 0.0))
     s.carry(root)
     s.finalize()
-    return WingFEModel(layout, s, np.array(stations), elements, root, tip, joints, opt)
+    les_st = np.array([stations[n] for n in les_nodes])
+    return WingFEModel(layout, s, les_st, elements, root, tip, joints, opt, ds_nodes, ds_elements)
+
+
+def _ds_initial_hook(s: Structure, les_node: int, ds_root: int, ds_nodes: list):
+    """Initial DS velocity: a rigid rotation Ω about the DS root that moves the interface point
+    normal to the DS as the rigidly flapping LES moves it (Ω ⟂ DS axis), so the collar starts
+    without an impulse (the DSNM projects its initial velocities onto the constraints alike)."""
+    def hook(q, v, t):
+        X = s.X
+        p, dp = X[les_node] + q[s.dof[les_node, :3]], v[s.dof[les_node, :3]]
+        r0 = X[ds_root]
+        rv = p - r0
+        ln = np.linalg.norm(rv)
+        e = rv / ln
+        vperp = dp - (dp @ e) * e
+        Om = np.cross(e, vperp) / ln
+        for n in ds_nodes:
+            v[s.dof[n, :3]] = np.cross(Om, X[n] + q[s.dof[n, :3]] - r0)
+            v[s.dof[n, 3:]] = Om
+        return q, v
+    return hook
 
 
 @dataclass(frozen=True)
@@ -329,8 +418,7 @@ def simulate(layout_or_model, cycles: int = 6, options: WingFEOptions | None = N
     nn = len(s.X)
     xyz = s.X[None, :, :] + Q[:, s.dof[:, :3]]
     Rn = expm(Q[:, s.dof[:, 3:]])  # (nt, nn, 3, 3)
-    Sf = s.joints[0].S if s.joints else np.column_stack([[1.0, 0, 0], lay.les_direction,
-                                                         np.cross([1.0, 0, 0], lay.les_direction)])
+    Sf = spar_frame(lay.les_direction)
     Fr = Rn[:, model.root_node] @ Sf
     Ft = Rn[:, model.tip_node] @ Sf
     ang = joint_angles(np.swapaxes(Fr, -1, -2) @ Ft)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from geometry.ccm import DESIGN_PRESETS, CCMDesign, design_preset
+from geometry.ccm import DEFAULT_GAP_M, DESIGN_PRESETS, CCMDesign, design_preset
 
 __all__ = ["add_design_arguments", "design_from_args"]
 
@@ -26,7 +26,7 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--theta-a", type=float, metavar="DEG", help="axial rotation ϑa, deg [90, 180] (fscm)")
     parser.add_argument("--rc", type=float, metavar="MM", help="hinge centreline radius Rc, mm [2.5, 4]")
     parser.add_argument("--rt", type=float, metavar="MM", help="hinge radial thickness Rt, mm [2.5, 4]")
-    parser.add_argument("--gap", type=float, metavar="MM", help="contact gap g, mm (default 0.75)")
+    parser.add_argument("--gap", type=float, metavar="MM", help=f"contact gap g, mm (default {DEFAULT_GAP_M * 1e3:g}, fitted to Table 5.4's φsc)")
 
 
 _PARAMS = ("phi_c", "phi_j", "theta_a", "rc", "rt", "gap")
@@ -55,4 +55,4 @@ def design_from_args(args: argparse.Namespace) -> CCMDesign:
                          "is 0); use fscm for ϑa in [90, 180] deg")
     return CCMDesign.from_deg_mm(kind, given["phi_c"], given["phi_j"], given["rc"], given["rt"],
                                  theta_a_deg=given["theta_a"] if kind == "fscm" else None,
-                                 gap_mm=0.75 if given["gap"] is None else given["gap"])
+                                 gap_mm=DEFAULT_GAP_M * 1e3 if given["gap"] is None else given["gap"])

@@ -1,7 +1,8 @@
 """`workbench diagnose RECORDING --rig RIG.json` (SPEC §9): find the physics a calibrated model misses.
 
 JSON: findings [{effect, evidence, where, params, rmse_pct_before, rmse_pct_after, delta_bic, ...}],
-noise_floor_pct, unexplained, plus the engineer's note and detail (see solvers.discrepancy.Diagnosis).
+noise_floor_pct, unexplained, plus the engineer's note and detail (see solvers.identify.Diagnosis).
+The computation is :func:`solvers.identify.diagnose`, which the app calls too.
 """
 from __future__ import annotations
 
@@ -17,12 +18,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("recording", help="benchtop recording (.c3d, Nexus .csv or long .csv)")
     parser.add_argument("--rig", required=True, help="rig description (JSON, schema rig/1)")
     parser.add_argument("--candidates", default=None,
-                        help="comma-separated effect names to consider (default: every registered effect)")
+                        help="comma-separated effect names to consider (default: every candidate of the rig's model)")
     parser.add_argument("--overlay", action="store_true", help="include overlay arrays (τ, recorded mean, models)")
+    parser.add_argument("--no-structural", action="store_true",
+                        help="only the named effects (no candidates generated from the model's structure)")
+    parser.add_argument("--cpu-budget", type=float, default=None, metavar="SECONDS",
+                        help="cost bound of the search in CPU seconds: when spent, it stops with the effects "
+                             "accepted so far and says so (default: none; every DSNM run has its own cap)")
 
 
 def run(args: argparse.Namespace, progress: Progress | None = None) -> dict:
-    from solvers.discrepancy import REGISTRY, diagnose
+    from solvers.identify import diagnose
     from solvers.kinematics import read_recording, read_rig
 
     rec_path = Path(args.recording)
@@ -35,11 +41,12 @@ def run(args: argparse.Namespace, progress: Progress | None = None) -> dict:
     rec = read_recording(rec_path)
     cands = None
     if args.candidates:
-        cands = [c.strip() for c in args.candidates.split(",") if c.strip()]
-        bad = [c for c in cands if c not in REGISTRY]
-        if bad:
-            raise ValueError(f"--candidates: unknown effect(s) {bad}; registered: {sorted(REGISTRY)}")
-    d = diagnose(rec, rig, candidates=cands, progress=progress)
+        cands = [c.strip() for c in args.candidates.split(",") if c.strip()]   # checked against the model's
+    budget = getattr(args, "cpu_budget", None)
+    if budget is not None and not (budget > 0 and budget < float("inf")):
+        raise ValueError(f"--cpu-budget {budget!r}: must be a finite number of CPU seconds > 0")
+    d = diagnose(rec, rig, candidates=cands, structural=not getattr(args, "no_structural", False), progress=progress,
+                 cpu_budget_s=budget)
     out = d.to_dict()
     if args.overlay:
         out["overlay"] = {k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in d.overlay.items()}

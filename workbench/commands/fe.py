@@ -10,7 +10,10 @@ import argparse
 
 from workbench.commands._design import add_design_arguments, design_from_args
 
-MESH_SIZES_MM = {"coarse": (4.0, 2.0, 2.0), "default": (None, None, None), "fine": (1.2, 0.8, 0.5)}
+from geometry.mesh import MESH_DENSITIES_M
+
+#: the named densities in mm (kept for callers of this module; the source is geometry.mesh)
+MESH_SIZES_MM = {k: tuple(None if v is None else v * 1e3 for v in s) for k, s in MESH_DENSITIES_M.items()}
 
 
 def add_mesh_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,11 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def mesh_for(args, progress=None):
-    from geometry.mesh import mesh_ccm
+    from solvers.fe import mesh_design
     design = design_from_args(args)
-    s = MESH_SIZES_MM[args.mesh]
-    kw = {k: v * 1e-3 for k, v in zip(("size_m", "hinge_size_m", "gap_size_m"), s) if v is not None}
-    return design, mesh_ccm(design, progress=None, **kw)
+    return design, mesh_design(design, args.mesh)
 
 
 def material_for(args):

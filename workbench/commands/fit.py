@@ -1,22 +1,17 @@
 """``workbench fit RECORDING --rig RIG.json`` — calibrate the DSNM to a recording (SPEC §9).
 
-Reads the recording (.c3d / .csv) and the rig (schema rig/1), averages the
-cycles, builds the DSNM from the rig driven by the recording's own driver, and
-tunes the chosen parameters (default: Es, beta_s without a CCM; ks, ka, phi_sc,
-beta_c with one) by GA + local polish, minimising eq. 3.34, with the driver
-re-corrected at the tuned parameters (``solvers.calibrate.calibrate_dsnm``).
+Reads the recording (.c3d / .csv) and the rig (schema rig/1) and calls
+:func:`solvers.identify.fit` (the app calls the same function): the cycles
+averaged, the DSNM built from the rig and driven by the recording's own driver,
+the chosen parameters (default: Es, beta_s without a CCM; ks, ka, phi_sc, beta_c
+with one) tuned by GA + local polish on eq. 3.34, the driver re-corrected at the
+tuned parameters.
 JSON: rmse_pct_before, rmse_pct_after, params, driver_rmse_deg, cycles (+ details).
 """
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
-
-from geometry.validate import check_range
-
-_UNITS = {"Es": ("Pa", 1.0), "beta_s": ("s", 1.0), "ks": ("N·m/rad", 1.0), "ka": ("", 1.0),
-          "phi_sc": ("deg", math.degrees(1.0)), "beta_c": ("s", 1.0)}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,45 +35,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, progress) -> dict:
-    """The command's JSON (FitReport.summary() plus display units, frequency and file name)."""
-    return fit_recording(args, progress)[0]
-
-
-def fit_recording(args: argparse.Namespace, progress) -> tuple:
-    """Calibrate as the command does; returns (JSON dict, FitReport, CycleAverage) for callers that
-    also plot the fit (the app's Recordings tab)."""
-    from geometry.wing import layout_from_rig
-    from solvers.calibrate import calibrate_dsnm, default_param_specs
+    """The command's JSON (:meth:`solvers.identify.Fit.summary`)."""
+    from solvers.identify import fit
     from solvers.io import atomic_write_json
-    from solvers.kinematics import cycle_average_for_rig, read_recording, read_rig
+    from solvers.kinematics import read_recording, read_rig
 
     rig = read_rig(args.rig)
-    if rig.kind != "benchtop":
+    if rig.kind != "benchtop":         # before reading the recording: name what is supported
         raise ValueError(f"rig kind = {rig.kind!r}: fit calibrates benchtop recordings; free-flight analysis "
-                         "is in solvers.kinematics.freeflight")
+                         "is `workbench flight RECORDING --rig RIG.json`")
     rec = read_recording(args.recording)
-    check_range("--pop", args.pop, 4, 1000)
-    check_range("--generations", args.generations, 1, 1000)
-    check_range("--polish", args.polish, 0, 10000)
-    check_range("--max-cycles", args.max_cycles, 3, 200)
-    rounds = int(check_range("--driver-rounds", getattr(args, "driver_rounds", 1), 1, 10))  # callers may omit it
-    ca = cycle_average_for_rig(rec, rig)
     names = None if not args.params else [s.strip() for s in args.params.split(",") if s.strip()]
-    specs = default_param_specs(rig, names)
-    layout = layout_from_rig(rig.to_dict())
-    fixed = {}
-    if rig.spar_beta_s is not None and "beta_s" not in [s.name for s in specs]:
-        fixed["beta_s"] = rig.spar_beta_s          # the rig's spar damping, when it is not being tuned
-    rep = calibrate_dsnm(layout, ca, specs, fixed=fixed, spar_flex=not args.rigid, max_cycles=args.max_cycles,
-                         correct_driver=not args.no_driver_correction,
-                         driver_rounds=rounds if args.polish > 0 else 1,
-                         pop_size=args.pop, generations=args.generations, polish=args.polish > 0,
-                         polish_evals=args.polish, seed=args.seed, progress=progress)
-    out = rep.summary()
-    out["params_display"] = {k: {"value": v * _UNITS.get(k, ("", 1.0))[1], "unit": _UNITS.get(k, ("", 1.0))[0]}
-                             for k, v in rep.params.items()}
-    out["frequency_hz"] = ca.frequency_hz
-    out["recording"] = str(Path(args.recording).name)
+    try:
+        f = fit(rec, rig, params=names, pop=args.pop, generations=args.generations, polish=args.polish,
+                seed=args.seed, rigid=args.rigid, max_cycles=args.max_cycles,
+                driver_correction=not args.no_driver_correction, driver_rounds=args.driver_rounds,
+                name=Path(args.recording).name, progress=progress)
+    except ValueError as e:            # name the CLI option the way the user typed it
+        msg = str(e)
+        for opt in ("pop", "generations", "polish", "max_cycles", "driver_rounds"):
+            if msg.startswith(opt + " "):
+                msg = "--" + opt.replace("_", "-") + msg[len(opt):]
+        raise ValueError(msg) from None
+    out = f.summary()
     if args.report:
         atomic_write_json(args.report, out)
-    return out, rep, ca
+    return out

@@ -1,10 +1,11 @@
 """`workbench wingfe` — run the dynamic wing FE model (SPEC §9; dissertation Ch. 6).
 
-    workbench wingfe (SESSION | --preset P) [--cycles N] [--refine K] [--compare-dsnm] [--json]
+    workbench wingfe (SESSION | --preset P) [--cycles N] [--refine K] [--ds collar|none] [--compare-dsnm] [--json]
 
 SESSION is a session JSON whose "wing" key holds a WingLayout (schema wing/1).
 Presets: the wing layout presets (solid, ga10-41, csa-40, …) and fscm474a (the
-FSCM474A CJ at lL = 42 % in the LES, §6.4.2). JSON: objectives (as dsnm),
+FSCM474A CJ at lL = 42 % in the LES, §6.4.2). A full wing runs with its diagonal spar and
+LES–DS collar unless ``--ds none`` (the LES alone, as §6.4.2's FEA). JSON: objectives (as dsnm),
 markers_rmse_vs_dsnm_pct (with --compare-dsnm), dof, cycles_run, steady,
 eps_ss_mm, ccm_phi_range_deg, stats, seconds.
 """
@@ -25,6 +26,8 @@ def add_arguments(p) -> None:
     p.add_argument("--cycles", type=int, default=6, help="flapping cycles to run (default 6)")
     p.add_argument("--refine", type=int, default=3, help="elements per 3R interval (default 3; 1 = the §6.3.1 mesh)")
     p.add_argument("--steps-per-cycle", type=int, default=100, help="largest time step = period / this")
+    p.add_argument("--ds", choices=("collar", "none"), default="collar",
+                   help="full wing: model the diagonal spar and its LES–DS collar (default) or the LES alone")
     p.add_argument("--compare-dsnm", action="store_true", help="also run the DSNM and report marker RMSE")
 
 
@@ -50,13 +53,14 @@ def run(args, progress: Progress) -> dict:
 
     t0 = time.perf_counter()
     lay = layout_for(args.preset, args.session)
-    opt = WingFEOptions(refine=args.refine, steps_per_cycle=args.steps_per_cycle)
+    opt = WingFEOptions(refine=args.refine, steps_per_cycle=args.steps_per_cycle, ds=getattr(args, "ds", "collar"))
     if int(args.cycles) != args.cycles or not 1 <= args.cycles <= 1000:
         raise ValueError(f"--cycles = {args.cycles} must be an integer in [1, 1000]")
     r = simulate(lay, cycles=args.cycles, options=opt, progress=progress)
     out = {
         "objectives": r.objectives, "dof": r.dof, "cycles_run": r.cycles_run, "steady": r.steady,
         "eps_ss_mm": [1e3 * e for e in r.eps_ss_m], "stats": r.stats, "layout": lay.name,
+        "diagonal_spar": bool(r.model is not None and r.model.ds_nodes),
     }
     if r.joint_angles_rad.shape[1]:
         sl = r.cycle_slice(-1)

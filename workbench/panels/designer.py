@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 from .. import bridge
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..app import WorkbenchApp
+    from ..app import PanelContext
 
 SOLID_NODE = "/ccm/solid"
 
@@ -23,9 +23,9 @@ class DesignerPanel:
     valid :class:`workbench.bridge.SolidView`; ``last_error`` the last refusal text.
     """
 
-    def __init__(self, app: "WorkbenchApp") -> None:
-        self.app = app
-        gui = app.server.gui
+    def __init__(self, ctx: "PanelContext") -> None:
+        self.ctx = ctx
+        gui = ctx.gui
         self.available = bridge.ccm_module() is not None
         presets = ("custom",) + bridge.design_presets()
         self.preset = gui.add_dropdown("Preset", presets, initial_value="custom")
@@ -44,7 +44,7 @@ class DesignerPanel:
             self.info.content = "The CCM geometry module is not available in this build."
             for h in (self.preset, self.kind, self.export_btn, *self.sliders.values()):
                 h.disabled = True
-        self.node = app.server.scene.add_frame("/ccm", show_axes=True, axes_length=0.01, axes_radius=0.0004)
+        self.node = ctx.scene.add_frame("/ccm", show_axes=True, axes_length=0.01, axes_radius=0.0004)
         self.mesh_handle = None
         self.mesh_version = 0
         self.last_view: bridge.SolidView | None = None
@@ -62,9 +62,15 @@ class DesignerPanel:
             s.on_update(self._on_change)
         self.c_is_g.on_update(self._on_change)
         self.export_btn.on_click(self._on_export)
+        ctx.on_session(self._on_session)
 
     # ------------------------------------------------------------------ session
+    def _on_session(self, session, changed: frozenset) -> None:
+        if "design" in changed:
+            self.load(session)
+
     def load(self, session) -> None:
+        """Show the session's design in the controls and build its solid (inside ``programmatic``)."""
         if not self.available or session.design is None:
             return
         kind, values = bridge.design_to_ui(session.design)
@@ -91,32 +97,28 @@ class DesignerPanel:
         return v
 
     def _on_preset(self, _) -> None:
-        if self.app.applying or self.preset.value == "custom":
+        if self.ctx.applying or self.preset.value == "custom":
             return
-        self.app.show_view("CCM")
+        self.ctx.show_view("CCM")
         d = bridge.design_preset_dict(self.preset.value)
         kind, values = bridge.design_to_ui(d)
-        with self.app._lock:
-            self.app._applying += 1
-            try:
-                self.kind.value = kind
-                for key, v in values.items():
-                    if key == "theta_a_deg" and kind != "fscm":
-                        continue
-                    s = self.sliders[key]
-                    s.value = min(s.max, max(s.min, v))
-                self.sliders["theta_a_deg"].disabled = kind != "fscm"
-                self.c_is_g.value = abs(values["clearance_mm"] - values["gap_mm"]) < 1e-9
-                self.sliders["clearance_mm"].disabled = bool(self.c_is_g.value)
-            finally:
-                self.app._applying -= 1
-        self.app.update_session(design=d, presets={**self.app.session.presets, "design": self.preset.value})
+        with self.ctx.programmatic():
+            self.kind.value = kind
+            for key, v in values.items():
+                if key == "theta_a_deg" and kind != "fscm":
+                    continue
+                s = self.sliders[key]
+                s.value = min(s.max, max(s.min, v))
+            self.sliders["theta_a_deg"].disabled = kind != "fscm"
+            self.c_is_g.value = abs(values["clearance_mm"] - values["gap_mm"]) < 1e-9
+            self.sliders["clearance_mm"].disabled = bool(self.c_is_g.value)
+        self.ctx.change(design=d, presets={**self.ctx.session.presets, "design": self.preset.value})
         self.request(bridge.ccm_module().CCMDesign.from_dict(d))
 
     def _on_change(self, _) -> None:
-        if self.app.applying:
+        if self.ctx.applying:
             return
-        self.app.show_view("CCM")
+        self.ctx.show_view("CCM")
         self.sliders["theta_a_deg"].disabled = self.kind.value != "fscm"
         self.sliders["clearance_mm"].disabled = bool(self.c_is_g.value)
         try:
@@ -124,13 +126,10 @@ class DesignerPanel:
         except ValueError as e:
             self._show_invalid(str(e))
             return
-        self.app.update_session(design=design.to_dict(), presets={**self.app.session.presets, "design": None})
+        self.ctx.change(design=design.to_dict(), presets={**self.ctx.session.presets, "design": None})
         if self.preset.value != "custom":
-            self.app._applying += 1
-            try:
+            with self.ctx.programmatic():
                 self.preset.value = "custom"
-            finally:
-                self.app._applying -= 1
         self.request(design)
 
     def request(self, design) -> None:
@@ -162,9 +161,9 @@ class DesignerPanel:
             self._show(view, t0)
 
     def _show(self, view: bridge.SolidView, t0: float) -> None:
-        self.mesh_handle = self.app.server.scene.add_mesh_simple(
+        self.mesh_handle = self.ctx.scene.add_mesh_simple(
             SOLID_NODE, view.vertices_m, view.faces, color=(230, 200, 120), flat_shading=True, side="double")
-        self.app.server.flush()
+        self.ctx.server.flush()
         self.last_view = view
         self.last_error = None
         self.mesh_version += 1
@@ -187,18 +186,18 @@ class DesignerPanel:
         fmt = self.export_fmt.value
         try:
             design = bridge.design_from_ui(self.kind.value, self.values())
-            stem = (self.app.store.current.stem if self.app.store.current is not None else "design")
-            path = self.app.store.folder / "exports" / f"{stem}-ccm.{fmt}"
+            stem = (self.ctx.store.current.stem if self.ctx.store.current is not None else "design")
+            path = self.ctx.store.folder / "exports" / f"{stem}-ccm.{fmt}"
             path.parent.mkdir(parents=True, exist_ok=True)
             out = bridge.export_design(design, path)
         except (ValueError, OSError) as e:
-            self.app.notify("Export refused", str(e), color="red", seconds=None)
+            self.ctx.notify("Export refused", str(e), color="red", seconds=None)
             return
         data = out.read_bytes()
         client = event.client
         if client is not None:
             client.send_file_download(out.name, data)
-        self.app.notify("Exported", f"{out.name} ({len(data) / 1024:.0f} kB) saved in {out.parent}", color="green")
+        self.ctx.notify("Exported", f"{out.name} ({len(data) / 1024:.0f} kB) saved in {out.parent}", color="green")
 
     def stop(self) -> None:
         """Stop the build thread (waits for a build in progress)."""

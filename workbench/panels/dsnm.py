@@ -5,21 +5,25 @@ from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 import viser.uplot as uplot
 
 from .. import bridge
+from ..session import SESSION_FIELDS
+from ..views.wing import COLOR_QUANTITIES
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..app import WorkbenchApp
+    from ..app import PanelContext
     from ..jobs import Job
 
 WINGFE_INTRO = ("Spars as co-rotational beams with the CCM as a nonlinear joint (Ch. 6); its objectives "
                 "appear beside the DSNM's.")
 
 PLAYBACK_FPS = 40.0  # scene updates per second while playing (target ≥ 25 frames/s)
+GUI_UPDATE_HZ = 5.0  # frame slider and frame text updates per second while playing (GUI re-renders)
 
 
 class DsnmPanel:
@@ -28,9 +32,9 @@ class DsnmPanel:
     ``frame`` is the index shown; ``frames_shown`` counts frames pushed to the scene.
     """
 
-    def __init__(self, app: "WorkbenchApp") -> None:
-        self.app = app
-        gui = app.server.gui
+    def __init__(self, ctx: "PanelContext") -> None:
+        self.ctx = ctx
+        gui = ctx.gui
         self.available = bridge.dsnm_module() is not None and bridge.wing_module() is not None
         self.cycles = gui.add_number("Cycles", initial_value=6, min=1, max=200, step=1)
         self.run_btn = gui.add_button("Run DSNM", icon=None)
@@ -48,6 +52,10 @@ class DsnmPanel:
             self.frame_slider = gui.add_slider("Frame", min=0, max=1, step=1, initial_value=0, disabled=True)
             self.speed = gui.add_slider("Speed (× real time)", min=0.02, max=2.0, step=0.01, initial_value=0.1)
             self.loop = gui.add_checkbox("Loop the steady cycle", initial_value=True)
+            self.color_by = gui.add_dropdown("Colour by", COLOR_QUANTITIES[:2], initial_value=COLOR_QUANTITIES[0],
+                                             hint="what the tip trails of the steady cycle are coloured by; "
+                                                  "'stress' (the CJ solids) where a CJ's FE result is known")
+            self.legend_md = gui.add_markdown("")
             self.frame_md = gui.add_markdown("")
         self.plots_folder = gui.add_folder("Plots")
         self.plot_angles = None
@@ -58,9 +66,9 @@ class DsnmPanel:
         self.frames_shown = 0
         self.playing = False
         self._pos = 0.0
-        self._link_handles: list = []
-        self._marker_handles: list = []
-        self._label = None
+        self._gui_t = 0.0                          # when the frame slider/text were last sent
+        self.view = ctx.views["wing"]
+        self._shown_file: Optional[str] = None     # the results/ file of the run shown
         self._stop = threading.Event()
         self._anim_lock = threading.RLock()
         self._thread = threading.Thread(target=self._playback, name="playback", daemon=True)
@@ -70,15 +78,37 @@ class DsnmPanel:
         self.wingfe_btn.on_click(lambda _: self.run_wingfe())
         self.play_btn.on_click(lambda _: self.toggle_play())
         self.frame_slider.on_update(self._on_scrub)
-        self.speed.on_update(lambda _: None if app.applying else app.set_ui(playback_speed=float(self.speed.value)))
-        self.loop.on_update(lambda _: None if app.applying else app.set_ui(loop=bool(self.loop.value)))
+        self.speed.on_update(lambda _: None if ctx.applying else ctx.set_ui(playback_speed=float(self.speed.value)))
+        self.loop.on_update(lambda _: None if ctx.applying else ctx.set_ui(loop=bool(self.loop.value)))
         self.cycles.on_update(self._on_cycles)
+        self.color_by.on_update(self._on_color_by)
+        ctx.on_session(self._on_session)
 
     # ------------------------------------------------------------------ session
+    def _on_session(self, session, changed: frozenset) -> None:
+        """A file opened: show all of it. Another panel stored a DSNM run (a study design's): play it."""
+        if changed == SESSION_FIELDS:
+            self.load(session)
+            return
+        if "dsnm" in changed:
+            self.cycles.value = int(session.dsnm.get("cycles", 6))
+        if changed & {"results", "ui", "wing"}:
+            self._offer_colours(session)
+        if "results" in changed:
+            ref = session.results.get("dsnm")
+            if ref is not None and ref.get("file") != self._shown_file:
+                self.show_result(self.ctx.store.result_path(ref["file"]), ref.get("summary", {}))
+                self.set_playing(True)
+
     def load(self, session) -> None:
+        """Show the session's run settings, its DSNM run (paused) and wing-FE summary."""
         self.cycles.value = int(session.dsnm.get("cycles", 6))
         self.speed.value = float(min(2.0, max(0.02, session.ui.get("playback_speed", 0.1))))
         self.loop.value = bool(session.ui.get("loop", True))
+        self._offer_colours(session)
+        if session.ui.get("color_by") in self.color_by.options:
+            self.color_by.value = session.ui["color_by"]
+            self.view.color_by = session.ui["color_by"]
         self.set_playing(False)
         wref = session.results.get("wingfe")
         if wref is not None:
@@ -91,20 +121,51 @@ class DsnmPanel:
             self.objectives.content = "No run yet." if self.available else self.objectives.content
             return
         try:
-            self.show_result(self.app.store.result_path(ref["file"]), ref.get("summary", {}))
+            self.show_result(self.ctx.store.result_path(ref["file"]), ref.get("summary", {}))
         except Exception as e:  # a damaged result file must not stop the session from opening
             self._clear_animation()
             self.objectives.content = f"**The saved run could not be read:** {e}"
 
     def _on_cycles(self, _) -> None:
-        if self.app.applying:
+        if self.ctx.applying:
             return
         try:
             n = int(self.cycles.value)
         except (TypeError, ValueError):
             return
         if 1 <= n <= 200:
-            self.app.update_session(dsnm={**self.app.session.dsnm, "cycles": n})
+            self.ctx.change(dsnm={**self.ctx.session.dsnm, "cycles": n})
+
+    def _on_color_by(self, _) -> None:
+        with self._anim_lock:
+            self.view.set_color_by(self.color_by.value)
+            self._show_legend()
+        if not self.ctx.applying:
+            self.ctx.set_ui(color_by=self.color_by.value)
+
+    def _offer_colours(self, session) -> None:
+        """Offer colour "stress" only where a CJ's FE result is known (``bridges.ccm.cj_stresses``)."""
+        known = bool(bridge.cj_stresses(session.wing, session.ui.get("cj_designs"), session.results))
+        opts = COLOR_QUANTITIES if known else COLOR_QUANTITIES[:2]
+        if tuple(self.color_by.options) != opts:
+            with self.ctx.programmatic():
+                cur = self.color_by.value
+                self.color_by.options = opts
+                self.color_by.value = cur if cur in opts else opts[0]
+            if cur not in opts:
+                self.view.color_by = opts[0]
+
+    def _show_legend(self) -> None:
+        lg = self.view.legend if self.view.running else None
+        if lg is not None and lg.get("scale") == "stress":
+            vals = ", ".join(f"CJ {p + 1} {v:.1f} MPa" for p, v in sorted(lg["values"].items()))
+            self.legend_md.content = (f"CJ solids: **{lg['quantity']}** ({vals}), blue 0 → green → yellow → red "
+                                      f"{lg['high']:.0f} MPa (the cutoff); colour bar beside the right wing.")
+            return
+        self.legend_md.content = ("" if lg is None else
+                                  f"Trails: **{lg['quantity']}** over the steady cycle, viridis from "
+                                  f"{lg['low']:.3g} (purple) to {lg['high']:.3g} {lg['unit']} (yellow); "
+                                  f"colour bar beside the right wing.")
 
     # ------------------------------------------------------------------ run
     def run(self, cycles: Optional[int] = None, result: Optional[tuple] = None) -> Optional["Job"]:
@@ -117,8 +178,8 @@ class DsnmPanel:
         if wing is None:
             return None
         cycles = int(self.cycles.value) if cycles is None else int(cycles)
-        path, rel = result if result is not None else self.app.store.new_result_file(
-            self.app.store.current.name if self.app.store.current is not None else "untitled", "dsnm")
+        path, rel = result if result is not None else self.ctx.store.new_result_file(
+            self.ctx.store.current.name if self.ctx.store.current is not None else "untitled", "dsnm")
         self.objectives.content = f"Running {cycles} cycles…"
         self.cancel_btn.disabled = False
         self.run_btn.disabled = True
@@ -132,24 +193,24 @@ class DsnmPanel:
                     path.unlink()
                 return
             summary = job.result
-            results = {**self.app.session.results, "dsnm": {"kind": "dsnm", "file": rel, "summary": summary}}
-            self.app.update_session(results=results)
+            results = {**self.ctx.session.results, "dsnm": {"kind": "dsnm", "file": rel, "summary": summary}}
             self.show_result(path, summary)
-            self.app.show_view("Wing")
+            self.ctx.change(results=results)
+            self.ctx.show_view("Wing")
             self.set_playing(True)
 
-        self.job = self.app.submit(bridge.run_dsnm_job, wing, cycles, str(path), name=f"DSNM, {cycles} cycles",
+        self.job = self.ctx.submit(bridge.run_dsnm_job, wing, cycles, str(path), name=f"DSNM, {cycles} cycles",
                                    on_done=done)
         return self.job
 
     def _wing_if_free(self, job: Optional["Job"], busy: str, hint: str) -> Optional[dict]:
         """The session's wing if ``job`` is not running and a wing is chosen; else notify and None."""
         if job is not None and not job.finished:
-            self.app.notify(busy, hint, color="yellow")
+            self.ctx.notify(busy, hint, color="yellow")
             return None
-        wing = self.app.session.wing
+        wing = self.ctx.session.wing
         if wing is None:
-            self.app.notify("No wing", "choose a wing layout in the Wing tab first", color="yellow")
+            self.ctx.notify("No wing", "choose a wing layout in the Wing tab first", color="yellow")
         return wing
 
     def run_wingfe(self, cycles: Optional[int] = None) -> Optional["Job"]:
@@ -169,7 +230,7 @@ class DsnmPanel:
             self.store_wingfe(wing, job.result)
             self.show_wingfe(job.result)
 
-        self.wingfe_job = self.app.submit(bridge.run_wingfe_job, wing, cycles, name=f"wing FE, {cycles} cycles",
+        self.wingfe_job = self.ctx.submit(bridge.run_wingfe_job, wing, cycles, name=f"wing FE, {cycles} cycles",
                                           on_done=done)
         return self.wingfe_job
 
@@ -179,15 +240,15 @@ class DsnmPanel:
         wing it was computed for."""
         from solvers.io import atomic_write_json
         summary = {**summary, "wing_sha256": bridge.wing_digest(wing)}
-        path, rel = self.app.store.new_result_file(
-            self.app.store.current.name if self.app.store.current is not None else "untitled", "wingfe", ".json")
+        path, rel = self.ctx.store.new_result_file(
+            self.ctx.store.current.name if self.ctx.store.current is not None else "untitled", "wingfe", ".json")
         atomic_write_json(path, summary)
-        old = self.app.session.results.get("wingfe")
-        self.app.update_session(results={**self.app.session.results,
+        old = self.ctx.session.results.get("wingfe")
+        self.ctx.change(results={**self.ctx.session.results,
                                          "wingfe": {"kind": "wingfe", "file": rel, "summary": summary}})
         if old is not None and old.get("file") != rel:
             try:
-                self.app.store.result_path(old["file"]).unlink(missing_ok=True)
+                self.ctx.store.result_path(old["file"]).unlink(missing_ok=True)
             except (ValueError, OSError):
                 pass
 
@@ -196,10 +257,10 @@ class DsnmPanel:
         summary belongs to another wing than the session's."""
         if summary is None:
             return
-        dsnm = self.app.session.results.get("dsnm", {}).get("summary")
+        dsnm = self.ctx.session.results.get("dsnm", {}).get("summary")
         md = bridge.comparison_markdown(dsnm, summary)
         dig = summary.get("wing_sha256")
-        if dig is not None and self.app.session.wing is not None and dig != bridge.wing_digest(self.app.session.wing):
+        if dig is not None and self.ctx.session.wing is not None and dig != bridge.wing_digest(self.ctx.session.wing):
             md += "\n\n*(computed for an earlier version of the wing; run again for the current one)*"
         self.wingfe_md.content = md
 
@@ -209,22 +270,18 @@ class DsnmPanel:
 
     # ------------------------------------------------------------------ result display
     def show_result(self, npz_path, summary: dict) -> None:
-        anim = bridge.load_animation(npz_path)
+        """Animate a saved run of the session's wing in the wing view (membrane, CCM solids, trails)."""
+        s = self.ctx.session
+        layout = bridge.layout_from_dict(s.wing) if s.wing is not None else None
+        anim = bridge.load_animation(npz_path, layout)
         with self._anim_lock:
-            self._clear_animation()
+            self.view.show_animation(anim, layout, bridge.cj_solids(s.wing, s.ui.get("cj_designs")),
+                                     bridge.cj_stresses(s.wing, s.ui.get("cj_designs"), s.results))
             self.anim = anim
-            sc = self.app.server.scene
-            self._link_handles = []
-            for k, seg in enumerate(anim.link_segments_m):
-                fr = sc.add_frame(f"/wing/anim/link{k}", show_axes=False)
-                sc.add_line_segments(f"/wing/anim/link{k}/rod", seg[None], colors=anim.link_colors[k],
-                                     line_width=4.0)
-                self._link_handles.append(fr)
-            for m, (k, off) in enumerate(anim.cj_marks):
-                sc.add_box(f"/wing/anim/link{k}/cj{m}", dimensions=(0.0127, 0.02, 0.0127), color=(230, 80, 60),
-                           position=off)
-            self._label = sc.add_label("/wing/anim/phase", "A", position=tuple(anim.label_pos_m))
-            self._static_visible(False)
+            try:
+                self._shown_file = str(Path(npz_path).resolve().relative_to(self.ctx.store.folder))
+            except ValueError:
+                self._shown_file = str(npz_path)
             n = len(anim.t_s)
             self.frame_slider.max = n - 1
             self.frame_slider.disabled = False
@@ -232,18 +289,15 @@ class DsnmPanel:
             self._pos = float(anim.loop_start)
             self._apply_frame(anim.loop_start)
         self.objectives.content = bridge.objectives_markdown(summary, anim)
+        self._show_legend()
         self._plots(anim)
-
-    def _static_visible(self, visible: bool) -> None:
-        """Hide the static (driver angle 0) wing while the animated one is shown."""
-        self.app.wing.set_static_visible(visible)
 
     def _plots(self, anim) -> None:
         x = anim.cycle_frac
         if self.plot_angles is not None:
             self.plot_angles.remove()
             self.plot_tip.remove()
-        gui = self.app.server.gui
+        gui = self.ctx.gui
         series_a = [uplot.Series(label="t / T")]
         data_a = [x]
         colors = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
@@ -265,27 +319,24 @@ class DsnmPanel:
 
     def _clear_animation(self) -> None:
         with self._anim_lock:
-            for h in self._link_handles:
-                h.remove()
-            self._link_handles = []
-            if self._label is not None:
-                self._label.remove()
-                self._label = None
+            self.view.clear_animation()
             self.anim = None
+            self._shown_file = None
             self.playing = False
             self.play_btn.label = "Play"
             self.play_btn.disabled = True
             self.frame_slider.disabled = True
             self.frame_md.content = ""
-            try:
-                self._static_visible(True)
-            except AttributeError:
-                pass
+            self.legend_md.content = ""
 
     # ------------------------------------------------------------------ playback
     def set_playing(self, playing: bool) -> None:
+        was = self.playing
         self.playing = bool(playing) and self.anim is not None
         self.play_btn.label = "Pause" if self.playing else "Play"
+        if was and not self.playing:
+            with self._anim_lock:       # the slider and text show the frame it stopped at
+                self._apply_frame(self.frame)
 
     def toggle_play(self) -> None:
         self.set_playing(not self.playing)
@@ -297,19 +348,19 @@ class DsnmPanel:
             self._pos = float(self.frame_slider.value)
             self._apply_frame(int(self.frame_slider.value), update_slider=False)
 
-    def _apply_frame(self, i: int, update_slider: bool = True) -> None:
+    def _apply_frame(self, i: int, update_slider: bool = True, playing: bool = False) -> None:
+        """Show frame ``i``: the wing's poses every frame; the panel's frame slider and text at most
+        GUI_UPDATE_HZ times a second while playing (each is a GUI message the browser re-renders)."""
         anim = self.anim
         if anim is None:
             return
-        i = int(min(max(i, 0), len(anim.t_s) - 1))
-        with self.app.server.atomic():
-            for k, h in enumerate(self._link_handles):
-                h.position = anim.pos_m[i, k]
-                h.wxyz = anim.wxyz[i, k]
-            if self._label is not None:
-                self._label.text = f"phase {anim.phase[i]}"
+        i = self.view.apply_frame(i, self.ctx.server)
         self.frame = i
         self.frames_shown += 1
+        now = time.perf_counter()
+        if playing and now - self._gui_t < 1.0 / GUI_UPDATE_HZ:
+            return
+        self._gui_t = now
         if update_slider:
             self.frame_slider.value = i
         self.frame_md.content = (f"Frame {i} / {len(anim.t_s) - 1} · t = {anim.t_s[i]:.4f} s · "
@@ -332,7 +383,7 @@ class DsnmPanel:
                     self.set_playing(False)
             if self._pos < lo and self.loop.value:
                 self._pos = lo
-            self._apply_frame(int(self._pos))
+            self._apply_frame(int(self._pos), playing=True)
 
     def _playback(self) -> None:
         period = 1.0 / PLAYBACK_FPS

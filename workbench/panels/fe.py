@@ -2,36 +2,27 @@
 job — upstroke, downstroke or both — and show the deformed solid coloured by von Mises
 stress (legend in the panel), the moment–angle curves (plotly), peak stress against the
 cutoff, and "Make compliant joint", which puts the FE's CJ into the Wing tab's selected
-placement (the same job as the Wing tab's "Use the CCM from the designer")."""
+placement (``workbench.actions.make_compliant_joint``, as the Wing tab's "Use the CCM from the designer")."""
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
-from .. import bridge
+from .. import actions, bridge
+from ..views.meshes import YIELD_CUTOFF_PA, stress_colors  # noqa: F401  (tests use fe.stress_colors)
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..app import WorkbenchApp
+    from ..app import PanelContext
     from ..jobs import Job
 
 FE_GAP_M = 0.01            # the FE solid is drawn beside the designer's, this far apart along −y
-YIELD_CUTOFF_PA = 45e6      # Delrin cutoff of the CCM studies (Table 2.2: κ4 = 1/45 MPa)
-
-
-def stress_colors(vm_pa: np.ndarray, vmax_pa: float) -> np.ndarray:
-    """RGB (n, 3) uint8 of von Mises values on a blue→green→yellow→red scale over [0, vmax]."""
-    stops = np.array([(40, 60, 200), (40, 180, 90), (240, 220, 40), (220, 30, 30)], float)
-    u = np.clip(np.asarray(vm_pa, float) / max(vmax_pa, 1e-30), 0.0, 1.0) * (len(stops) - 1)
-    i = np.minimum(u.astype(int), len(stops) - 2)
-    f = (u - i)[:, None]
-    return np.round(stops[i] + f * (stops[i + 1] - stops[i])).astype(np.uint8)
 
 
 class FePanel:
-    def __init__(self, app: "WorkbenchApp") -> None:
-        self.app = app
-        gui = app.server.gui
+    def __init__(self, ctx: "PanelContext") -> None:
+        self.ctx = ctx
+        gui = ctx.gui
         self.available = bridge.fe_available() and bridge.ccm_module() is not None
         self.case = gui.add_dropdown("Load case", ("upstroke", "downstroke", "both"), initial_value="upstroke")
         self.mesh = gui.add_dropdown("Mesh", tuple(bridge.FE_MESHES), initial_value="default")
@@ -53,11 +44,37 @@ class FePanel:
         self.cj_btn.on_click(lambda _: self.make_cj())
         self.show.on_update(lambda _: self._draw())
         self.scale.on_update(lambda _: self._draw())
+        self.study_result: Optional[dict] = None   # the summary of an FE-study record shown (tests read it)
+        ctx.on_session(self._on_session)
+
+    def _on_session(self, session, changed: frozenset) -> None:
+        """An FE result put into the session (a design picked in an FE study, or a file opened):
+        show its numbers."""
+        if "results" not in changed:
+            return
+        ref = session.results.get("fe")
+        if ref is None or ref.get("kind") != "fe-study":
+            return
+        sm = ref.get("summary") or {}
+        if sm.get("design") != session.design:
+            return          # the designer's design is not that result's any more
+        self.study_result = sm
+        t = sm["tip_deg"]
+        mesh = ("default" if all(v is None for v in sm["mesh_mm"]) else
+                "global/hinge/gap " + "/".join("default" if v is None else f"{v:g}" for v in sm["mesh_mm"]) + " mm")
+        self.md.content = (
+            f"**FE result of design {sm['design_id']}** of study `{sm['study']}` ({sm['fidelity']} run, from its "
+            f"archive): {sm['case']} {sm['moment_nm']:g} N·m bending + {sm['sweep_moment_nm']:g} N·m sweep, "
+            f"{mesh} mesh, {sm['n_steps']} load steps.\n\n| case | φtip | θtip | ψtip | peak von Mises vs "
+            f"{YIELD_CUTOFF_PA / 1e6:.0f} MPa |\n|---|---|---|---|---|\n| {sm['case']} | {t['phi']:.2f}° | "
+            f"{t['theta']:.2f}° | {t['psi']:.2f}° | {sm['peak_von_mises_pa'] / 1e6:.1f} MPa "
+            f"({100 * sm['peak_von_mises_pa'] / YIELD_CUTOFF_PA:.0f} % of the cutoff) |\n\nmass "
+            f"{1e3 * sm['mass_kg']:.2f} g. *Run FE* shows its stress field.")
 
     def run(self) -> Optional["Job"]:
         if self.job is not None and not self.job.finished:
             return None
-        design = self.app.session.design
+        design = self.ctx.session.design
         if design is None:
             self.md.content = "Design a CCM in the Designer first."
             return None
@@ -80,10 +97,10 @@ class FePanel:
                                f"{r['dofs']} DOF, {r['seconds']:.0f} s ({r['backend']})")
             self._draw()
             self._curves()
-            self.app.show_view("CCM")
+            self.ctx.show_view("CCM")
             self._frame_both()
 
-        self.job = self.app.submit(bridge.run_fe_job, design, self.case.value, self.mesh.value, int(self.steps.value),
+        self.job = self.ctx.submit(bridge.run_fe_job, design, self.case.value, self.mesh.value, int(self.steps.value),
                                    name=f"CCM FE, {self.case.value}", on_done=done)
         return self.job
 
@@ -97,8 +114,8 @@ class FePanel:
         def failed(j) -> None:
             self.cj_md.content = f"**Compliant joint {j.state.value}:** {j.error}"
 
-        job = self.app.wing._use_ccm(mesh=self.mesh.value, steps=int(self.steps.value), on_result=self._show_cj,
-                                     on_error=failed)
+        job = actions.make_compliant_joint(self.ctx, mesh=self.mesh.value, steps=int(self.steps.value),
+                                           on_result=self._show_cj, on_error=failed)
         if job is None:
             self.cj_md.content = "Select a CJ in the Wing tab and design a CCM first."
             return None
@@ -109,8 +126,8 @@ class FePanel:
         self.cj_result = res
         j, f = res["joint"], res["fit"]
         ks = np.asarray(j["ks_nm_per_rad"], float)
-        sel = self.app.wing.selected
-        self.cj_md.content = (f"**Compliant joint → Wing CJ {sel + 1 if sel is not None else '?'}**: "
+        sel = int(self.ctx.session.ui.get("selected_cj", 0))
+        self.cj_md.content = (f"**Compliant joint → Wing CJ {sel + 1}**: "
                               f"kφφ {ks[0, 0]:.4g}, kθθ {ks[1, 1]:.4g}, kψψ {ks[2, 2]:.4g} N·m/rad, "
                               f"ka {f['ka_rel']:.3g}, φsc {np.degrees(f['phi_sc_rad']):.2f}° "
                               f"(bilinear fit R² {f['r2']:.4f}, eq. 3.26), mass {1e3 * j['mass_kg']:.2f} g")
@@ -133,7 +150,7 @@ class FePanel:
         if self._mesh_h is not None:
             self._mesh_h.remove()
         # beside the designer's solid (−y by its length + 10 mm), so the undeformed part stays in view
-        self._mesh_h = self.app.server.scene.add_mesh_trimesh("/ccm/fe", tm, position=tuple(self._offset()))
+        self._mesh_h = self.ctx.scene.add_mesh_trimesh("/ccm/fe", tm, position=tuple(self._offset()))
         self._legend = (f"\n\nColour: nodal von Mises, blue 0 → green → yellow → red "
                         f"{vmax / 1e6:.1f} MPa (the case's peak nodal value).")
         if "Colour:" not in self.md.content:
@@ -157,7 +174,7 @@ class FePanel:
         d = 1.3 * float(np.linalg.norm(hi - lo))
         view = np.array([0.55, -0.45, -0.7])
         pos = centre + d * view / np.linalg.norm(view)
-        for c in list(self.app.server.get_clients().values()):
+        for c in list(self.ctx.server.get_clients().values()):
             try:
                 c.camera.position = tuple(float(v) for v in pos)
                 c.camera.look_at = tuple(float(v) for v in centre)
@@ -176,5 +193,5 @@ class FePanel:
         if self._plot is not None:
             self._plot.remove()
         with self.plots:
-            self._plot = self.app.server.gui.add_plotly(fig, aspect=1.4)
+            self._plot = self.ctx.gui.add_plotly(fig, aspect=1.4)
 

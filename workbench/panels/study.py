@@ -27,11 +27,12 @@ from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
-from .. import bridge
+from .. import actions, bridge
 from ..jobs import JobRunner
+from ..session import SESSION_FIELDS
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..app import WorkbenchApp
+    from ..app import PanelContext
     from ..jobs import Job
 
 POLL_S = 0.5
@@ -83,12 +84,13 @@ def _viridis(u: float) -> tuple[int, int, int]:
 class StudyPanel:
     """Study controls, the study job and the APOF browser (scene nodes under ``/front``)."""
 
-    def __init__(self, app: "WorkbenchApp") -> None:
-        self.app = app
-        gui = app.server.gui
+    def __init__(self, ctx: "PanelContext") -> None:
+        self.ctx = ctx
+        gui = ctx.gui
         self.available = bridge.optimize_module() is not None
         self.runner = JobRunner(max_workers=1, on_update=self._on_job)   # studies do not queue behind DSNM runs
         self.job: Optional["Job"] = None
+        self.dsnm_job: Optional["Job"] = None     # the DSNM run of a selected design
         self.paused = False
         self.cancelled = False
         self.doc: Optional[dict] = None          # the study file dict being edited / run
@@ -110,7 +112,7 @@ class StudyPanel:
         self._refresh_lock = threading.RLock()
         self._stop = threading.Event()
 
-        files = bridge.study_files(app.store.folder) or ("(none)",)
+        files = bridge.study_files(ctx.store.folder) or ("(none)",)
         self.file = gui.add_dropdown("Study file", files, initial_value=files[0])
         self.load_btn = gui.add_button("Load study file")
         self.info = gui.add_markdown("No study loaded." if self.available else
@@ -148,6 +150,7 @@ class StudyPanel:
         self.cancel_btn = gui.add_button("Cancel study", color="red", disabled=True)
         self.bar = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.live = gui.add_markdown("")
+        self.history_folder = gui.add_folder("History (per generation)")
         with gui.add_folder("APOF browser"):
             self.front_md = gui.add_markdown("No front yet.")
             none = ("(none)",)
@@ -160,11 +163,23 @@ class StudyPanel:
             self.funnel_md = gui.add_markdown("")
             self.point = gui.add_dropdown("Design", none, initial_value="(none)")
             self.selected_md = gui.add_markdown("")
+        with gui.add_folder("Trial table (the front's designs)"):
+            self.sort_by = gui.add_dropdown("Sort by", ("id",), initial_value="id")
+            self.descending = gui.add_checkbox("Descending", initial_value=False)
+            self.table_md = gui.add_markdown("")
+        self.kin_btn = gui.add_button("Wing kinematics of this design", disabled=True,
+                                      hint="an FE study's design: its CJ (FE) in the wing's selected placement, "
+                                           "then the wing's DSNM")
+        self.kin_md = gui.add_markdown("")
         self.plots_folder = gui.add_folder("Front projections")
         self._filter_boxes: dict[str, tuple] = {}
+        self._history_plot = None
+        self._history_key = None
+        self.history: Optional[dict] = None      # the plotted history (tests read it)
+        self.table_ids: list[int] = []           # the trial table's rows, in order (tests read it)
 
         self.load_btn.on_click(lambda _: self.load_file(self.file.value))
-        self.family.on_update(lambda _: None if self.app.applying else self._guard(self._on_family))
+        self.family.on_update(lambda _: None if self.ctx.applying else self._guard(self._on_family))
         self.add_var_btn.on_click(lambda _: self._guard(lambda: self.add_variable(self.new_var.value)))
         self.save_btn.on_click(lambda _: self._guard(lambda: self.save_as(self.save_name.value)))
         self.run_btn.on_click(lambda _: self._guard(lambda: self.run(resume=False)))
@@ -174,11 +189,15 @@ class StudyPanel:
         for d in (self.ax_x, self.ax_y, self.ax_z, self.color_by, self.size_by):
             d.on_update(lambda _: self._draw_front(force=True))
         self.point.on_update(self._on_point)
-        self.root = app.server.scene.add_frame("/front", show_axes=False, visible=False)
+        self.kin_btn.on_click(lambda _: self.wing_kinematics())
+        self.sort_by.on_update(lambda _: self._guard(self._draw_table))
+        self.descending.on_update(lambda _: self._guard(self._draw_table))
+        self.root = ctx.scene.add_frame("/front", show_axes=False, visible=False)
+        ctx.on_session(self._on_session)
         self._thread = threading.Thread(target=self._monitor, name="study-monitor", daemon=True)
         self._thread.start()
         if self.available:
-            self._fill_form(self.family.value, bridge.study_template(app.store.folder, self.family.value))
+            self._fill_form(self.family.value, bridge.study_template(ctx.store.folder, self.family.value))
 
     # ------------------------------------------------------------------ helpers
     def _guard(self, fn) -> None:
@@ -186,14 +205,22 @@ class StudyPanel:
             fn()
         except ValueError as e:
             self.info.content = f"**Refused:** {e}"
-            self.app.notify("Study refused", str(e), color="red", seconds=10.0)
+            self.ctx.notify("Study refused", str(e), color="red", seconds=10.0)
 
     def set_visible(self, visible: bool) -> None:
         self.root.visible = visible
 
+    def _on_session(self, session, changed: frozenset) -> None:
+        if changed == SESSION_FIELDS:
+            self.load(session)
+            return
+        rid = session.ui.get("study_selected")
+        if "ui" in changed and rid is not None and rid != self.selected_id and self.state is not None:
+            self.select(int(rid))      # a trial picked in another tab (Insight's parallel coordinates)
+
     def load(self, session) -> None:
         """Sessions do not hold studies (study files do); refresh the list of study files."""
-        files = bridge.study_files(self.app.store.folder) or ("(none)",)
+        files = bridge.study_files(self.ctx.store.folder) or ("(none)",)
         self.file.options = files
 
     # ------------------------------------------------------------------ study file
@@ -202,7 +229,7 @@ class StudyPanel:
             return
         from solvers.io import confined_path, read_json
         try:
-            path = confined_path(self.app.store.folder, name)
+            path = confined_path(self.ctx.store.folder, name)
             doc = read_json(path)
             self.set_doc(doc, path)
         except ValueError as e:
@@ -218,12 +245,9 @@ class StudyPanel:
             self._front_key = None
             self.selected_id = None
         self._fill_form(spec.family, doc)
-        self.app._applying += 1
-        try:
+        with self.ctx.programmatic():
             if path is not None:
                 self.save_name.value = path.name
-        finally:
-            self.app._applying -= 1
         self.info.content = (f"**{spec.name}** — family `{spec.family}`, {len(spec.variables)} variables, "
                              f"{len(spec.objectives)} objectives, archive `{spec.archive}`"
                              + (f"\n\n{doc.get('description')}" if doc.get("description") else ""))
@@ -236,7 +260,7 @@ class StudyPanel:
     # ------------------------------------------------------------------ the study builder
     def _on_family(self) -> None:
         fam = self.family.value
-        self._fill_form(fam, bridge.study_template(self.app.store.folder, fam, self.doc))
+        self._fill_form(fam, bridge.study_template(self.ctx.store.folder, fam, self.doc))
 
     def _fill_form(self, family: str, doc: Optional[dict]) -> None:
         """Show ``doc`` (a study file dict, or None: the family's bare form) in the builder's
@@ -244,7 +268,7 @@ class StudyPanel:
         scaling, cutoff, weight), one checkbox per family constraint."""
         fam = bridge.optimize_module().get_family(family)
         doc = doc or {}
-        gui = self.app.server.gui
+        gui = self.ctx.gui
         for rows in (self._var_rows, self._out_rows):
             for row in rows.values():
                 for h in row:
@@ -253,8 +277,7 @@ class StudyPanel:
         for h in self._nonlin_rows.values():
             h.remove()
         self._nonlin_rows.clear()
-        self.app._applying += 1
-        try:
+        with self.ctx.programmatic():
             self.family.value = family
             self.study_name.value = str(doc.get("name", self.study_name.value if not doc else "study"))
             self.family_params.value = json.dumps(doc.get("family_params", {}))
@@ -303,11 +326,9 @@ class StudyPanel:
             self.stall.value = int((conv or {}).get("stall_generations", 5))
             self.spread_tol.value = "" if conv is None else repr(float(conv.get("spread_tolerance", 1e-3)))
             self._template = doc
-        finally:
-            self.app._applying -= 1
 
     def _add_var_row(self, name: str, use: bool, lo: float, hi: float) -> None:
-        gui = self.app.server.gui
+        gui = self.ctx.gui
         self._var_rows[name] = (gui.add_checkbox(f"use {name}", initial_value=use),
                                 gui.add_text(f"{name}: lower", initial_value=repr(float(lo))),
                                 gui.add_text(f"{name}: upper", initial_value=repr(float(hi))))
@@ -376,13 +397,13 @@ class StudyPanel:
         from solvers.io import atomic_write_json, confined_path
         if not name.endswith(".study.json"):
             raise ValueError(f"study file name = {name!r} must end in .study.json")
-        path = confined_path(self.app.store.folder, name)
+        path = confined_path(self.ctx.store.folder, name)
         form = self.form()
         if self.study_path is None or path.resolve() != self.study_path.resolve():
             form["archive"] = path.name[:-len(".study.json")] + ".archive.jsonl"   # a new file: its own archive
         doc = bridge.study_doc_from_form(form, getattr(self, "_template", None) or self.doc)
         atomic_write_json(path, doc)
-        self.file.options = bridge.study_files(self.app.store.folder)
+        self.file.options = bridge.study_files(self.ctx.store.folder)
         self.file.value = path.name
         self.set_doc(doc, path)
         return path
@@ -434,7 +455,7 @@ class StudyPanel:
         self.job = self.runner.submit(bridge.run_study_job, str(self.study_path), resume, workers, dask,
                                       name=f"study {self.spec.name}")
         self._update_buttons()
-        self.app.notify(f"Study {'resumed' if resume else 'started'}: {self.spec.name}",
+        self.ctx.notify(f"Study {'resumed' if resume else 'started'}: {self.spec.name}",
                         "it keeps running when this tab is closed", seconds=3.0)
         return self.job
 
@@ -463,11 +484,11 @@ class StudyPanel:
             self._update_buttons()
             self.refresh()
             if job.state.value == "done":
-                self.app.notify(f"Study finished: {self.spec.name}", f"stopped by {job.result['stop_reason']}",
+                self.ctx.notify(f"Study finished: {self.spec.name}", f"stopped by {job.result['stop_reason']}",
                                 color="green")
             elif job.state.value == "failed":
                 self.live.content += f"\n\n**Study failed:** {job.error}"
-                self.app.notify("Study failed", job.error or "", color="red", seconds=None)
+                self.ctx.notify("Study failed", job.error or "", color="red", seconds=None)
             elif self.paused:
                 self.live.content += "\n\nResume continues from the last generation."
 
@@ -478,7 +499,7 @@ class StudyPanel:
                 try:
                     self.refresh()
                 except Exception as e:  # a half-written file: try again next tick
-                    self.app.errors.append(f"study monitor: {type(e).__name__}: {e}")
+                    self.ctx.errors.append(f"study monitor: {type(e).__name__}: {e}")
 
     def refresh(self) -> None:
         """Read the archive and update the live numbers and the front."""
@@ -494,6 +515,7 @@ class StudyPanel:
             if self._ref_point is None and st.ref_point is not None:
                 self._ref_point = st.ref_point
             self.state = st
+        self.ctx.publish("study", bridge.LoadedStudy(self.spec, st, tuple(self._objective_names())))
         j = self.job
         what = "running" if self.running else ("paused" if self.paused else "cancelled" if self.cancelled else
                                                  (st.stop_reason and f"stopped ({st.stop_reason})") or "idle")
@@ -505,6 +527,7 @@ class StudyPanel:
                              f"| {max(st.generation, 0)} / {self.spec.generations} | {st.evaluations} | "
                              f"{st.cache_hits} | {st.infeasible} | {st.failed} | {sp} | {hv} |"
                              + (f"\n\n{st.problems}" if st.problems else ""))
+        self._draw_history(st)
         self._update_front()
 
     # ------------------------------------------------------------------ APOF browser
@@ -514,8 +537,7 @@ class StudyPanel:
     def _setup_front_controls(self) -> None:
         names = self._objective_names()
         opts = tuple(names) or ("(none)",)
-        self.app._applying += 1
-        try:
+        with self.ctx.programmatic():
             for k, d in enumerate((self.ax_x, self.ax_y, self.ax_z)):
                 d.options = opts + (("(none)",) if k == 2 else ())
                 d.value = opts[k] if k < len(names) else "(none)" if k == 2 else opts[0]
@@ -523,15 +545,16 @@ class StudyPanel:
             self.color_by.value = opts[-1]
             self.size_by.options = ("(none)",) + opts
             self.size_by.value = "(none)"
-        finally:
-            self.app._applying -= 1
+            cols = ("id", "gen", *[v.name for v in self.spec.variables], *names)
+            self.sort_by.options = cols
+            self.sort_by.value = names[0] if names else "id"
 
     def _build_filters(self) -> None:
         for lo, hi in self._filter_boxes.values():
             lo.remove()
             hi.remove()
         self._filter_boxes = {}
-        gui = self.app.server.gui
+        gui = self.ctx.gui
         with self.filters_folder:
             for n in self._objective_names():
                 lo = gui.add_text(f"{n} ≥", initial_value="")
@@ -573,14 +596,12 @@ class StudyPanel:
         self.funnel_md.content = ("| step | criteria | remaining |\n|---|---|---|\n"
                                   + "\n".join(f"| {r['step']} | {r['criteria']} | {r['remaining']} |" for r in rows))
         ids = tuple(f"{r['id']}" for r in self.front) or ("(none)",)
-        self.app._applying += 1
-        try:
+        with self.ctx.programmatic():
             cur = self.point.value
             self.point.options = ("(none)",) + ids if ids != ("(none)",) else ids
             self.point.value = cur if cur in self.point.options else "(none)"
-        finally:
-            self.app._applying -= 1
         self.front_md.content = f"Front: **{len(self.front)}** designs shown (click a sphere in view *Front*)."
+        self._draw_table()
         if not same or force or not self._nodes:   # redraw only when the front changed
             self._draw_front(force=True)
 
@@ -595,11 +616,11 @@ class StudyPanel:
         return (v - lo) / (hi - lo) if hi > lo else np.full_like(v, 0.5)
 
     def _draw_front(self, force: bool = False) -> None:
-        if self.app.applying and not force:
+        if self.ctx.applying and not force:
             return
         with self._lock:
             front = list(self.front)
-            sc = self.app.server.scene
+            sc = self.ctx.scene
             for h in self._nodes.values():
                 h.remove()
             self._nodes = {}
@@ -613,7 +634,7 @@ class StudyPanel:
             c = self._unit(self._axis_values(self.color_by.value))
             s = self._unit(self._axis_values(self.size_by.value)) if self.size_by.value != "(none)" \
                 else np.full(len(front), 0.5)
-            with self.app.server.atomic():
+            with self.ctx.server.atomic():
                 for k, r in enumerate(front):
                     rid = int(r["id"])
                     sel = rid == self.selected_id
@@ -639,7 +660,7 @@ class StudyPanel:
         self.legend = None
         if name is None:
             return
-        sc = self.app.server.scene
+        sc = self.ctx.scene
         n, h_m = LEGEND_STEPS, FRONT_BOX_M / LEGEND_STEPS
         x0, y0 = FRONT_BOX_M + 0.06, 0.0
         cols = []
@@ -690,10 +711,59 @@ class StudyPanel:
         if self._plot is not None:
             self._plot.remove()
         with self.plots_folder:
-            self._plot = self.app.server.gui.add_plotly(fig, aspect=cols / rows * 1.1)
+            self._plot = self.ctx.gui.add_plotly(fig, aspect=cols / rows * 1.1)
+
+    def _draw_history(self, st) -> None:
+        """Hypervolume and the best composed objective per generation (plotly), redrawn when the
+        archive grew (live while the study runs)."""
+        key = (len(st.records), st.ref_point)
+        if key == self._history_key or not st.records:
+            return
+        self._history_key = key
+        import plotly.graph_objects as go
+        from plotly.subplots import make_subplots
+        h = bridge.study_history(st.records, st.ref_point)
+        self.history = h
+        names = self._objective_names()
+        fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08,
+                            subplot_titles=("hypervolume (fixed reference point)", "best F per objective"))
+        fig.add_trace(go.Scatter(x=h["generation"], y=h["hypervolume"], mode="lines+markers", name="hypervolume",
+                                 line=dict(color="#1f77b4")), row=1, col=1)
+        for j, n in enumerate(names):
+            fig.add_trace(go.Scatter(x=h["generation"], y=[b[j] if b and b[j] is not None else None
+                                                           for b in h["best"]] if h["best"] else [],
+                                     mode="lines+markers", name=f"best {n}"), row=2, col=1)
+        fig.update_xaxes(title_text="generation", row=2, col=1)
+        fig.update_layout(margin=dict(l=45, r=10, t=30, b=40), height=380,
+                          legend=dict(orientation="h", y=-0.25))
+        if self._history_plot is not None:
+            self._history_plot.remove()
+        with self.history_folder:
+            self._history_plot = self.ctx.gui.add_plotly(fig, aspect=1.2)
+
+    def _draw_table(self) -> None:
+        """The trial table: the front's designs (the spheres, after the filters) sorted by the chosen
+        column; the selected design is marked ▶ and the Design dropdown lists them in this order."""
+        if self.spec is None:
+            return
+        cols = [v.name for v in self.spec.variables] + self._objective_names()
+        rows = bridge.trial_rows(self.front, cols, self.sort_by.value, bool(self.descending.value))
+        self.table_ids = [r["id"] for r in rows]
+        head = "| | id | gen | " + " | ".join(cols) + " |\n|---|---|---|" + "---|" * len(cols)
+        body = "\n".join(("| ▶ |" if r["id"] == self.selected_id else "| |") + f" {r['id']} | {r['gen']} | "
+                         + " | ".join("–" if r.get(c) is None else f"{r[c]:.4g}" for c in cols) + " |"
+                         for r in rows[:25])
+        more = f"\n\n… and {len(rows) - 25} more (filter or sort to see them)" if len(rows) > 25 else ""
+        self.table_md.content = (f"{head}\n{body}{more}" if rows else "No designs on the front yet.")
+        opts = ("(none)",) + tuple(str(i) for i in self.table_ids)
+        if tuple(self.point.options) != opts:
+            with self.ctx.programmatic():
+                cur = self.point.value
+                self.point.options = opts
+                self.point.value = cur if cur in opts else "(none)"
 
     def _on_point(self, _) -> None:
-        if self.app.applying or self.point.value == "(none)":
+        if self.ctx.applying or self.point.value == "(none)":
             return
         self.select(int(self.point.value))
 
@@ -705,62 +775,129 @@ class StudyPanel:
         with self._lock:
             self.selected_id, self.selected_record = rid, rec
         if self.point.value != str(rid) and str(rid) in self.point.options:
-            self.app._applying += 1
-            try:
+            with self.ctx.programmatic():
                 self.point.value = str(rid)
-            finally:
-                self.app._applying -= 1
         ins = "\n".join(f"| {k} | {v:.5g} |" for k, v in rec["inputs"].items())
         outs = "\n".join(f"| {k} | {v:.5g} |" for k, v in (rec.get("outputs") or {}).items())
         self.selected_md.content = (f"**Design {rid}** (generation {rec['gen']})\n\n| input | value |\n|---|---|\n"
                                     f"{ins}\n\n| output | value |\n|---|---|\n{outs}")
         self._draw_front(force=True)
+        self._draw_table()
         try:
             self._load_design(rec)
         except ValueError as e:
             self.selected_md.content += f"\n\n**Could not load this design:** {e}"
-        self.app.set_ui(study_selected=rid)
+        self.ctx.set_ui(study_selected=rid)
 
     def _load_design(self, rec: dict) -> None:
+        """Put the record's design into the session: a CCM design (the Designer shows its solid) or a
+        wing with its DSNM run (the DSNM tab plays it; a cached run per design under results/ is reused)."""
         kind = bridge.study_design_kind(self.spec.family)
         params = dict(self.spec.family_params)
         if kind == "ccm":
             d = bridge.ccm_design_of_record(self.spec.family, params, rec["inputs"])
-            self.app.update_session(design=d, presets={**self.app.session.presets, "design": None})
-            self.app._applying += 1
-            try:
-                self.app.designer.load(self.app.session)
-            finally:
-                self.app._applying -= 1
+            changes = {"design": d, "presets": {**self.ctx.session.presets, "design": None}}
+            fe = self._fe_result(rec)
+            if fe is not None:      # an FE study: the record is the design's FE result
+                changes["results"] = {**self.ctx.session.results, "fe": fe}
+            self.ctx.change(**changes)
             self.loaded_ids.append(int(rec["id"]))
-            self.selected_md.content += "\n\nIts solid is in the **Designer** (view CCM)."
+            self.selected_md.content += "\n\nIts solid is in the **Designer** (view CCM)." + (
+                "\n\nIts FE result (from the archive) is in the **FE** tab; its CJ (FE) goes into the wing's "
+                "selected placement and the wing's DSNM runs (*Wing kinematics of this design* below)."
+                if fe is not None else "")
+            self.kin_btn.disabled = fe is None
+            if fe is not None:
+                if self.wing_kinematics() is None:
+                    self.kin_md.content = ("A CJ or DSNM run is in progress; press *Wing kinematics of this "
+                                           "design* after it." if self.dsnm_job is not None
+                                           and not self.dsnm_job.finished else self.kin_md.content)
         elif kind == "dsnm":
             wing = bridge.dsnm_layout_of_record(params, rec["inputs"])
-            self.app.update_session(wing=wing, presets={**self.app.session.presets, "wing": None})
-            self.app._applying += 1
-            try:
-                self.app.wing.load(self.app.session)
-            finally:
-                self.app._applying -= 1
+            self.ctx.change(wing=wing, presets={**self.ctx.session.presets, "wing": None})
             self.loaded_ids.append(int(rec["id"]))
-            cache = self.app.store.folder / "results" / f"study-{self.spec.name}-d{int(rec['id'])}.npz"
+            cache = self.ctx.store.folder / "results" / f"study-{self.spec.name}-d{int(rec['id'])}.npz"
             rel = f"results/{cache.name}"
+            summary = {"objectives": rec.get("outputs") or {}}
             if cache.exists():      # a trajectory already computed for this design
-                self.app.dsnm.show_result(cache, {"objectives": rec.get("outputs") or {}})
-                self.app.update_session(results={**self.app.session.results,
-                                                 "dsnm": {"kind": "dsnm", "file": rel,
-                                                          "summary": {"objectives": rec.get("outputs") or {}}}})
-                self.app.show_view("Wing")
-                self.app.dsnm.set_playing(True)
+                self._store_run(rel, summary)
                 self.selected_md.content += "\n\nIts wing is animating (cached trajectory) — see the **DSNM** tab."
-            else:
-                cache.parent.mkdir(parents=True, exist_ok=True)
-                cyc = params.get("cycles") or int(self.app.dsnm.cycles.value)
-                if self.app.dsnm.run(cycles=int(cyc), result=(cache, rel)) is None:
-                    self.selected_md.content += "\n\nA DSNM run is in progress; select the design again after it."
-                else:
-                    self.selected_md.content += (f"\n\nRunning its DSNM ({int(cyc)} cycles) — the wing animates "
-                                                 f"when it is done (**DSNM** tab).")
+                return
+            if self.dsnm_job is not None and not self.dsnm_job.finished:
+                self.selected_md.content += "\n\nA DSNM run is in progress; select the design again after it."
+                return
+            cache.parent.mkdir(parents=True, exist_ok=True)
+            cyc = int(params.get("cycles") or self.ctx.session.dsnm.get("cycles", 6))
+
+            def done(job: "Job") -> None:
+                if job.state.value != "done":
+                    self.selected_md.content += f"\n\n**Its DSNM run {job.state.value}:** {job.error}"
+                    return
+                self._store_run(rel, job.result)
+
+            self.dsnm_job = self.ctx.submit(bridge.run_dsnm_job, wing, cyc, str(cache),
+                                            name=f"DSNM of design {rec['id']}, {cyc} cycles", on_done=done)
+            self.selected_md.content += (f"\n\nRunning its DSNM ({cyc} cycles) — the wing animates "
+                                         f"when it is done (**DSNM** tab).")
+
+    def _fe_result(self, rec: dict) -> Optional[dict]:
+        """The session result reference of an FE-study record (None: not an FE study, or the
+        archive is not inside the sessions folder, where session results must live)."""
+        arch = self.archive_path
+        if arch is None or self.spec.family not in bridge.FE_FAMILIES:
+            return None
+        try:
+            rel = arch.resolve().relative_to(self.ctx.store.folder.resolve()).as_posix()
+        except ValueError:
+            return None
+        return bridge.fe_result_of_record(self.spec, rec, rel)
+
+    def wing_kinematics(self) -> Optional["Job"]:
+        """"Wing kinematics of this design" (a CCM design of an FE study): its CJ from the FE on the
+        study's mesh (``actions.make_compliant_joint``: the CJ load cases of ``workbench cj``) into the
+        session wing's selected placement, then the DSNM of that wing; the DSNM tab plays it.
+        Started by selecting such a design, and by its button. Returns the CJ job (None when nothing
+        is selected, a run is in progress or the wing has no CJ to replace)."""
+        rec = self.selected_record
+        if rec is None or self.spec is None or bridge.study_design_kind(self.spec.family) != "ccm":
+            return None
+        if self.dsnm_job is not None and not self.dsnm_job.finished:
+            return None
+        mesh = "coarse" if (self.spec.family_params.get("size_mm") is not None
+                            and rec.get("fidelity") != "confirm") else "default"
+        steps = int(self.spec.family_params.get("n_steps", 10))
+        rid = int(rec["id"])
+        self.kin_md.content = f"Design {rid}: its CJ from the FE ({mesh} mesh, {steps} load steps)…"
+
+        def failed(job: "Job") -> None:
+            self.kin_md.content = f"**Its CJ {job.state.value}:** {job.error}"
+
+        def with_cj(res: dict) -> None:
+            wing = self.ctx.session.wing
+            cyc = int(self.ctx.session.dsnm.get("cycles", 6))
+            cache = self.ctx.store.folder / "results" / f"study-{self.spec.name}-d{rid}-wing.npz"
+            cache.parent.mkdir(parents=True, exist_ok=True)
+            self.kin_md.content = (f"Design {rid}: CJ kφφ {res['joint']['ks_nm_per_rad'][0][0]:.4g} N·m/rad in the "
+                                   f"wing; running its DSNM ({cyc} cycles)…")
+
+            def done(job: "Job") -> None:
+                if job.state.value != "done":
+                    self.kin_md.content += f"\n\n**Its DSNM run {job.state.value}:** {job.error}"
+                    return
+                self._store_run(f"results/{cache.name}", job.result)
+                self.kin_md.content += "\n\nIts wing is animating — see the **DSNM** tab."
+
+            self.dsnm_job = self.ctx.submit(bridge.run_dsnm_job, wing, cyc, str(cache),
+                                            name=f"DSNM of the wing with design {rid}'s CJ", on_done=done)
+
+        self.dsnm_job = actions.make_compliant_joint(self.ctx, mesh, steps, on_result=with_cj, on_error=failed)
+        return self.dsnm_job
+
+    def _store_run(self, rel: str, summary: dict) -> None:
+        """The session's DSNM run becomes ``rel`` (the DSNM tab hears it and plays it) in view Wing."""
+        self.ctx.change(results={**self.ctx.session.results, "dsnm": {"kind": "dsnm", "file": rel,
+                                                                       "summary": summary}})
+        self.ctx.show_view("Wing")
 
     def stop(self) -> None:
         self._stop.set()

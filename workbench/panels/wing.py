@@ -10,10 +10,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .. import bridge
+from .. import actions, bridge
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..app import WorkbenchApp
+    from ..app import PanelContext
 
 #: CJ editor fields: (label, key, initial) in GUI units.
 CJ_FIELDS = (
@@ -30,26 +30,12 @@ CJ_FIELDS = (
 )
 
 
-def _quat_y_to(d: np.ndarray) -> tuple[float, float, float, float]:
-    """wxyz rotating +y onto unit vector d."""
-    y = np.array([0.0, 1.0, 0.0])
-    d = d / np.linalg.norm(d)
-    c = float(np.dot(y, d))
-    axis = np.cross(y, d)
-    s = float(np.linalg.norm(axis))
-    if s < 1e-12:
-        return (1.0, 0.0, 0.0, 0.0) if c > 0 else (0.0, 0.0, 0.0, 1.0)
-    ang = math.atan2(s, c)
-    axis = axis / s
-    return (math.cos(ang / 2), *(math.sin(ang / 2) * axis))
-
-
 class WingPanel:
-    """Owns the wing controls and the ``/wing`` scene node. ``layout`` is the current WingLayout."""
+    """Owns the wing controls; draws through the shared wing view. ``layout`` is the current WingLayout."""
 
-    def __init__(self, app: "WorkbenchApp") -> None:
-        self.app = app
-        gui = app.server.gui
+    def __init__(self, ctx: "PanelContext") -> None:
+        self.ctx = ctx
+        gui = ctx.gui
         self.wm = bridge.wing_module()
         self.available = self.wm is not None
         self.layout = None
@@ -71,9 +57,8 @@ class WingPanel:
             self.use_ccm = gui.add_button("Use the CCM from the designer", color="gray",
                                           hint="runs the FE (workbench cj) on the designer's CCM as a background job")
         self.reason = gui.add_markdown("")
-        self.node = app.server.scene.add_frame("/wing", show_axes=False)
-        self._cj_handles: list = []
-        self._static: dict = {}
+        self.view = ctx.views["wing"]
+        self._cj_designs = None
         if not self.available:
             self.summary.content = "The wing layout module is not available in this build."
             for h in (self.preset, self.cj_select, self.add_btn, self.remove_btn, self.spar, self.pos,
@@ -89,7 +74,8 @@ class WingPanel:
         self.pos.on_update(self._on_edit)
         for h in self.fields.values():
             h.on_update(self._on_edit)
-        self.use_ccm.on_click(lambda _: self._use_ccm())
+        self.use_ccm.on_click(lambda _: self.use_designer_ccm())
+        ctx.on_session(self._on_session)
 
     @staticmethod
     def _cj_presets():
@@ -97,7 +83,14 @@ class WingPanel:
         return CJ_PRESETS
 
     # ------------------------------------------------------------------ session
+    def _on_session(self, session, changed: frozenset) -> None:
+        if "wing" in changed or ("results" in changed and self.layout is not None and bridge.cj_stresses(
+                session.wing, session.ui.get("cj_designs"), session.results) != self.view.stress) or ("ui" in changed and self.layout is not None
+                                 and session.ui.get("cj_designs") != self._cj_designs):
+            self.load(session)
+
     def load(self, session) -> None:
+        """Show the session's wing (inside ``programmatic``)."""
         if not self.available or session.wing is None:
             return
         self.layout = bridge.layout_from_dict(session.wing)
@@ -105,9 +98,6 @@ class WingPanel:
         self.preset.value = p if p in self.preset.options else "custom"
         sel = int(session.ui.get("selected_cj", 0))
         self._refresh(select=sel)
-
-    def set_visible(self, visible: bool) -> None:
-        self.node.visible = visible
 
     @property
     def selected(self) -> int | None:
@@ -122,17 +112,17 @@ class WingPanel:
         self.layout = layout
         self.last_error = None
         self.reason.content = ""
-        self.app.update_session(wing=layout.to_dict(), presets={**self.app.session.presets, "wing": preset})
+        self.ctx.change(wing=layout.to_dict(), presets={**self.ctx.session.presets, "wing": preset})
         return True
 
     def _refuse(self, reason: str) -> None:
         self.last_error = reason
         self.reason.content = f"**Refused:** {reason}"
-        self.app.notify("Placement refused", reason, color="red", seconds=8.0)
+        self.ctx.notify("Placement refused", reason, color="red", seconds=8.0)
         self._refresh(select=self.selected)  # controls back to the last valid layout
 
     def _try(self, build, select: int | None) -> bool:
-        self.app.show_view("Wing")
+        self.ctx.show_view("Wing")
         try:
             layout = build()
         except ValueError as e:
@@ -141,20 +131,17 @@ class WingPanel:
         self._commit(layout)
         self._set_preset_custom()
         self._refresh(select=select)
-        self.app.set_ui(selected_cj=self.selected or 0)
+        self.ctx.set_ui(selected_cj=self.selected or 0)
         return True
 
     def _set_preset_custom(self) -> None:
-        self.app._applying += 1
-        try:
+        with self.ctx.programmatic():
             self.preset.value = "custom"
-        finally:
-            self.app._applying -= 1
 
     def _on_preset(self, _) -> None:
-        if self.app.applying or self.preset.value == "custom":
+        if self.ctx.applying or self.preset.value == "custom":
             return
-        self.app.show_view("Wing")
+        self.ctx.show_view("Wing")
         layout = self.wm.layout_preset(self.preset.value)
         self._commit(layout, preset=self.preset.value)
         self._refresh(select=0)
@@ -189,11 +176,11 @@ class WingPanel:
         self._try(lambda: self.layout.with_placements(pl), select=max(0, i - 1))
 
     def _on_select(self, _) -> None:
-        if self.app.applying:
+        if self.ctx.applying:
             return
         self._fill_editor()
         if self.selected is not None:
-            self.app.set_ui(selected_cj=self.selected)
+            self.ctx.set_ui(selected_cj=self.selected)
 
     def _cj_from_editor(self, base):
         from geometry.joint import CompliantJoint, ks_matrix
@@ -208,7 +195,7 @@ class WingPanel:
                               q_sc_rad=base.q_sc_rad, name=base.name)
 
     def _on_edit(self, _) -> None:
-        if self.app.applying:
+        if self.ctx.applying:
             return
         i = self.selected
         if i is None:
@@ -230,16 +217,13 @@ class WingPanel:
         return self._try(build, select=index)
 
     def _on_cj_preset(self, _) -> None:
-        if self.app.applying or self.cj_preset.value == "—":
+        if self.ctx.applying or self.cj_preset.value == "—":
             return
         i = self.selected
         name = self.cj_preset.value
         cj = self._cj_presets()[name]
-        self.app._applying += 1
-        try:
+        with self.ctx.programmatic():
             self.cj_preset.value = "—"
-        finally:
-            self.app._applying -= 1
         if i is None:
             self.add_cj(cj=cj)
             return
@@ -249,39 +233,10 @@ class WingPanel:
             return self.layout.with_placements(pl)
         self._try(build, select=i)
 
-    def _use_ccm(self, mesh: str = "default", steps: int = 10, on_result=None, on_error=None):
-        """Run "make compliant joint" (bridge.cj_job: the designer's CCM through the FE and
-        solvers.fe.cj) as a job; its CJ replaces the selected placement's. ``on_result(result)``
-        is called with the job's result after the CJ is placed (the FE tab shows its numbers),
-        ``on_error(job)`` when the job did not finish. Returns the job, or None when nothing can be done."""
-        fn = bridge.cj_job_available()
-        if not fn:
-            self.app.notify("Not available yet", "turning the designer's CCM into a CJ needs the FE solver "
-                            "(solvers.fe), which is not in this build", color="yellow")
-            return None
-        i = self.selected
-        design = self.app.session.design
-        if i is None or design is None:
-            self.app.notify("Nothing to replace", "select a CJ and design a CCM first", color="yellow")
-            return None
-
-        def done(job) -> None:
-            if job.state.value != "done":
-                if on_error is not None:
-                    on_error(job)
-                return
-            from geometry.joint import CompliantJoint
-            res = job.result
-            cj = CompliantJoint.from_dict(res["joint"] if "joint" in res else res)
-            def build():
-                pl = list(self.layout.placements)
-                pl[i] = self.wm.CJPlacement(pl[i].spar, pl[i].center_frac, cj)
-                return self.layout.with_placements(pl)
-            self._try(build, select=i)
-            if on_result is not None:
-                on_result(res)
-        return self.app.submit(bridge.cj_job, design, mesh, int(steps), name="CJ from the designer's CCM (FE)",
-                               on_done=done)
+    def use_designer_ccm(self, mesh: str = "default", steps: int = 10):
+        """"Use the CCM from the designer": the FE of the session's design → CJ of the selected
+        placement (:func:`workbench.actions.make_compliant_joint`); returns the job or None."""
+        return actions.make_compliant_joint(self.ctx, mesh, steps, on_result=lambda _: self.load(self.ctx.session))
 
     # ------------------------------------------------------------------ display
     def _refresh(self, select: int | None = None) -> None:
@@ -290,8 +245,7 @@ class WingPanel:
             return
         labels = tuple(f"{k + 1}: {p.cj.name or 'CJ'} on {p.spar.upper()} at {100 * p.center_frac:.1f}%"
                        for k, p in enumerate(lay.placements)) or ("(none)",)
-        self.app._applying += 1
-        try:
+        with self.ctx.programmatic():
             self.cj_select.options = labels
             if lay.placements:
                 k = 0 if select is None else min(max(select, 0), len(lay.placements) - 1)
@@ -300,8 +254,6 @@ class WingPanel:
                 self.cj_select.value = "(none)"
             self.spar.options = ("les",) if lay.kind == "benchtop" else ("les", "ds")
             self._fill_editor()
-        finally:
-            self.app._applying -= 1
         kind = "benchtop rig (clamped body, LES only)" if lay.kind == "benchtop" else "full wing (LES + DS)"
         self.summary.content = (f"**{lay.name or 'custom layout'}** — {kind}; LES {lay.les.length_m * 1e3:.0f} mm"
                                 + ("" if lay.ds is None else f", DS {lay.ds.length_m * 1e3:.0f} mm")
@@ -311,8 +263,7 @@ class WingPanel:
 
     def _fill_editor(self) -> None:
         i = self.selected
-        self.app._applying += 1
-        try:
+        with self.ctx.programmatic():
             for h in (self.spar, self.pos, self.remove_btn, self.use_ccm, *self.fields.values()):
                 h.disabled = i is None
             if i is None:
@@ -327,44 +278,11 @@ class WingPanel:
                     "mass_g": cj.mass_kg * 1e3, "length_mm": cj.length_m * 1e3}
             for k, v in vals.items():
                 self.fields[k].value = round(float(v), 6)
-        finally:
-            self.app._applying -= 1
-
-    def set_static_visible(self, visible: bool) -> None:
-        """Show/hide the drawn (driver angle 0) spars and CJs; the body stays."""
-        for h in [*self._static.values(), *self._cj_handles]:
-            h.visible = visible
 
     def draw(self) -> None:
-        """Draw the layout at driver angle 0 (body frame, m): body, shoulder, LES, DS, interface, CJs."""
-        lay = self.layout
-        sc = self.app.server.scene
-        for h in [*self._static.values(), *self._cj_handles]:
-            h.remove()
-        self._static, self._cj_handles = {}, []
-        if getattr(self, "_clamp", None) is not None:
-            self._clamp.remove()
-            self._clamp = None
-        sc.add_box("/wing/body", dimensions=(0.24, 0.05, 0.05), color=(150, 150, 160), opacity=0.6)
-        wr = lay.wing_root
-        les = np.array([lay.les_point(lay.spar_rod_start_m("les")), lay.les_point(lay.les_reach_m)])
-        st = self._static
-        st["shoulder"] = sc.add_line_segments("/wing/shoulder", np.array([[wr, les[0]]]), colors=(90, 90, 90),
-                                              line_width=6.0)
-        st["les"] = sc.add_line_segments("/wing/les", les[None], colors=(40, 40, 40), line_width=5.0)
-        if lay.ds is not None:
-            ds = np.array([lay.ds_root, lay.ds_point(lay.ds_reach_m)])
-            st["ds"] = sc.add_line_segments("/wing/ds", ds[None], colors=(70, 70, 70), line_width=3.0)
-            st["interface"] = sc.add_icosphere("/wing/interface", radius=0.006, color=(30, 120, 220),
-                                               position=tuple(lay.interface_point))
-        else:
-            self._clamp = sc.add_box("/wing/clamp", dimensions=(0.04, 0.03, 0.04), color=(200, 120, 60), position=tuple(wr))
-        for k, p in enumerate(lay.placements):
-            s = p.center_frac * lay.reach_m(p.spar)
-            if p.spar == "les":
-                c, d = lay.les_point(s), lay.les_direction
-            else:
-                c, d = lay.ds_point(s), lay.ds_direction
-            length = max(p.cj.length_m, 0.01)
-            self._cj_handles.append(sc.add_box(f"/wing/cj{k}", dimensions=(0.0127, length, 0.0127),
-                                               color=(230, 80, 60), position=tuple(c), wxyz=_quat_y_to(d)))
+        """Draw the layout at rest in the shared wing view: body, spar tubes, membrane, the CJs as
+        their CCM solids (when the session knows their design) or labelled joints, both wings."""
+        s = self.ctx.session
+        self._cj_designs = s.ui.get("cj_designs")
+        self.view.show_layout(self.layout, bridge.cj_solids(self.layout.to_dict(), s.ui.get("cj_designs")),
+                              bridge.cj_stresses(self.layout.to_dict(), s.ui.get("cj_designs"), s.results))

@@ -1,0 +1,226 @@
+"""Candidates generated from the model's structure (SPEC §11 item 2; issue 16 deliverable 3).
+
+:func:`structural_candidates(layout, ...)` walks the DSNM built from the rig (3R spar joints, the CCM's
+compliant joint, the mount, the links) and returns :class:`~.base.Effect` objects, each knowing its
+place and axis in a mechanic's words:
+
+* ``compliance@<joint>:<axis>`` — an added compliance at every spring joint about each of its three
+  axes (φ flapping about x, θ twist about the spar, ψ sweep about z): K_aa → K_aa / (1 + x), x the
+  added compliance relative to the joint's own (x < 0: stiffer). The CCM's flapping stiffness kφφ is
+  re-tuned as a nominal parameter already, so that axis is not a candidate;
+* ``mount:<axis>`` — a compliant mount about the twist and sweep axes (flapping: the named
+  ``clamp_compliance``), spring 1/c with the spar's damping. The DSNM has no translational joint, so
+  the mount's three translations are not generated (docs/decisions.md);
+* ``linkforce@<link>:<dir>:<lin|quad>`` — a distributed force on a spar link, linear (−c v_d) or
+  quadratic (−c |v_d| v_d) in the local velocity along the link's x or z axis (per metre of link);
+* ``law@<joint>:<form>`` — corrections to the CCM's joint law about flapping: symmetric cubic,
+  one-sided quadratic (opening / closing side), a piecewise-linear stiffness change on three knots,
+  a contact-stiffness onset (a quadratic instead of the step), contact damping, and damping in
+  viscous (= βc, re-tuned), Coulomb and quadratic forms.
+
+The load laws are the DSNM's (:mod:`solvers.dsnm.terms`: ``JointLawTerm``, ``ContactLawTerm``,
+``DistributedForceTerm``, ``mount_placement``), compiled.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..model import ContactLawTerm, DistributedForceTerm, DSNMSetup, JointLawTerm
+from ..params import Parameter
+from .base import DEG, Effect
+
+__all__ = ["structural_candidates", "is_generated_name", "joint_words", "AXIS_WORDS", "LAW_FORMS"]
+
+#: the spring-joint axes q = (φ, θ, ψ) in a mechanic's words
+AXIS_WORDS = ("flapping (about x)", "twist (about the spar, y)", "sweep (about z)")
+_AX = ("phi", "theta", "psi")
+
+#: generated-name prefixes (a name with one of these is a structural candidate)
+PREFIXES = ("compliance@", "mount:", "linkforce@", "law@", "np@")
+
+
+def is_generated_name(name: str) -> bool:
+    return any(str(name).startswith(p) for p in PREFIXES)
+
+
+def joint_words(model, k: int) -> str:
+    """Where spring joint ``k`` sits, as a mechanic says it."""
+    s = model.springs[k]
+    if s.kind == "cj":
+        return f"the CCM hinge ({1000 * s.station_m:.0f} mm from the root)"
+    if s.kind == "root":
+        return f"the mount ({1000 * s.station_m:.0f} mm from the root)"
+    return f"the spar at {1000 * s.station_m:.0f} mm from the root (3R bending joint {s.name})"
+
+
+# ----------------------------------------------------------------------------- generator
+def _compliance_effect(model, k: int, a: int) -> Effect:
+    sp = model.springs[k]
+    name = f"compliance@{sp.name}:{_AX[a]}"
+    pn = f"{name}.x"
+    where = joint_words(model, k)
+
+    def hook(st: DSNMSetup, v: Mapping[str, float], _n=sp.name, _a=a, _p=pn) -> None:
+        x = float(v.get(_p, 0.0))
+        if x == 0.0:
+            return
+
+        def edit(m):
+            j = m.spring_index(_n)
+            m.sK[j, _a, _a] = m.sK[j, _a, _a] / (1.0 + x)
+        st.add_edit(edit)
+
+    return Effect(name, f"added compliance at {where} in {AXIS_WORDS[a]}",
+                  f"The joint at {where} is softer (or stiffer) in {AXIS_WORDS[a]} than the model's "
+                  f"stiffness: a loose fit, a crack, a glue line or a different lay-up there.",
+                  f"Spring stiffness K_{_AX[a]} of joint {sp.name} → K/(1 + x) (x: added compliance relative "
+                  "to the joint's own).",
+                  (Parameter(pn, -0.6, 6.0, 0.0, probe=0.3, label=f"x ({sp.name} {_AX[a]})", unit=""),),
+                  f"outboard of {where}, in the plane of {AXIS_WORDS[a]}, in proportion to the joint moment",
+                  dsnm=hook, place=where, axis=AXIS_WORDS[a], kind="structural")
+
+
+def _mount_effect(a: int) -> Effect:
+    from .clamp import add_mount_joint
+
+    name = f"mount:{_AX[a]}"
+    pn = f"mount_{_AX[a]}_compliance_rad_per_nm"
+
+    def hook(st: DSNMSetup, v: Mapping[str, float], _a=a, _p=pn) -> None:
+        c = float(v.get(_p, 0.0))
+        if c > 0:
+            add_mount_joint(st, c, axis=_a)
+
+    return Effect(name, f"mount compliance in {AXIS_WORDS[a]}",
+                  f"The spar root turns in its mount about {AXIS_WORDS[a]} under the root moment.",
+                  f"A compliant joint 10 mm from the root: stiffness 1/c about {AXIS_WORDS[a]}, the other axes "
+                  "10× stiffer, damping βs.",
+                  (Parameter(pn, 1e-3, 0.2, 0.0, probe=0.01, label=f"c ({_AX[a]})", unit="rad/(N·m)",
+                             nominal_in_bounds=False),),
+                  f"all markers in proportion to span, {AXIS_WORDS[a]}", dsnm=hook,
+                  place="the mount (clamp at the wing root)", axis=AXIS_WORDS[a], kind="structural",
+                  expensive=True)
+
+
+def _linkforce_effect(model, k: int, d: int, quad: bool) -> Effect:
+    L = model.links[k]
+    form = "quad" if quad else "lin"
+    name = f"linkforce@{L.name}:{'xyz'[d]}:{form}"
+    pn = f"{name}.c"
+    where = f"the spar between {1000 * L.s0_m:.0f} and {1000 * L.s1_m:.0f} mm from the root (link {L.name})"
+    dirw = {0: "fore-aft (local x)", 2: "flapping (local z)"}[d]
+    probe = 0.5 if quad else 0.05
+
+    def hook(st: DSNMSetup, v: Mapping[str, float], _k=k, _d=d, _q=quad, _p=pn) -> None:
+        c = float(v.get(_p, 0.0))
+        if c != 0.0:
+            vec = [0.0, 0.0, 0.0]
+            vec[_d] = c
+            kw = {"quadratic": tuple(vec)} if _q else {"linear": tuple(vec)}
+            st.add_term(lambda m: DistributedForceTerm.for_links(m, [_k], **kw))
+
+    return Effect(name, f"{'quadratic' if quad else 'linear'} distributed force on {where}, {dirw}",
+                  f"Something resists the motion of {where} in its {dirw} direction, "
+                  f"{'with the square of' if quad else 'in proportion to'} the local velocity.",
+                  f"Distributed force −c·{'|v|·v' if quad else 'v'} along the link's {dirw} axis "
+                  "(4 stations).",
+                  (Parameter(pn, -20.0 * probe, 20.0 * probe, 0.0, probe=probe, label=f"c ({L.name} {'xyz'[d]})",
+                             unit="N·s²/m³" if quad else "N·s/m²"),),
+                  f"outboard of {where}, {dirw}, at mid-stroke", dsnm=hook, place=where, axis=dirw,
+                  kind="structural")
+
+
+#: joint-law forms at the CCM hinge, about flapping (name → (n params, probe, words, unit))
+LAW_FORMS = {
+    "cubic": (1, 5.0, "a symmetric cubic stiffening/softening", "N·m/rad³"),
+    "quad_closing": (1, 5.0, "a one-sided quadratic stiffness on the closing (contact) side", "N·m/rad²"),
+    "quad_opening": (1, 5.0, "a one-sided quadratic stiffness on the opening side", "N·m/rad²"),
+    "knots": (3, 0.02, "a piecewise-linear torque change on three knots", "N·m"),
+    "contact_quadratic": (1, 20.0, "a quadratic (gradual) contact stiffness", "N·m/rad²"),
+    "contact_damping": (1, 0.005, "damping only while in contact", "N·m·s/rad"),
+    "coulomb": (1, 0.003, "Coulomb friction", "N·m"),
+    "quadratic_damping": (1, 2e-4, "quadratic damping (|q̇| q̇)", "N·m·s²/rad²"),
+}
+
+
+def _law_term(m, k: int, form: str, c: list, side: float, knots: tuple, psc: float):
+    """The DSNM term of one joint-law form at spring ``k`` about flapping (``solvers.dsnm.terms``)."""
+    if form == "cubic":
+        return JointLawTerm.polynomial(m, k, 0, (0.0, 0.0, 0.0, c[0]))
+    if form == "quad_closing":
+        return JointLawTerm.polynomial(m, k, 0, (0.0, 0.0, side * c[0]), one_sided=int(side))
+    if form == "quad_opening":
+        return JointLawTerm.polynomial(m, k, 0, (0.0, 0.0, -side * c[0]), one_sided=-int(side))
+    if form == "knots":
+        ks = sorted((0.0,) + knots)
+        vals = {0.0: 0.0, **dict(zip(knots, c))}
+        return JointLawTerm.piecewise_linear(m, k, 0, ks, [vals[x] for x in ks])
+    if form == "contact_quadratic":
+        qsc = float(m.sqsc[k, 0])
+        return JointLawTerm._at(m, k, 0, gate="contact", phi_sc=float(m.sphisc[k]), x0=qsc,
+                                coeffs=(0.0, 0.0, side * c[0]))
+    if form == "contact_damping":
+        return ContactLawTerm.for_model(m, k, damping=c[0])
+    if form == "coulomb":
+        return JointLawTerm.damping(m, k, 0, coulomb=c[0])
+    if form == "quadratic_damping":
+        return JointLawTerm.damping(m, k, 0, quadratic=c[0])
+    raise ValueError(f"joint-law form {form!r} is unknown; allowed: {sorted(LAW_FORMS)}")
+
+
+def _law_effect(model, k: int, form: str, phi_sc: float) -> Effect:
+    sp = model.springs[k]
+    n, probe, words, unit = LAW_FORMS[form]
+    name = f"law@{sp.name}:{form}"
+    where = joint_words(model, k)
+    side = -1.0 if phi_sc < 0 else 1.0
+    knots = tuple(side * abs(phi_sc) * f for f in (0.5, 1.0, 2.0))
+    pnames = tuple(f"{name}.c{i}" for i in range(n))
+
+    def hook(st: DSNMSetup, v: Mapping[str, float], _n=sp.name, _p=pnames, _f=form) -> None:
+        c = [float(v.get(p, 0.0)) for p in _p]
+        if not any(c):
+            return
+        st.add_term(lambda m: _law_term(m, m.spring_index(_n), _f, c, side, knots, phi_sc))
+
+    params = tuple(Parameter(p, -30.0 * probe, 30.0 * probe, 0.0, probe=probe, label=f"c{i} ({form})", unit=unit)
+                   for i, p in enumerate(pnames))
+    return Effect(name, f"{words} at {where}",
+                  f"The joint law of {where} in flapping differs from the bilinear CJ law by {words}.",
+                  f"Extra torque about flapping at joint {sp.name}: {words}"
+                  + (f" (knots at {', '.join(f'{x * DEG:.1f}°' for x in knots)})" if form == "knots" else "") + ".",
+                  params, f"outboard of {where}, z, where the joint angle or rate is large", dsnm=hook,
+                  place=where, axis=AXIS_WORDS[0], kind="structural")
+
+
+def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int] = (0, 1, 2),
+                          link_forces: bool = True) -> list[Effect]:
+    """Every structural candidate of the DSNM of ``layout`` (module docstring)."""
+    from solvers.dsnm import build_model
+
+    model = build_model(layout, spar_flex=spar_flex)
+    out: list[Effect] = []
+    ccm = [k for k, s in enumerate(model.springs) if s.kind == "cj"]
+    for k, s in enumerate(model.springs):
+        for a in axes:
+            if s.kind == "cj" and a == 0:
+                continue               # the CCM's kφφ is a re-tuned nominal parameter
+            out.append(_compliance_effect(model, k, a))
+    for a in (1, 2):
+        out.append(_mount_effect(a))
+    if link_forces:
+        for k, L in enumerate(model.links):
+            if L.spar != "les":
+                continue
+            for d in (0, 2):
+                for quad in (False, True):
+                    out.append(_linkforce_effect(model, k, d, quad))
+    for k in ccm[:1]:
+        psc = float(layout.placements[0].cj.phi_sc_rad) if layout.placements else -0.07
+        for form in LAW_FORMS:
+            out.append(_law_effect(model, k, form, psc))
+    return out

@@ -1,0 +1,751 @@
+"""The diagnosis estimator: least squares + BIC, selecting the missing physics (SPEC §11 (2)–(4); issues 8, 16).
+
+1. Re-tune the nominal parameters (the spar's Es on every rig — its 3R joints are baseline —, kφφ,
+   ka, φsc, βc with a CCM, βs on a solid spar, and every coefficient of the measured driver as
+   nuisance parameters with the prior the driver-marker scatter gives) on the training cycles: the
+   "calibrated model".
+2. Screen the candidates by their predicted signature — the named effects first, those generated
+   from the model's structure only when no named one pays — : the change of
+   the model's markers when the effect is switched on at a typical size
+   (``Parameter.probe``), with the part that re-tuning the nominal
+   parameters could absorb projected out (Jacobian of the nominal fit). The
+   score is the fraction of the residual χ² that signature explains
+   (linearised; sign limits respected) — a signature match.
+3. Refit the best few (and their declared rivals) with every nominal
+   parameter re-tuned together with the effect's own.
+4. Accept the best refit only on honest evidence, both reported: BIC on the
+   training cycles (χ² with the recording's own scatter as σ, plus k·ln n)
+   must drop by more than ``bic_margin`` AND the χ² on the held-out cycles
+   (never fitted) must drop by more than ``heldout_margin``.
+5. After each acceptance re-test every earlier accepted effect in the current model and drop
+   what no longer pays (backward step); widen a bound an effect parameter sits at and refit; report
+   a passing rival within ``ambiguity_margin`` of the winner's BIC as "A or B".
+6. Repeat until no candidate passes; if a significant residual remains, try the unnamed,
+   regularised joint torque where the localisation points (:mod:`.effects.nonparametric`); then say
+   what remains and whether it stands above the noise floor. A candidate whose simulation fails
+   (diverges, stalls, exceeds its cost bound) is named and the search goes on.
+
+Everything here sees only the recording and the rig — never a generator's settings.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.optimize import least_squares
+
+from solvers.progress import Progress, report
+from .effects import NOMINAL_SPECS, REGISTRY, Effect
+from .localise import Localisation, localise
+from .model import DSNM_SIM, setup_for
+from .params import Parameter
+from .recording import CycleSamples
+
+__all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
+           "at_noise_floor", "BudgetExhausted"]
+
+
+class BudgetExhausted(RuntimeError):
+    """The diagnosis' CPU budget (``search(cpu_budget_s=...)``) ran out before a new DSNM run."""
+
+def driver_specs(harmonics: int) -> tuple[Parameter, ...]:
+    """Nuisance corrections of every coefficient of the measured driver's Fourier series, in the
+    order of ``data.fourier_design``: centre, a1..aH (cos), b1..bH (sin), rad. A crank-rocker's
+    higher harmonics are measured with the same noise as the first; left uncorrected they drive the
+    spar's modes and bias what is re-tuned (a 2° second harmonic took Es −14 % on a solid spar)."""
+    H = int(harmonics)
+    out = [Parameter("driver_dc", -0.05, 0.05, 0.0, probe=1e-3, label="δφD centre", unit="rad")]
+    out += [Parameter(f"driver_da{k}", -0.05, 0.05, 0.0, probe=1e-3, label=f"δφD a{k}", unit="rad")
+            for k in range(1, H + 1)]
+    out += [Parameter(f"driver_db{k}", -0.05, 0.05, 0.0, probe=1e-3, label=f"δφD b{k}", unit="rad")
+            for k in range(1, H + 1)]
+    return tuple(out)
+
+
+
+def _scale(spec: Parameter) -> float:
+    """Typical size of a parameter for scaling the optimiser variables."""
+    return spec.scale
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """One fit: which effects, fitted values (SI, by parameter/driver name), 95 % half widths,
+    χ² on the training cycles (data part; + prior), n, k, BIC, χ² and RMSE on held-out cycles,
+    predictions at every sample (n, M, 3)."""
+
+    effects: tuple[str, ...]
+    names: tuple[str, ...]
+    values: dict
+    half_width: dict
+    chi2_train: float
+    chi2_prior: float
+    n_train: int
+    k: int
+    bic: float
+    chi2_held: float
+    n_held: int
+    rmse_train_m: float
+    rmse_held_m: float
+    pred_m: np.ndarray
+    nfev: int
+    success: bool
+
+
+class Problem:
+    """The recording (as :class:`CycleSamples`), the rig's DSNM layout and its nominal values.
+
+    samples: the recorded cycles; layout: the DSNM :class:`geometry.wing.WingLayout` of the rig
+    (markers = the rig's); nominal: the rig's values of the nominal parameters (our names,
+    ``effects.NOMINAL_SPECS``: ks_nm_per_rad, ka_rel, phi_sc_rad, beta_c_s); beta_s: the spar's
+    damping (s, fixed); sim_samples: τ grid of each DSNM run (periodic spline in between);
+    spar_flex: the baseline model has the spar's 3R joints (a solid spar: nominal_specs are then
+    ``effects.SPAR_SPECS``). sim_kw: overrides of ``dsnm_terms.DSNM_SIM``. Every prediction is one steady DSNM cycle
+    (:meth:`dsnm_terms.DSNMSetup.simulate`), cached by its values; with ``warm_start`` each run
+    starts from the end state of the last run of the same model structure (2 cycles instead of
+    4–10 from rest; the steady-state tolerance, 1e-6 m, bounds the difference).
+    """
+
+    def __init__(self, samples: CycleSamples, layout, nominal: Mapping[str, float], *, beta_s: float = 0.0014,
+                 sim_samples: int = 128, nominal_specs: Sequence[Parameter] = NOMINAL_SPECS,
+                 sim_kw: Mapping | None = None, warm_start: bool = True, spar_flex: bool = True):
+        self.samples = samples
+        self.layout = layout
+        self.nominal = dict(nominal)
+        self.beta_s = float(beta_s)
+        self.driver = samples.driver
+        self.sim_samples = int(sim_samples)
+        self.sim_kw = dict(sim_kw or {})
+        self.spar_flex = bool(spar_flex)
+        #: the model kind effects are candidates for (effects.RIG_KINDS)
+        self.kind = "ccm" if layout.placements else "solid"
+        # nominal specs start at the rig's values (bounds from NOMINAL_SPECS)
+        self.nominal_specs = tuple(replace(s, nominal=float(np.clip(self.nominal.get(s.name, s.absent), s.lower,
+                                                                    s.upper)), probe=s.scale)
+                                   for s in nominal_specs)
+        self.train, self.held = samples.split()
+        self.w = 1.0 / samples.sigma_m  # (M, 3)
+        nd = samples.driver_cov.shape[0]
+        self.driver_specs = driver_specs((nd - 1) // 2)
+        self._driver_names = tuple(d.name for d in self.driver_specs)
+        L = np.linalg.cholesky(samples.driver_cov + 1e-18 * np.eye(nd))
+        self._prior_w = np.linalg.inv(L)
+        Lh = np.linalg.cholesky(samples.driver_held_cov + 1e-18 * np.eye(nd))
+        self._held_w = np.linalg.inv(Lh)
+        self._cache: dict = {}
+        self._warm: dict = {}
+        self.warm_start = bool(warm_start)
+        self.n_evaluations = 0
+        self.sim_cpu_s = 0.0
+        #: the candidate effects of this model: the named ones that apply to its kind (+ generated ones)
+        self.effects: dict[str, Effect] = {n: e for n, e in REGISTRY.items() if self.kind in e.applies_to}
+        #: widened bounds (name → (lower, upper)) set by the search when a parameter sits at a bound
+        self.bounds_override: dict[str, tuple[float, float]] = {}
+        #: candidate effects whose simulation stalled or diverged: name → message (the search goes on)
+        self.failed: dict[str, str] = {}
+        self.n_failed = 0
+        self.last_failure = ""
+        #: process-CPU deadline of the search (time.process_time() value; None: no budget) — every
+        #: new DSNM run checks it first (:class:`BudgetExhausted`) and is capped to what remains
+        self.cpu_deadline: float | None = None
+
+    def remaining_cpu_s(self) -> float:
+        """CPU seconds left of the search's budget (inf without one)."""
+        return math.inf if self.cpu_deadline is None else self.cpu_deadline - time.process_time()
+
+    def _driver_delta(self, values: Mapping[str, float]) -> np.ndarray:
+        """The driver corrections in ``values`` as a coefficient vector (c, a1..aH, b1..bH), rad."""
+        return np.array([float(values.get(n, 0.0)) for n in self._driver_names])
+
+    def corrected_driver(self, values: Mapping[str, float]):
+        """The recorded driver with every Fourier coefficient corrected by ``values``' driver_* (rad)."""
+        d = self.driver
+        a, b = np.array(d.a, float), np.array(d.b, float)
+        dd = self._driver_delta(values)
+        H = (dd.size - 1) // 2
+        a[0] += dd[0]
+        a[1:H + 1] += dd[1:H + 1]
+        b[1:H + 1] += dd[H + 1:]
+        return type(d)(d.frequency_hz, a, b, d.t0_s)
+
+    # -- prediction ----------------------------------------------------------------------
+    def _cycle(self, values: Mapping[str, float], effects: Sequence[str]):
+        """(spline of the steady cycle's markers in τ, its values at the samples, output effects)."""
+        effs = [self.effects[e] for e in effects]
+        out_only = {p.name for e in effs if e.dsnm is None for p in e.params}
+        dyn = {k: float(v) for k, v in values.items() if k not in out_only}
+        key = (tuple(sorted(dyn.items())), tuple(sorted(e.name for e in effs if e.dsnm is not None)))
+        out_effects = [e for e in effs if e.output is not None]
+        hit = self._cache.get(key)
+        if hit is None:
+            left = self.remaining_cpu_s()
+            if left <= 0:
+                raise BudgetExhausted("the CPU budget of the diagnosis is spent")
+            drv = self.corrected_driver(values)
+            grid = np.arange(self.sim_samples) / self.sim_samples
+            c0 = time.process_time()
+            try:
+                # a combination the DSNM cannot build (two joints at one place) fails like a stalled run
+                st = setup_for(self.layout, drv, {**self.nominal, **dyn}, [e for e in effs if e.dsnm is not None],
+                               beta_s=self.beta_s, spar_flex=self.spar_flex)
+                warm = self._warm.get(st.structure()) if self.warm_start else None
+                kw = dict(self.sim_kw)
+                if math.isfinite(left):      # no single run may outlast the budget
+                    cap = kw.get("cpu_time_s", DSNM_SIM["cpu_time_s"])
+                    kw["cpu_time_s"] = max(1.0, left if cap is None else min(cap, left))
+                m = st.simulate(grid, self.samples.labels, initial_state=warm, **kw)
+                if not np.all(np.isfinite(m)):
+                    raise FloatingPointError("non-finite markers")
+                self._warm[st.structure()] = st.final_state
+            except Exception as exc:  # noqa: BLE001 — DivergenceError, a stall, a corner the DSNM refuses
+                if self.remaining_cpu_s() <= 0:     # cut short by the search's budget, not the candidate's fault
+                    raise BudgetExhausted(f"the CPU budget of the diagnosis ran out during a DSNM run ({exc})") from None
+                # report a far-off prediction so the optimiser steps back (never silently a good fit)
+                m = np.full((self.sim_samples, len(self.samples.labels), 3), 10.0)
+                self.n_failed += 1
+                self.last_failure = f"{type(exc).__name__}: {exc}"[:300]
+            self.sim_cpu_s += time.process_time() - c0
+            self.n_evaluations += 1
+            x = np.append(grid, 1.0)
+            y = np.concatenate([m, m[:1]], axis=0)
+            cs = CubicSpline(x, y, axis=0, bc_type="periodic")
+            hit = (cs, cs(self.samples.tau % 1.0))
+            if len(self._cache) > 4000:
+                self._cache.clear()
+            self._cache[key] = hit
+        return hit, out_effects
+
+    def predict(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
+        """Model markers (n, M, 3) at every sample for ``values`` (nominal, effect and driver names)."""
+        (cs, cyc), out_effects = self._cycle(values, effects)
+        for e in out_effects:
+            cyc = e.output(cyc, values)
+        return cyc
+
+    def predict_at(self, values: Mapping[str, float], effects: Sequence[str], tau: np.ndarray) -> np.ndarray:
+        """Model markers (len(tau), M, 3) at normalised times ``tau`` (for overlays)."""
+        (cs, _), out_effects = self._cycle(values, effects)
+        cyc = cs(np.asarray(tau, float) % 1.0)
+        for e in out_effects:
+            cyc = e.output(cyc, values)
+        return cyc
+
+    def weighted(self, pred: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """Residuals (y − pred)/σ of the valid samples in ``mask``, flattened."""
+        r = (self.samples.y_m[mask] - pred[mask]) * self.w
+        return r[np.isfinite(r)]
+
+    def prior_residual(self, values: Mapping[str, float]) -> np.ndarray:
+        """Whitened driver corrections: the Gaussian prior the driver-angle scatter sets."""
+        return self._prior_w @ self._driver_delta(values)
+
+    def penalty_residual(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
+        """Regularisation rows of the effects that have one (the nonparametric term's roughness)."""
+        rows = [self.effects[e].penalty(values) for e in effects if self.effects[e].penalty is not None]
+        return np.concatenate(rows) if rows else np.zeros(0)
+
+    def held_driver_residual(self, values: Mapping[str, float]) -> np.ndarray:
+        """The model's driver (training measurement + corrections) against the held-out cycles'
+        own driver measurement, whitened — part of the held-out check, so an effect absorbed by
+        the driver corrections is tested on unseen driver data too."""
+        d = self.samples.driver_train_coef + self._driver_delta(values)
+        return self._held_w @ (d - self.samples.driver_held_coef)
+
+    def specs_for(self, effects: Sequence[str]) -> tuple[Parameter, ...]:
+        specs = list(self.nominal_specs) + list(self.driver_specs)
+        for e in effects:
+            specs += list(self.effects[e].params)
+        return tuple(self._bounded(s) for s in specs)
+
+    def _bounded(self, s: Parameter) -> Parameter:
+        b = self.bounds_override.get(s.name)
+        return s if b is None else replace(s, lower=b[0], upper=b[1], nominal_in_bounds=False)
+
+    def spec(self, name: str) -> Parameter:
+        """The parameter ``name`` (nominal, driver or any candidate's) with the bounds in force."""
+        for s in (*self.nominal_specs, *self.driver_specs):
+            if s.name == name:
+                return self._bounded(s)
+        for e in self.effects.values():
+            for p in e.params:
+                if p.name == name:
+                    return self._bounded(p)
+        raise ValueError(f"parameter {name!r} is unknown to this problem")
+
+    def add_effects(self, effects: Sequence[Effect]) -> None:
+        """Add generated candidates (structural, nonparametric) to this problem's effects."""
+        for e in effects:
+            if e.name in self.effects:
+                raise ValueError(f"effect {e.name!r} already a candidate of this problem")
+            self.effects[e.name] = e
+
+    def candidate_names(self, candidates: Sequence[str] | None = None) -> list[str]:
+        """The names the search considers (default: every candidate of this model); unknown or
+        inapplicable names raise ValueError naming them."""
+        if candidates is None:
+            return [n for n, e in self.effects.items() if e.kind != "nonparametric"]
+        names = list(candidates)
+        for n in names:
+            if n in self.effects:
+                continue
+            if n in REGISTRY:
+                ok = sorted(self.effects)
+                raise ValueError(f"candidates: effect {n!r} does not apply to a {self.kind} rig "
+                                 f"({'a solid spar has no CCM' if self.kind == 'solid' else ''}"
+                                 f"); candidates for it: {ok}")
+            raise ValueError(f"candidates: effect {n!r} is unknown; registered: {sorted(self.effects)}")
+        return names
+
+
+#: forward-difference step in scaled variables (units of each parameter's probe size): the DSNM is
+#: integrated adaptively (LSODA), so its output is smooth only down to ~1e-7 relative; scipy's
+#: default step at x = 0 (1.5e-8) would difference integrator noise
+FD_STEP = 0.02
+
+
+def _fd_jac(fun, lo: np.ndarray, hi: np.ndarray, step: float = FD_STEP):
+    """Jacobian of ``fun`` by forward differences with a fixed step (backward at an upper bound)."""
+    def jac(z, *args):
+        f0 = fun(z)
+        J = np.empty((f0.size, z.size))
+        for i in range(z.size):
+            h = step if z[i] + step <= hi[i] else -step
+            zz = z.copy()
+            zz[i] += h
+            J[:, i] = (fun(zz) - f0) / h
+        return J
+    return jac
+
+
+def refit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, float] | None = None,
+        *, max_nfev: int = 20) -> FitResult:
+    """Least-squares refit of every nominal parameter (+ driver nuisance) and the effects' parameters.
+
+    Minimises Σ((y − model)/σ)² over the training cycles plus the driver prior; scaled
+    variables, bounds from the Parameters, trust-region reflective, finite differences.
+    The 95 % half widths come from the Jacobian at the optimum, inflated by √(χ²/dof) when > 1.
+    """
+    effects = tuple(effects)
+    specs = problem.specs_for(effects)
+    names = tuple(s.name for s in specs)
+    scale = np.array([_scale(s) for s in specs])
+    lo = np.array([s.lower for s in specs]) / scale
+    hi = np.array([s.upper for s in specs]) / scale
+    x0 = np.array([(start or {}).get(s.name, s.absent) for s in specs], float) / scale
+    x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
+
+    def values_of(z):
+        return dict(zip(names, (z * scale).tolist()))
+
+    def fun(z):
+        v = values_of(z)
+        pred = problem.predict(v, effects)
+        return np.concatenate([problem.weighted(pred, problem.train), problem.prior_residual(v),
+                               problem.penalty_residual(v, effects)])
+
+    res = least_squares(fun, x0, bounds=(lo, hi), method="trf", jac=_fd_jac(fun, lo, hi), x_scale=1.0,
+                        max_nfev=max_nfev, xtol=1e-5, ftol=1e-5)
+    v = values_of(res.x)
+    pred = problem.predict(v, effects)
+    rt = problem.weighted(pred, problem.train)
+    rh = problem.weighted(pred, problem.held)
+    chi2_prior = float(np.sum(problem.prior_residual(v) ** 2) + np.sum(problem.penalty_residual(v, effects) ** 2))
+    n = rt.size
+    k = len(specs)
+    chi2 = float(np.sum(rt ** 2))
+    J = res.jac
+    hw = {}
+    try:
+        cov = np.linalg.pinv(J.T @ J)
+        infl = max(1.0, (chi2 + chi2_prior) / max(n - k, 1))
+        sd = np.sqrt(np.clip(np.diag(cov), 0, None) * infl) * scale
+        hw = {nm: float(1.96 * s) for nm, s in zip(names, sd)}
+    except np.linalg.LinAlgError:  # pragma: no cover
+        hw = {nm: float("nan") for nm in names}
+    s = problem.samples
+    chi2_h = float(np.sum(rh ** 2) + np.sum(problem.held_driver_residual(v) ** 2))
+    return FitResult(effects, names, v, hw, chi2, chi2_prior, n, k, chi2 + chi2_prior + k * math.log(n),
+                     chi2_h, rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
+                     pred, int(res.nfev), bool(res.success))
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """Screening result: ``score`` = fraction of the residual χ² the effect's signature explains
+    after re-tuning is allowed for; ``predicted_dchi2`` = that χ²; ``start`` = linearised estimate."""
+
+    effect: str
+    score: float
+    predicted_dchi2: float
+    start: dict
+
+
+def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list[Candidate]:
+    """Signature screening of ``candidates`` against the base fit's residual (module docstring, 2)."""
+    tr = problem.train
+    drv_names = list(problem._driver_names)
+    # data rows, then the driver-prior rows (a re-tuned driver pays its prior: absorbing an effect
+    # into the driver nuisance is not free, so the screen must see that cost too)
+    r = np.concatenate([problem.weighted(base.pred_m, tr), -problem.prior_residual(base.values)])
+    rr = float(r @ r)
+
+    def prior_rows(name: str, h: float) -> np.ndarray:
+        out = np.zeros(len(drv_names))
+        if name in drv_names:
+            out = problem._prior_w[:, drv_names.index(name)] * h
+        return out
+
+    # nominal sensitivities (absorbable directions), from the base's own parameters
+    cols = []
+    for name in base.names:
+        spec = next(s for s in problem.specs_for(base.effects) if s.name == name)
+        h = 0.05 * _scale(spec)
+        v = dict(base.values)
+        v[name] = float(np.clip(v[name] + h, spec.lower, spec.upper))
+        if v[name] == base.values[name]:
+            v[name] = base.values[name] - h
+        d = problem.predict(v, base.effects) - base.pred_m
+        cols.append(np.concatenate([_wcol(problem, d, tr), prior_rows(name, v[name] - base.values[name])]))
+    Jn = np.array(cols).T if cols else np.zeros((r.size, 0))
+    Q, _ = np.linalg.qr(Jn) if Jn.shape[1] else (np.zeros((r.size, 0)), None)
+    r_perp = r - Q @ (Q.T @ r)
+    out = []
+    for name in candidates:
+        e = problem.effects[name]
+        # single-parameter effects are probed at two sizes (probe and 0.3·probe): switching an effect
+        # on can be strongly nonlinear (3R flexibility against a CJ already softened to absorb it)
+        scales = (1.0, 0.3) if len(e.params) == 1 and e.kind == "named" else (1.0,)
+        best = None
+        nf0 = problem.n_failed
+        for sc in scales:
+            cand = _screen_one(problem, base, e, sc, Q, r_perp, rr, tr, len(drv_names))
+            if best is None or cand.predicted_dchi2 > best.predicted_dchi2:
+                best = cand
+        if problem.n_failed > nf0:     # its simulation stalled or diverged: named, never ranked
+            problem.failed.setdefault(name, problem.last_failure)
+            best = Candidate(name, 0.0, 0.0, dict(best.start))
+        out.append(best)
+    out.sort(key=lambda c: -c.predicted_dchi2)
+    return out
+
+
+def _screen_one(problem: Problem, base: FitResult, e: Effect, scale: float, Q: np.ndarray, r_perp: np.ndarray,
+                rr: float, tr: np.ndarray, n_prior: int) -> Candidate:
+    """Linearised signature match of effect ``e`` switched on at ``scale``·probe (see :func:`screen`)."""
+    effs = tuple(base.effects) + (e.name,)
+    probes = [scale * p.probe for p in e.params]
+    S = []
+    for p, pr in zip(e.params, probes):
+        v = dict(base.values)
+        for q in e.params:
+            v[q.name] = q.absent
+        v[p.name] = float(np.clip(p.absent + pr, p.lower, p.upper))
+        pr_eff = v[p.name] - p.absent
+        d = (problem.predict(v, effs) - base.pred_m) * (pr / pr_eff if pr_eff else 1.0)
+        S.append(np.concatenate([_wcol(problem, d, tr), np.zeros(n_prior)]))
+    S = np.array(S).T
+    S_perp = S - Q @ (Q.T @ S)
+    # residual r = y − pred; switching the effect on changes pred by S·c: want S·c ≈ r
+    active = list(range(S.shape[1]))
+    coef = np.zeros(S.shape[1])
+    for _ in range(S.shape[1] + 1):
+        if not active:
+            break
+        c, *_ = np.linalg.lstsq(S_perp[:, active], r_perp, rcond=None)
+        bad = []
+        for i, ci in zip(active, c):
+            p = e.params[i]
+            val = p.absent + ci * probes[i]
+            if val < p.lower - 1e-12 or val > p.upper + 1e-12:
+                if (p.absent <= p.lower and ci < 0) or (p.absent >= p.upper and ci > 0):
+                    bad.append(i)
+        if not bad:
+            coef[:] = 0
+            coef[active] = c
+            break
+        active = [i for i in active if i not in bad]
+    fitted = S_perp @ coef
+    dchi2 = float(2 * fitted @ r_perp - fitted @ fitted)
+    start = {p.name: float(np.clip(p.absent + coef[i] * probes[i], p.lower, p.upper)) for i, p in enumerate(e.params)}
+    return Candidate(e.name, max(dchi2, 0.0) / rr if rr > 0 else 0.0, max(dchi2, 0.0), start)
+
+
+def _wcol(problem: Problem, d: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Weighted change d/σ at the training samples, aligned with :meth:`Problem.weighted`."""
+    valid = np.isfinite(problem.samples.y_m[mask])
+    return (d[mask] * problem.w)[valid]
+
+
+@dataclass(frozen=True, eq=False)
+class Step:
+    """One round of the search: the base fit, the screening, the refits, the accepted one (or None);
+    dropped: effects the backward step removed after this acceptance, each with the refit without it
+    ({name: FitResult of the model without it}); ambiguous: rivals the data cannot tell apart from the
+    accepted one (ΔBIC within ``ambiguity_margin``, both passing); widened: parameters whose bound
+    was widened (name → (old, new) bounds)."""
+
+    base: FitResult
+    screening: list
+    refits: dict
+    accepted: str | None
+    localisation: Localisation
+    dropped: dict = field(default_factory=dict)
+    ambiguous: tuple = ()
+    widened: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class SearchResult:
+    nominal_untuned: FitResult
+    retuned: FitResult
+    steps: list
+    final: FitResult
+    accepted: tuple[str, ...]
+    at_noise_floor: bool
+    localisation_final: Localisation
+    failed: dict = field(default_factory=dict)
+    dropped: tuple = ()
+    #: why the search stopped early (its CPU budget ran out), or None
+    stopped: str | None = None
+
+
+def _localise(problem: Problem, fr: FitResult) -> Localisation:
+    s = problem.samples
+    bias = fr.pred_m - s.mean_m
+    bias[~np.isfinite(s.y_m)] = np.nan
+    return localise(bias, s.tau, s.sigma_m, s.phase_tau, s.labels, s.distance_m,
+                    mean_params=2 * s.mean_harmonics + 1)
+
+
+def at_noise_floor(fr: FitResult) -> bool:
+    """χ²/n of the training residual within 3 standard deviations of 1 (√(2/n))."""
+    return fr.chi2_train / fr.n_train - 1.0 < 3.0 * math.sqrt(2.0 / fr.n_train)
+
+
+def pays(fr: FitResult, base: FitResult, bic_margin: float, heldout_margin: float) -> bool:
+    """An effect pays when adding it (``base`` → ``fr``) lowers the training BIC by more than
+    ``bic_margin`` AND the held-out χ² by more than ``heldout_margin``."""
+    return fr.bic - base.bic < -bic_margin and fr.chi2_held - base.chi2_held < -heldout_margin
+
+
+def at_bounds(problem: Problem, fr: FitResult) -> dict:
+    """Effect parameters of ``fr`` sitting at a bound that is not their no-effect side:
+    {name: 'lower'|'upper'}."""
+    out = {}
+    for e in fr.effects:
+        for p in problem.effects[e].params:
+            p = problem.spec(p.name)
+            side = p.at_bound(fr.values[p.name])
+            if side is None:
+                continue
+            absent_side = "lower" if p.absent <= p.lower + 1e-12 else ("upper" if p.absent >= p.upper - 1e-12 else None)
+            if side != absent_side:
+                out[p.name] = side
+    return out
+
+
+def _widen(problem: Problem, fr: FitResult, max_widen: int, n_fev: int):
+    """Widen every bound an effect parameter sits at (the range doubled on that side) and refit, up
+    to ``max_widen`` times; returns (fit, {name: (old bounds, new bounds)}, names still at a bound)."""
+    widened = {}
+    for _ in range(max_widen):
+        hit = at_bounds(problem, fr)
+        if not hit:
+            return fr, widened, {}
+        for name, side in hit.items():
+            p = problem.spec(name)
+            span = p.upper - p.lower
+            lo, hi = (p.lower - span, p.upper) if side == "lower" else (p.lower, p.upper + span)
+            old = widened.get(name, ((p.lower, p.upper),))[0]
+            problem.bounds_override[name] = (lo, hi)
+            widened[name] = (old, (lo, hi))
+        fr = refit(problem, fr.effects, fr.values, max_nfev=n_fev)
+    return fr, widened, at_bounds(problem, fr)
+
+
+def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit: int = 3,
+           bic_margin: float = 10.0, heldout_margin: float = 10.0, max_effects: int = 3,
+           ambiguity_margin: float = 6.0, max_widen: int = 2, backward: bool = True, structural: bool = True,
+           nonparametric: bool = True, progress: Progress | None = None,
+           cpu_budget_s: float | None = None) -> SearchResult:
+    """The whole selection loop (module docstring). After each acceptance every accepted effect is
+    re-tested in the current model (backward step: refit without it; dropped unless it still pays on
+    both BIC and held-out χ²); a parameter at a bound gets the bound widened and the fit redone; a
+    rival within ``ambiguity_margin`` of the winner's BIC that passes too is reported beside it.
+
+    ``cpu_budget_s``: the cost bound of the whole search in process CPU seconds (None: none). Every
+    new DSNM run checks it and no run outlasts it; when it runs out the search stops with the model
+    accepted so far and says so (``SearchResult.stopped``); if it runs out before the nominal
+    parameters are re-tuned, :class:`BudgetExhausted` is raised."""
+    names = problem.candidate_names(candidates)
+    if cpu_budget_s is not None:
+        if not (isinstance(cpu_budget_s, (int, float)) and math.isfinite(cpu_budget_s) and cpu_budget_s > 0):
+            raise ValueError(f"cpu_budget_s = {cpu_budget_s!r} must be a finite number of CPU seconds > 0 or None")
+        problem.cpu_deadline = time.process_time() + float(cpu_budget_s)
+    try:
+        return _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects,
+                       ambiguity_margin, max_widen, backward, structural, nonparametric, progress, cpu_budget_s)
+    finally:
+        problem.cpu_deadline = None
+
+
+def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects, ambiguity_margin,
+            max_widen, backward, structural, nonparametric, progress, cpu_budget_s) -> SearchResult:
+    """The loop of :func:`search` (its arguments, checked)."""
+    # tiers: the named physics first; the candidates generated from the model's structure only when no
+    # named one pays (affordable: a structural screen is one linearised run per candidate)
+    tiers = [[n for n in names if problem.effects[n].kind == "named"],
+             [n for n in names if problem.effects[n].kind != "named"]] if structural else [names]
+    start = {s.name: s.absent for s in problem.nominal_specs}
+    # the rig's values, untuned (only the driver nuisance fitted)
+    try:
+        untuned = _fit_fixed(problem, start)
+        report(progress, 0.08, "re-tuning the nominal parameters")
+        base = refit(problem, (), start)
+    except BudgetExhausted:
+        raise BudgetExhausted(f"cpu_budget_s = {cpu_budget_s:g}: the CPU budget ran out before the nominal "
+                              "parameters were re-tuned; nothing to report (give the diagnosis more CPU time)") from None
+    retuned = base
+    steps: list[Step] = []
+    accepted: list[str] = []
+    dropped_all: list[str] = []
+    frac = 0.15
+    stage = ["screening"]
+    stopped = None
+
+    def rep(f: float, msg: str) -> None:
+        stage[0] = msg
+        report(progress, f, msg)
+
+    try:
+        while len(accepted) < max_effects:
+            loc = _localise(problem, base)
+            refits: dict[str, FitResult] = {}
+            scr_all: list = []
+            best = None
+            for tier in tiers:
+                remaining = [n for n in tier if n not in accepted and n not in dropped_all and n not in problem.failed]
+                if not remaining:
+                    continue
+                rep(frac, f"screening {len(remaining)} candidates")
+                scr = screen(problem, base, remaining)
+                scr_all += scr
+                thresh = bic_margin
+                picks = [c for c in scr[:n_refit] if c.predicted_dchi2 > thresh + math.log(base.n_train)]
+                pick_names = [c.effect for c in picks]
+                by_name = {c.effect: c for c in scr}
+                if picks:
+                    for rv in problem.effects[picks[0].effect].rivals:
+                        if rv in remaining and rv not in pick_names:
+                            if problem.effects[rv].expensive and \
+                                    by_name[rv].predicted_dchi2 <= thresh + math.log(base.n_train):
+                                continue
+                            pick_names.append(rv)
+                for i, n in enumerate(pick_names):
+                    rep(frac + 0.1 * (i + 1) / max(len(pick_names), 1), f"refitting with {n}")
+                    st = dict(base.values)
+                    st.update(by_name[n].start)
+                    nf0 = problem.n_failed
+                    fr = refit(problem, tuple(base.effects) + (n,), st,
+                               max_nfev=10 if problem.effects[n].expensive else 20)
+                    if problem.n_failed > nf0:
+                        problem.failed.setdefault(n, problem.last_failure)
+                    refits[n] = fr
+                passing = {n: fr for n, fr in refits.items() if pays(fr, base, bic_margin, heldout_margin)
+                           and n not in problem.failed}
+                best = min(passing, key=lambda n: passing[n].bic) if passing else None
+                if best is not None:
+                    break
+            scr_all.sort(key=lambda c: -c.predicted_dchi2)
+            scr = scr_all
+            if best is None and nonparametric and candidates is None and loc.significant and not at_noise_floor(base):
+                # nothing named or structural pays: the unnamed, regularised torque where the residual points
+                from .effects.nonparametric import nonparametric_candidate
+
+                rep(frac + 0.2, "fitting an unnamed generalised torque")
+                npc = nonparametric_candidate(problem, base, loc)
+                if npc is not None and npc.name not in problem.effects:
+                    problem.add_effects([npc])
+                    nf0 = problem.n_failed
+                    fr = refit(problem, tuple(base.effects) + (npc.name,), dict(base.values), max_nfev=12)
+                    if problem.n_failed > nf0:
+                        problem.failed.setdefault(npc.name, problem.last_failure)
+                    refits[npc.name] = fr
+                    if pays(fr, base, bic_margin, heldout_margin) and npc.name not in problem.failed:
+                        best = npc.name
+            if best is None:
+                steps.append(Step(base, scr, refits, None, loc))
+                break
+            widened = {}
+            if at_bounds(problem, refits[best]):
+                fr, widened, _still = _widen(problem, refits[best], max_widen, 20)
+                refits[best] = fr
+            ambiguous = tuple(n for n, fr in passing.items() if n != best and fr.bic - refits[best].bic < ambiguity_margin)
+            accepted.append(best)
+            new_base = refits[best]
+            # backward step: re-test every earlier accepted effect in the current model
+            dropped: dict[str, FitResult] = {}
+            if backward and len(accepted) > 1:
+                changed = True
+                while changed and len(accepted) > 1:
+                    changed = False
+                    for old in [a for a in accepted if a != best]:
+                        others = tuple(a for a in new_base.effects if a != old)
+                        rep(frac + 0.2, f"re-testing {old} with {best} in the model")
+                        without = refit(problem, others, {k: v for k, v in new_base.values.items()}, max_nfev=20)
+                        if not pays(new_base, without, bic_margin, heldout_margin):
+                            dropped[old] = without
+                            accepted.remove(old)
+                            dropped_all.append(old)
+                            new_base = without
+                            changed = True
+                            break
+            steps.append(Step(base, scr, refits, best, loc, dropped, ambiguous, widened))
+            frac = min(frac + 0.25, 0.9)
+            base = new_base
+            if problem.effects[best].kind == "nonparametric":
+                break                      # the unnamed term is the last word
+    except BudgetExhausted:
+        # keep the model as accepted so far (the interrupted step changes nothing)
+        accepted = list(base.effects)
+        dropped_all = [d for d in dropped_all if d not in accepted]
+        stopped = (f"the CPU budget of {cpu_budget_s:g} s ran out while {stage[0]}; the search stopped "
+                   f"there with the effects accepted so far ({', '.join(accepted) or 'none'})")
+    loc_final = _localise(problem, base)
+    if not steps or steps[-1].accepted is not None:
+        steps.append(Step(base, [], {}, None, loc_final))
+    report(progress, 1.0, "done")
+    return SearchResult(untuned, retuned, steps, base, tuple(accepted), at_noise_floor(base), loc_final,
+                        dict(problem.failed), tuple(dropped_all), stopped)
+
+
+def _fit_fixed(problem: Problem, values: Mapping[str, float]) -> FitResult:
+    """The rig's nominal values with only the driver nuisance fitted (the model before calibration)."""
+    fixed = dict(values)
+    specs = problem.driver_specs
+    names = tuple(s.name for s in specs)
+    scale = np.array([_scale(s) for s in specs])
+
+    def fun(z):
+        v = {**fixed, **dict(zip(names, (z * scale).tolist()))}
+        pred = problem.predict(v)
+        return np.concatenate([problem.weighted(pred, problem.train), problem.prior_residual(v)])
+
+    lo = np.array([s.lower for s in specs]) / scale
+    hi = np.array([s.upper for s in specs]) / scale
+    res = least_squares(fun, np.zeros(len(specs)), bounds=(lo, hi), jac=_fd_jac(fun, lo, hi), max_nfev=30)
+    v = {**fixed, **dict(zip(names, (res.x * scale).tolist()))}
+    pred = problem.predict(v)
+    rt = problem.weighted(pred, problem.train)
+    rh = problem.weighted(pred, problem.held)
+    cp = float(np.sum(problem.prior_residual(v) ** 2))
+    n = rt.size
+    s = problem.samples
+    chi2_h = float(rh @ rh + np.sum(problem.held_driver_residual(v) ** 2))
+    return FitResult((), names, v, {}, float(rt @ rt), cp, n, len(specs), float(rt @ rt) + cp + len(specs) * math.log(n),
+                     chi2_h, rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
+                     pred, int(res.nfev), bool(res.success))

@@ -1,0 +1,240 @@
+"""Honest selection on a model with known signatures (issue 16 deliverable 4): the backward step.
+
+A linear stand-in for the DSNM (predictions = a base + Σ parameter × signature) on real cycle
+samples (a synthetic rigid-spar recording with 0.9 mm noise): the truth is B + C (two orthogonal
+signatures), and candidate A's signature is B + C + D, D a shape not in the truth. A explains most
+of the residual alone, so the forward step accepts A first; B and then C still pay with A in; once
+both are in, A no longer pays on BIC and held-out χ² and must be dropped.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+from geometry.wing import layout_from_rig
+from solvers.identify import Effect, Parameter, Problem, samples_from_recording, search
+from solvers.identify.cases import benchtop_rig
+from solvers.identify.effects import SPAR_SPECS
+from solvers.identify.synthetic import rigid_spar_cycle, synthesize
+
+MARKERS = {"WR": 0.0, "S020": 0.02, "S100": 0.10, "S250": 0.25, "S330": 0.33, "S420": 0.42, "S500": 0.50}
+
+
+def _samples():
+    drv = lambda tau: math.radians(-8) - math.radians(28) * np.sin(2 * np.pi * np.asarray(tau))  # noqa: E731
+    S = synthesize(rigid_spar_cycle(MARKERS, drv), list(MARKERS), drv, n_cycles=6, noise_m=0.9e-3, seed=3)
+    return samples_from_recording(S.recording, ("WR", "S020"), MARKERS, reference_length_m=0.5)
+
+
+class LinearProblem(Problem):
+    """Problem whose 'simulation' is pred = base + Σ_name value·signature[name] (no DSNM)."""
+
+    def __init__(self, samples, signatures: dict, base: np.ndarray):
+        rig = benchtop_rig(ccm=False)
+        super().__init__(samples, layout_from_rig(rig.to_dict()), {"spar_es_rel": 1.0, "spar_beta_s": 0.001},
+                         nominal_specs=SPAR_SPECS, spar_flex=True)
+        self.sig = signatures
+        self.base = base
+        self.effects = {}
+        for n in signatures:
+            if n.startswith("eff_"):
+                self.effects[n] = Effect(n, f"effect {n[4:]}", "a test mechanism " * 4, "a test term " * 3,
+                                         (Parameter(n + ".p", -5.0, 5.0, 0.0, probe=1.0),), "a test signature " * 2,
+                                         output=lambda m, v: m, place="here", axis="z")
+
+    def _cycle(self, values, effects):
+        pred = self.base + (values.get("spar_es_rel", 1.0) - 1.0) * self.sig["es"]
+        for e in effects:
+            pred = pred + values.get(e + ".p", 0.0) * self.sig[e]
+        self.n_evaluations += 1
+        grid = np.linspace(0, 1, 9)
+        cs = CubicSpline(grid, np.zeros((9, pred.shape[1], 3)), axis=0, bc_type="periodic")
+        return (cs, pred), []
+
+
+def test_first_accepted_effect_made_redundant_by_later_ones_is_dropped():
+    s = _samples()
+    d = s.distance_m[None, :] / 0.5
+    tau = s.tau[:, None]
+
+    def shape(axis, f):
+        out = np.zeros_like(s.mean_m)
+        out[:, :, axis] = f
+        return out
+
+    amp = 1.5e-3
+    B = shape(2, amp * d * np.sin(2 * np.pi * tau))
+    C = shape(2, amp * d * np.cos(4 * np.pi * tau))
+    D = shape(0, amp * d * np.sin(6 * np.pi * tau))
+    es = shape(1, 0.2 * amp * d * np.cos(2 * np.pi * tau))
+    sig = {"es": es, "eff_A": B + C + D, "eff_B": B, "eff_C": C}
+    p = LinearProblem(s, sig, s.mean_m - (B + C))
+    res = search(p, structural=False)
+    first = next(st.accepted for st in res.steps if st.accepted)
+    assert first == "eff_A"                                     # A explains most alone: accepted first
+    assert set(res.accepted) == {"eff_B", "eff_C"}, res.accepted  # ... and gone from the final model
+    assert "eff_A" in res.dropped
+    assert any("eff_A" in st.dropped for st in res.steps)
+    assert res.final.values["eff_B.p"] == pytest.approx(1.0, abs=0.1)
+    assert res.final.values["eff_C.p"] == pytest.approx(1.0, abs=0.1)
+    # without the backward step the redundant effect stays
+    p2 = LinearProblem(s, sig, s.mean_m - (B + C))
+    res2 = search(p2, structural=False, backward=False)
+    assert "eff_A" in res2.accepted
+
+
+class _StallingProblem(LinearProblem):
+    """As LinearProblem, but every model containing ``eff_stall`` fails the way a stalled or
+    diverging DSNM run does (an exception from the simulation)."""
+
+    def _cycle(self, values, effects):
+        if "eff_stall" in effects and values.get("eff_stall.p", 0.0) != 0.0:
+            try:
+                raise RuntimeError("integrator step size underflow at t = 0.197 s (stalled)")
+            except RuntimeError as exc:        # what Problem._cycle does with a failing simulation
+                self.n_failed += 1
+                self.last_failure = f"{type(exc).__name__}: {exc}"
+                pred = np.full_like(self.base, 10.0)
+                return (None, pred), []
+        return super()._cycle(values, effects)
+
+
+def test_a_candidate_whose_simulation_fails_is_named_and_the_search_goes_on():
+    s = _samples()
+    d = s.distance_m[None, :] / 0.5
+    B = np.zeros_like(s.mean_m)
+    B[:, :, 2] = 1.5e-3 * d * np.sin(2 * np.pi * s.tau[:, None])
+    es = np.zeros_like(s.mean_m)
+    es[:, :, 1] = 0.3e-3 * d * np.cos(2 * np.pi * s.tau[:, None])
+    p = _StallingProblem(s, {"es": es, "eff_stall": B, "eff_B": B}, s.mean_m - B)
+    res = search(p, structural=False)
+    assert "eff_stall" in res.failed and "stalled" in res.failed["eff_stall"]
+    assert res.accepted == ("eff_B",)
+
+
+def _shapes(s):
+    d = s.distance_m[None, :] / 0.5
+    out = {}
+    for name, axis, f in (("B", 2, np.sin(2 * np.pi * s.tau[:, None])), ("C", 2, np.cos(4 * np.pi * s.tau[:, None])),
+                          ("es", 1, 0.2 * np.cos(2 * np.pi * s.tau[:, None]))):
+        a = np.zeros_like(s.mean_m)
+        a[:, :, axis] = 1.5e-3 * d * f
+        out[name] = a
+    return out
+
+
+def test_two_candidates_the_data_cannot_separate_are_reported_as_a_or_b():
+    from solvers.identify import build_diagnosis
+
+    s = _samples()
+    sh = _shapes(s)
+    twin = sh["B"] * (1.0 + 1e-4 * s.distance_m[None, :, None])      # the same signature to 1e-4
+    p = LinearProblem(s, {"es": sh["es"], "eff_B": sh["B"], "eff_twin": twin}, s.mean_m - sh["B"])
+    res = search(p, structural=False)
+    assert len(res.accepted) == 1
+    step = next(st for st in res.steps if st.accepted)
+    other = ({"eff_B", "eff_twin"} - {step.accepted}).pop()
+    assert step.ambiguous == (other,)
+    d = build_diagnosis(p, res, 0.0)
+    f = d.findings[0]
+    assert " or " in f.title and f.ambiguous_with == [other]
+    assert "would separate them" in f.separation and "another flapping frequency" in f.separation
+
+
+def test_a_parameter_at_its_bound_gets_the_bound_widened():
+    s = _samples()
+    sh = _shapes(s)
+    p = LinearProblem(s, {"es": sh["es"], "eff_B": sh["B"]}, s.mean_m - 8.0 * sh["B"])   # truth 8, bound 5
+    res = search(p, structural=False)
+    step = next(st for st in res.steps if st.accepted)
+    assert "eff_B.p" in step.widened
+    (lo0, hi0), (lo1, hi1) = step.widened["eff_B.p"]
+    assert hi0 == 5.0 and hi1 > 8.0
+    assert res.final.values["eff_B.p"] == pytest.approx(8.0, rel=0.05)
+
+
+def test_nothing_named_explains_it_then_the_unnamed_term_is_fitted_and_reported_as_such(monkeypatch):
+    """The wiring of deliverable 5 on the linear stand-in: a residual no candidate names (C) stays
+    significant, so the search tries the unnamed regularised term where the localisation points (here
+    a stand-in able to take the shape); it pays, it is reported as unnamed with its shape, and its
+    roughness penalty is part of the fit's prior χ²."""
+    import solvers.identify.effects.nonparametric as npm
+    from solvers.identify import build_diagnosis
+
+    s = _samples()
+    sh = _shapes(s)
+    calls = []
+
+    def fake(problem, base, loc, **kw):
+        calls.append((loc.axis, loc.markers))
+        problem.sig["np@J:phi"] = sh["C"]
+        return Effect("np@J:phi", "an unnamed generalised torque at the joint in flapping (about x)",
+                      "Nothing in the library explains the residual; " * 2, "Tq = f(q) + … " * 3,
+                      (Parameter("np@J:phi.p", -5.0, 5.0, 0.0, probe=1.0),), "where the localisation points",
+                      output=lambda m, v: m, kind="nonparametric", place="the joint", axis="flapping (about x)",
+                      penalty=lambda v: np.array([0.1 * v.get("np@J:phi.p", 0.0)]),
+                      describe=lambda v: {"text": f"a torque of {v['np@J:phi.p']:.2f} units", "curve": {"q": [0, 1]}})
+
+    monkeypatch.setattr(npm, "nonparametric_candidate", fake)
+    p = LinearProblem(s, {"es": sh["es"], "eff_B": sh["B"]}, s.mean_m - sh["C"])
+    res = search(p, structural=False)
+    assert calls and calls[0][0] == "z"
+    assert res.accepted == ("np@J:phi",)
+    assert res.final.chi2_prior >= (0.1 * res.final.values["np@J:phi.p"]) ** 2 - 1e-9
+    d = build_diagnosis(p, res, 0.0)
+    assert d.findings[0].kind == "nonparametric" and "Unnamed" in d.note()
+    assert "a torque of" in d.findings[0].evidence and d.overlay["nonparametric"]["np@J:phi"] == {"q": [0, 1]}
+    # without the unnamed term the residual is left unexplained, and said so
+    p2 = LinearProblem(s, {"es": sh["es"], "eff_B": sh["B"]}, s.mean_m - sh["C"])
+    d2 = build_diagnosis(p2, search(p2, structural=False, nonparametric=False), 0.0)
+    assert d2.findings == [] and "nothing in the library explains it" in d2.unexplained
+
+
+class _SlowProblem(LinearProblem):
+    """As LinearProblem, but every new 'simulation' checks the search's CPU budget first (as
+    Problem._cycle does) and then burns 20 ms of CPU, like a slow DSNM run."""
+
+    def _cycle(self, values, effects):
+        from solvers.identify.select import BudgetExhausted
+
+        if self.remaining_cpu_s() <= 0:
+            raise BudgetExhausted("the CPU budget of the diagnosis is spent")
+        import time
+
+        c = time.process_time()
+        while time.process_time() - c < 0.02:
+            pass
+        return super()._cycle(values, effects)
+
+
+def test_the_search_has_a_cpu_budget_and_says_where_it_stopped():
+    """A cost bound on the whole search: with a budget that covers the re-tuning but not the search,
+    it stops within the budget (+ one run) with the model accepted so far and says so; with a budget
+    smaller than the re-tuning it refuses with a clear error; with none it finds B."""
+    import time
+
+    from solvers.identify import build_diagnosis
+    from solvers.identify.select import BudgetExhausted
+
+    s = _samples()
+    sh = _shapes(s)
+    sig = {"es": sh["es"], "eff_B": sh["B"], "eff_C": sh["C"]}
+    p = _SlowProblem(s, sig, s.mean_m - sh["B"] - sh["C"])
+    c0 = time.process_time()
+    res = search(p, structural=False, cpu_budget_s=1.0)
+    spent = time.process_time() - c0
+    assert res.stopped and "CPU budget of 1 s ran out" in res.stopped
+    assert spent < 1.0 + 0.5                      # the budget and the last (20 ms) run, plus bookkeeping
+    assert set(res.accepted) == set(res.final.effects)
+    assert p.cpu_deadline is None                 # the budget ends with the search
+    d = build_diagnosis(p, res, spent)
+    assert "Stopped early: the CPU budget" in d.note() and d.to_dict()["stopped"] == res.stopped
+    with pytest.raises(BudgetExhausted, match="before the nominal parameters were re-tuned"):
+        search(_SlowProblem(s, sig, s.mean_m - sh["B"]), structural=False, cpu_budget_s=0.05)
+    with pytest.raises(ValueError, match="cpu_budget_s"):
+        search(p, structural=False, cpu_budget_s=-1.0)
+    full = search(_SlowProblem(s, sig, s.mean_m - sh["B"] - sh["C"]), structural=False)
+    assert full.stopped is None and set(full.accepted) == {"eff_B", "eff_C"}

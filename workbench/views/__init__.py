@@ -1,0 +1,1 @@
+"""Scene views shared by panels (no panel owns them; panels reach them through ``ctx.views``)."""
