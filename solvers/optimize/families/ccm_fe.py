@@ -6,7 +6,8 @@ from ``fscm_standin`` to ``fscm_fe`` by its ``family`` alone. Chain:
 (branch ``fe``; imported lazily, so studies on other families work without it).
 
 params: ``case`` "upstroke" | "downstroke", ``moment_nm`` (0.635), ``sweep_moment_nm``
-(0.1), ``n_steps`` (10), ``gap_mm`` (0.75), ``size_mm`` / ``hinge_size_mm`` /
+(0.1), ``n_steps`` (10), ``gap_mm`` (``geometry.ccm.DEFAULT_GAP_M``, 0.38 mm, the gap
+fitted in issue 15), ``size_mm`` / ``hinge_size_mm`` /
 ``gap_size_mm`` (global, half-ring and gap-face mesh sizes; default the mesher's),
 ``backend`` ("native" | "calculix").
 """
@@ -22,14 +23,14 @@ __all__ = ["evaluate"]
 
 
 def evaluate(inputs: Mapping[str, float], params: Mapping[str, Any], kind: str) -> dict[str, float]:
-    from geometry.ccm import CCMDesign
+    from geometry.ccm import DEFAULT_GAP_M, CCMDesign
     from geometry.mesh import mesh_ccm
     from solvers.fe.solver import solve_ccm, standard_cases
     d = CCMDesign(kind=kind, phi_c_rad=math.radians(float(inputs["phi_c_deg"])),
                   phi_j_rad=math.radians(float(inputs["phi_j_deg"])),
                   theta_a_rad=math.radians(float(inputs.get("theta_a_deg", 0.0))),
                   rc_m=float(inputs["rc_mm"]) * 1e-3, rt_m=float(inputs["rt_mm"]) * 1e-3,
-                  gap_m=float(params.get("gap_mm", 0.75)) * 1e-3)
+                  gap_m=float(params.get("gap_mm", DEFAULT_GAP_M * 1e3)) * 1e-3)
     def mm(key):
         v = params.get(key)
         return None if v is None else float(v) * 1e-3
