@@ -111,8 +111,10 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
 
 
-def fill_and_smooth(t: np.ndarray, P: np.ndarray, max_gap_frames: int, smooth_frames: int) -> np.ndarray:
-    """Fill dropout gaps of ≤ max_gap_frames by PCHIP, then Savitzky–Golay (cubic) on each finite run.
+def fill_and_smooth(t: np.ndarray, P: np.ndarray, max_gap_frames: int, smooth_frames: int,
+                    order: int = 3) -> np.ndarray:
+    """Fill dropout gaps of ≤ max_gap_frames by PCHIP, then Savitzky–Golay (polynomial ``order``, cubic by
+    default) over ``smooth_frames`` samples on each finite run.
 
     P: (n, m, 3) [m] with NaN dropouts; longer gaps stay NaN."""
     from scipy.interpolate import PchipInterpolator
@@ -134,12 +136,16 @@ def fill_and_smooth(t: np.ndarray, P: np.ndarray, max_gap_frames: int, smooth_fr
             w = smooth_frames | 1
             for a, b in _runs(np.all(np.isfinite(out[:, j]), axis=1)):
                 if b - a >= w:
-                    out[a:b, j] = savgol_filter(out[a:b, j], w, 3, axis=0)
+                    out[a:b, j] = savgol_filter(out[a:b, j], w, order, axis=0)
     return out
 
 
 #: Savitzky–Golay window (samples, quartic) for the driver rate ω_dr of D.16 (a smooth stroke)
 DRIVER_SMOOTH = 41
+#: Savitzky–Golay window (samples) and order for the four body markers (attitude, CM; see docs/decisions.md,
+#: "Free flight, session 7"): the body is one rigid, heavy part whose motion has no content near the
+#: wing markers' stroke transitions, so it takes a longer window than the wings' ``smooth_frames``
+BODY_SMOOTH = (41, 4)
 
 
 def _savgol_runs(y: np.ndarray, w: int, order: int = 4) -> np.ndarray:
@@ -169,6 +175,9 @@ def _one_pass(t, P, labels, setup: FlightSetup, max_gap, smooth, method) -> _Pas
     dt = float(np.median(np.diff(t)))
     Q = fill_and_smooth(t, P, max_gap, smooth)
     ix = {lab: i for i, lab in enumerate(labels)}
+    if smooth and BODY_SMOOTH[0] > smooth:
+        jb = [ix[k] for k in BODY_LABELS]
+        Q[:, jb] = fill_and_smooth(t, P[:, jb], max_gap, *BODY_SMOOTH)
     h, no, ls, rs = (Q[:, ix[k]] for k in BODY_LABELS)
     with np.errstate(invalid="ignore"):
         if method == "svd":
@@ -281,39 +290,50 @@ class FlightAnalysis:
     jz: np.ndarray
     c34: dict[str, np.ndarray]            # per frame per wing marker [m]
     per_cycle: dict[str, np.ndarray]
-    sd: dict[str, np.ndarray]             # bootstrap standard deviations, same shapes
+    sd: dict[str, np.ndarray]             # moderated bootstrap standard deviations, same shapes
     omega_rad_s: float
     marker_accuracy_m: float
     worst_case: dict
     warnings: list[str] = field(default_factory=list)
     setup: FlightSetup | None = None
+    dof: dict[str, np.ndarray] = field(default_factory=dict)   # degrees of freedom of sd (per column)
 
-    def interval(self, key: str, z: float = 1.959964) -> tuple[np.ndarray, np.ndarray]:
-        v, s = self.per_cycle[key], self.sd[key]
-        return v - z * s, v + z * s
+    def half_width(self, key: str, level: float = 0.95) -> np.ndarray:
+        """Half-width of the reported interval of ``per_cycle[key]``: Student-t quantile with the moderated
+        bootstrap variance's degrees of freedom (``dof[key]``) times ``sd[key]``; NaN without replicates."""
+        from scipy.stats import t as student
+        dof = self.dof.get(key, np.nan) if self.dof else np.nan
+        q = student.ppf(0.5 + level / 2, np.where(np.isfinite(dof), dof, 1.0))
+        return np.where(np.isfinite(dof), q, np.nan) * np.asarray(self.sd[key], float)
+
+    def interval(self, key: str, level: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+        """The reported ``level`` interval (lower, upper) of ``per_cycle[key]`` (see :meth:`half_width`)."""
+        v, h = self.per_cycle[key], self.half_width(key, level)
+        return v - h, v + h
 
     def summary(self, series: bool = False) -> dict:
         deg = math.degrees
         cyc = []
         for k, (w, s, e) in enumerate(self.cycles):
             d = {"window": w, "start_s": s, "end_s": e,
-                 "frequency_hz": self.per_cycle["frequency_hz"][k], "frequency_sd_hz": self.sd["frequency_hz"][k]}
+                 "frequency_hz": self.per_cycle["frequency_hz"][k], "frequency_sd_hz": self.sd["frequency_hz"][k],
+                 "frequency_ci95_hz": list(np.array(self.interval("frequency_hz"))[:, k])}
             for name in ("roll", "pitch", "yaw"):
-                v, sd = self.per_cycle[name][k], self.sd[name][k]
+                v, h = self.per_cycle[name][k], self.half_width(name)[k]
                 d[f"{name}_deg"] = {"mean": deg(v[0]), "min": deg(v[1]), "max": deg(v[2]),
-                                    "ci95_mean": [deg(v[0] - 1.96 * sd[0]), deg(v[0] + 1.96 * sd[0])]}
+                                    "ci95_mean": [deg(v[0] - h[0]), deg(v[0] + h[0])]}
             for name in ("jx", "jz"):
-                v, sd = self.per_cycle[name][k], self.sd[name][k]
-                d[name] = {"mean": v[0], "min": v[1], "max": v[2], "ci95_mean": [v[0] - 1.96 * sd[0], v[0] + 1.96 * sd[0]]}
+                v, h = self.per_cycle[name][k], self.half_width(name)[k]
+                d[name] = {"mean": v[0], "min": v[1], "max": v[2], "ci95_mean": [v[0] - h[0], v[0] + h[0]]}
             d["cm_velocity_m_s"] = [self.per_cycle[f"cm_vel_{a}"][k] for a in "xyz"]
             sel = (self.times_s >= s) & (self.times_s < e)
             d["cm_start_m"] = self.attitude.cm_m[np.argmax(sel)]
             d["cm_end_m"] = self.attitude.cm_m[len(sel) - 1 - np.argmax(sel[::-1])]
             c = {}
             for lab in (self.setup.wing if self.setup else ()):
-                v, sd = self.per_cycle["c34:" + lab][k], self.sd["c34:" + lab][k]
+                v, h = self.per_cycle["c34:" + lab][k], self.half_width("c34:" + lab)[k]
                 c[lab] = {st: v[i] for i, st in enumerate(("mean", "min", "max"))}
-                c[lab]["ci95"] = {st: [v[i] - 1.96 * sd[i], v[i] + 1.96 * sd[i]]
+                c[lab]["ci95"] = {st: [v[i] - h[i], v[i] + h[i]]
                                   for i, st in enumerate(("mean", "min", "max"))}
             d["c3_plus_c4_m"] = c
             cyc.append(d)
@@ -368,6 +388,41 @@ def _mean_ci(x) -> dict:
     s = float(x.std(ddof=1))
     h = _tq(n - 1) * s / math.sqrt(n)
     return {"mean": m, "sd": s, "n": n, "ci95": [m - h, m + h]}
+
+
+def moderated_sd(s: np.ndarray, d: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-cycle bootstrap sd moderated across the cycles of one recording (empirical Bayes, Smyth 2004).
+
+    ``s`` (n_cycles,) or (n_cycles, k): bootstrap sd per cycle, each with ``d`` = replicates − 1 degrees of
+    freedom. Each column's log variances are taken as scaled χ²_d around a common prior s0² with d0
+    degrees of freedom; d0 is found by moments (var log s² = ψ′(d/2) + ψ′(d0/2)) and capped at the
+    pooled information (n_cycles − 1)·d (no spread beyond the Monte Carlo noise: full pooling). Returns
+    s̃ = √((d0 s0² + d s²)/(d0 + d)) and its degrees of freedom d0 + d per column (Student-t quantile).
+    Columns with < 3 usable cycles are returned as they are, with d degrees of freedom.
+    """
+    from scipy.optimize import brentq
+    from scipy.special import digamma, polygamma
+
+    s = np.asarray(s, float)
+    flat = s.reshape(len(s), -1)
+    out, dof = flat.copy(), np.full(flat.shape[1], float(d))
+    for c in range(flat.shape[1]):
+        x = flat[:, c]
+        ok = np.isfinite(x) & (x > 0)
+        K = int(ok.sum())
+        if K < 3:
+            continue
+        e = np.log(x[ok] ** 2) - digamma(d / 2) + math.log(d / 2)
+        v = float(np.var(e, ddof=1)) - float(polygamma(1, d / 2))
+        cap = (K - 1) * d
+        if v <= float(polygamma(1, cap / 2)):
+            d0 = float(cap)
+        else:
+            d0 = 2 * brentq(lambda y: float(polygamma(1, y)) - v, 1e-8, cap / 2)
+        s02 = math.exp(float(e.mean()) + float(digamma(d0 / 2)) - math.log(d0 / 2))
+        out[:, c] = np.sqrt((d0 * s02 + d * x**2) / (d0 + d))
+        dof[c] = d0 + d
+    return out.reshape(s.shape), dof.reshape(s.shape[1:])
 
 
 def estimate_marker_accuracy(P_body: np.ndarray, body: ff.BodyMarkers) -> float:
@@ -489,8 +544,12 @@ def analyse_flight(rec: Recording, rig, *, replicates: int = 30, seed: int = 0,
         qi, _, _ = _quantities(t, ps, setup, matched, dt)
         for k in q:
             reps[k].append(qi[k])
-    sd = {k: (np.nanstd(np.array(v), axis=0, ddof=1) if len(v) > 1 else np.full_like(q[k], np.nan))
-          for k, v in reps.items()}
+    sd, dof = {}, {}
+    for k, v in reps.items():
+        if len(v) > 1:
+            sd[k], dof[k] = moderated_sd(np.nanstd(np.array(v), axis=0, ddof=1), len(v) - 1)
+        else:
+            sd[k], dof[k] = np.full_like(q[k], np.nan), np.full(np.shape(q[k])[1:], np.nan)
 
     say(1.0, "flight: done")
     # worst-case uncertainties (eq. 5.22, 5.24; Table 5.6's velocity bound from eq. 5.23)
@@ -517,7 +576,7 @@ def analyse_flight(rec: Recording, rig, *, replicates: int = 30, seed: int = 0,
                           cycles=cycles, attitude=base.att, driver_rad=base.driver,
                           jx=vO[:, 0] / (setup.half_span_m * omega), jz=vO[:, 2] / (setup.half_span_m * omega),
                           c34=c34, per_cycle=q, sd=sd, omega_rad_s=omega, marker_accuracy_m=eps, worst_case=worst,
-                          warnings=warnings, setup=setup)
+                          warnings=warnings, setup=setup, dof=dof)
 
 
 def compare_flights(analyses: Sequence[FlightAnalysis], names: Sequence[str] | None = None) -> dict:

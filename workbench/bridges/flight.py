@@ -66,13 +66,12 @@ def flight_view(a) -> dict:
         near = np.interp(idx, idx[ok], idx[ok]).round().astype(int)
         cm = cm[near]
     rel = np.asarray(a.positions_m, float) - cm[:, None, :]
-    z = 1.959964
     cyc = {"mid_s": np.array([(s + e) / 2 for _, s, e in a.cycles]),
            "start_s": np.array([s for _, s, _ in a.cycles]), "end_s": np.array([e for _, _, e in a.cycles])}
     for name in ("roll", "pitch", "yaw"):
         cyc[name + "_deg"] = np.degrees(a.per_cycle[name][:, 0])
-        cyc[name + "_ci_deg"] = z * np.degrees(a.sd[name][:, 0])
-    c34 = {lab: {"value": a.per_cycle["c34:" + lab], "ci": z * a.sd["c34:" + lab]} for lab in a.setup.wing}
+        cyc[name + "_ci_deg"] = np.degrees(a.half_width(name)[:, 0])
+    c34 = {lab: {"value": a.per_cycle["c34:" + lab], "ci": a.half_width("c34:" + lab)} for lab in a.setup.wing}
     return {"times_s": np.asarray(a.times_s, float), "labels": list(a.labels), "rel_m": rel, "cm_m": cm,
             "free": np.asarray(a.free, bool), "windows": list(a.windows), "cycles": list(a.cycles),
             "edges": flight_edges(a.labels, a.setup), "wing_labels": sorted(a.setup.wing),
