@@ -99,16 +99,17 @@ def test_frequency_attitude_and_advance_ratios_match_the_truth(runs):
 
 def test_c3_plus_c4_per_cycle_match_the_truth_and_intervals_cover_it(runs):
     """C3 + C4 per cycle and wing marker (mean, min, max over the cycle, as §5.7.1): within 5 % of
-    the cycle's largest |C3 + C4|; the bootstrap 95 % intervals cover the truth in ≥ 90 %."""
+    the cycle's largest |C3 + C4|; the reported 95 % intervals cover the truth in ≥ 90 %."""
     err, cover = [], []
     for a, truth in runs:
         _, _, tc = _truth_cycles(a, truth)
-        for k, (_, _, tr) in enumerate(tc):
-            for lab, v in tr["c34"].items():
-                got, sd = a.per_cycle["c34:" + lab][k], a.sd["c34:" + lab][k]
+        for lab in tc[0][2]["c34"]:
+            lo, hi = a.interval("c34:" + lab)
+            for k, (_, _, tr) in enumerate(tc):
+                v = tr["c34"][lab]
                 want = _stats(v)
-                err.append(np.abs(got - want) / np.abs(v).max())
-                cover.append(np.abs(got - want) <= 1.96 * sd)
+                err.append(np.abs(a.per_cycle["c34:" + lab][k] - want) / np.abs(v).max())
+                cover.append((lo[k] <= want) & (want <= hi[k]))
     err, cover = np.array(err), np.array(cover)
     print("C3+C4 rel. error max (mean, min, max):", err.max(0), "within 5 %:", np.mean(err < 0.05, 0),
           "coverage:", cover.mean(0))
@@ -118,22 +119,25 @@ def test_c3_plus_c4_per_cycle_match_the_truth_and_intervals_cover_it(runs):
 
 
 def test_intervals_of_frequency_attitude_and_advance_ratio_cover_the_truth(runs):
-    """Coverage of the per-cycle means' 95 % intervals. Measured on these 4 seeds (48 cycles): frequency
-    0.88, J_x 0.98, J_z 0.88, roll 0.77, pitch 0.92, yaw 0.90 — the acceptance's 90 % is not met for every
-    quantity: the bootstrap sd is 5–12 % below the sampling sd (next test) and the z-scores of roll spread
-    ~1.3× wider than N(0, 1) on some noise seeds (open, see docs/decisions.md). The bars below guard the
-    present state; C3 + C4 (the agility metric) is held to ≥ 90 % above."""
+    """Coverage of the per-cycle means' reported 95 % intervals (``FlightAnalysis.interval``). Measured on
+    these 4 seeds (48 cycles, session 7): frequency 0.94, J_x 0.98, J_z 0.90 (43 of 48), roll 0.85, pitch
+    0.94, yaw 0.94; over 20 seeds (240 cycles, benchmarks/flight/coverage.py) 0.925–0.954 for every one.
+    Roll and J_z miss the acceptance's 90 % on these seeds (seed 0's noise draw, see docs/decisions.md,
+    "Free flight, session 7"); their bars stay where they were."""
     cov = {"frequency_hz": [], "jx": [], "jz": [], "roll": [], "pitch": [], "yaw": []}
     for a, truth in runs:
         _, f_true, tc = _truth_cycles(a, truth)
-        cov["frequency_hz"] += list(np.abs(a.per_cycle["frequency_hz"] - f_true) <= 1.96 * a.sd["frequency_hz"])
-        for k, (_, _, tr) in enumerate(tc):
-            for name in ("jx", "jz", "roll", "pitch", "yaw"):
-                cov[name].append(abs(a.per_cycle[name][k, 0] - tr[name].mean()) <= 1.96 * a.sd[name][k, 0])
+        lo, hi = a.interval("frequency_hz")
+        cov["frequency_hz"] += list((lo <= f_true) & (f_true <= hi))
+        for name in ("jx", "jz", "roll", "pitch", "yaw"):
+            lo, hi = a.interval(name)
+            for k, (_, _, tr) in enumerate(tc):
+                cov[name].append(lo[k, 0] <= tr[name].mean() <= hi[k, 0])
     rates = {k: float(np.mean(v)) for k, v in cov.items()}
     print("coverage of the per-cycle means:", rates)
-    for k in ("frequency_hz", "jx", "jz", "pitch", "yaw"):
-        assert rates[k] >= 0.85, rates
+    for k in ("frequency_hz", "jx", "pitch", "yaw"):
+        assert rates[k] >= 0.90, rates
+    assert rates["jz"] >= 0.85, rates
     assert rates["roll"] >= 0.75, rates
 
 
@@ -158,6 +162,35 @@ def test_bootstrap_sd_matches_the_scatter_over_independent_recordings(runs):
         ratio = np.mean(boot[k]) / np.mean(np.std(v, axis=0, ddof=1))
         print(k, "bootstrap sd / sampling sd =", round(float(ratio), 3))
         assert 0.7 < ratio < 1.4, (k, ratio)
+
+
+def test_moderated_bootstrap_sd_pools_what_is_common_and_keeps_what_differs():
+    """moderated_sd (Smyth 2004's empirical Bayes on per-cycle variances with d = B − 1 degrees of freedom):
+    (1) equal sds are pooled (one value, within the 1/d bias correction of the mean log variance) with
+    K·d degrees of freedom; (2) sds drawn as
+    σ √(χ²_d / d) around one σ: the t intervals cover N(0, σ²) errors at 95 % (4000 recordings × 12
+    cycles, Monte Carlo ± 0.4 %); the raw ±1.96 s intervals fall short (≈ 94 %); (3) a cycle whose
+    true sd is 10× the rest keeps most of its own width (spread far beyond the Monte Carlo noise)."""
+    from scipy.stats import t as student
+    from solvers.kinematics.flight import moderated_sd
+
+    d, K = 29, 12
+    s, dof = moderated_sd(np.full(K, 0.3), d)
+    assert np.ptp(s) == 0 and s[0] == pytest.approx(0.3, rel=0.02) and float(dof) == K * d
+    rng = np.random.default_rng(5)
+    cov_mod, cov_raw = [], []
+    for _ in range(4000):
+        sk = np.sqrt(rng.chisquare(d, K) / d)
+        e = rng.standard_normal(K)
+        sm, df = moderated_sd(sk, d)
+        cov_mod.append(np.abs(e) <= student.ppf(0.975, df) * sm)
+        cov_raw.append(np.abs(e) <= 1.96 * sk)
+    assert abs(np.mean(cov_mod) - 0.95) < 0.004, np.mean(cov_mod)
+    assert np.mean(cov_raw) < 0.945
+    sk = np.sqrt(rng.chisquare(d, K) / d)
+    sk[3] *= 10.0
+    sm, df = moderated_sd(sk, d)
+    assert sm[3] > 0.6 * sk[3] and float(df) < 3 * d
 
 
 def test_comparison_of_configurations_recovers_the_true_differences(runs):

@@ -3,8 +3,9 @@
 One entry point, :func:`analyse_flight` (the ``workbench flight`` command and the app's Recordings
 tab both call it), built on the eq.-level functions of :mod:`solvers.kinematics.freeflight`:
 
-1. gaps of up to ``max_gap_frames`` filled (PCHIP), positions smoothed (Savitzky–Golay, cubic,
-   ``smooth_frames`` samples) — our additions, see docs/decisions.md;
+1. gaps of up to ``max_gap_frames`` filled (PCHIP), positions smoothed (Savitzky–Golay: wing markers
+   cubic over ``smooth_frames`` samples, the four body markers quartic over ``BODY_SMOOTH``) — our
+   additions, see docs/decisions.md;
 2. body attitude and CM per frame from HEAD, NOSE, LSH, RSH (eq. 5.13–5.19);
 3. the tether test per frame (eq. 5.12) → free-flight windows (contiguous runs);
 4. the driver angle per wing in body axes (shoulder marker → second spar marker, §5.6.3), the two
@@ -17,7 +18,9 @@ tab both call it), built on the eq.-level functions of :mod:`solvers.kinematics.
 7. uncertainties: the worst-case bounds of eq. 5.22 / 5.24 for the angles, frequency, CM velocity
    (Table 5.6's 6ε/(10 dt)) and advance ratio, and — for every per-cycle quantity, C3 + C4 included —
    95 % intervals from a parametric bootstrap — the whole pipeline rerun on the recording with
-   N(0, ε) noise added to every marker, ε from the body markers' rigid-fit residual.
+   N(0, ε) noise added to every marker, ε from the body markers' rigid-fit residual; the per-cycle
+   bootstrap variances of a quantity are moderated across the recording's cycles (empirical Bayes,
+   :func:`moderated_sd`) and the interval is ± the Student-t quantile of their degrees of freedom.
 
 :func:`compare_flights` turns several analyses (configurations) into differences with Welch 95 %
 intervals and whether each exceeds its uncertainty.
