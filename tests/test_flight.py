@@ -321,3 +321,28 @@ def test_cli_flight_bad_input_exit_2_naming_the_field(capsys, tmp_path):
     code, out = _cli(["flight", str(tmp_path / "tethered.c3d"), "--rig", str(ROOT / "sessions" / "freeflight-rig.json"),
                       "--json"], capsys)
     assert code == 2 and "no free-flight window" in out["error"]
+
+
+@pytest.mark.slow
+def test_interval_coverage_over_twenty_noise_seeds_meets_the_acceptance():
+    """The acceptance's "95 % intervals cover the truth in ≥ 90 % of cycles", measured with the resolution
+    it needs: 4 seeds give 48 cycles, where one cycle is 2 % of coverage and seed 0's draw alone pulls roll
+    to 0.85; benchmarks/flight/coverage.py's declared range, seeds 0–19 (240 cycles, seed 0 included),
+    binomial sd ≈ 1.4 % at 0.95. Every per-cycle quantity and C3 + C4 (mean, min, max, all wing markers)
+    must cover in ≥ 90 %; the errors must match the reported sd (RMS error / RMS sd within 0.8–1.25)."""
+    spec = importlib.util.spec_from_file_location("flight_coverage", ROOT / "benchmarks" / "flight" / "coverage.py")
+    cov = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cov)
+    rows = [r for s in range(20) for r in cov.collect(s, 30)]
+    assert len(rows) >= 200
+    for n in cov.SCALARS:
+        e, sd, h = (np.array([r[n][i] for r in rows]) for i in range(3))
+        rate = float(np.mean(np.abs(e) <= h))
+        ratio = math.sqrt(np.mean(e ** 2) / np.mean(sd ** 2))
+        print(n, "coverage", round(rate, 3), "rms err/sd", round(ratio, 3))
+        assert rate >= 0.90, (n, rate)
+        assert 0.8 < ratio < 1.25, (n, ratio)
+    labs = [k for k in rows[0] if k.startswith("c34:")]
+    C = np.array([[np.abs(r[lab][0]) <= r[lab][2] for lab in labs] for r in rows])   # (cycles, markers, 3)
+    print("C3+C4 coverage (mean, min, max):", C.mean((0, 1)))
+    assert np.all(C.mean((0, 1)) >= 0.90), C.mean((0, 1))
