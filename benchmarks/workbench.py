@@ -9,8 +9,11 @@ Prints, measured in this run, on the GA10-41 full-wing session (membrane, tubes,
 - the playback frame rate of the full wing with membrane (target ≥ 30 frames/s): frames
   sent per second by the server and, with ``--browser``, frames the headless chromium tab
   drew per second (requestAnimationFrame) while it played and with the wing paused (each
-  once the tab has digested the run's geometry: a settled rate); and the server CPU per frame
-  of our updates (one vertex update per tube mesh, the membrane, the CJ frames' poses) against
+  once the tab has digested the run's geometry: a settled rate), the CPU the chromium processes
+  spent per frame it drew (the GPU process is the software WebGL rasteriser, the renderer runs the
+  page's JavaScript), and both again with the wing hidden but still updated every frame (what
+  handling the updates costs without drawing them); and the server CPU per frame of our updates
+  (the batched tube mesh's instance poses, the membrane's vertices, the CJ frames' poses) against
   re-sending every tube and the membrane each frame (the peer).
 With ``--browser`` a headless chromium tab is connected so messages really go out.
 """
@@ -53,6 +56,38 @@ def _settled_raf(page, timeout_s: float = 60.0) -> float:
             return r
         last = r
     return last
+
+
+def _chromium_cpu_s() -> dict:
+    """CPU seconds (user + system) so far of the chromium processes this process started, by kind
+    ("gpu": the software WebGL rasteriser; "renderer": the page; "other")."""
+    try:
+        import psutil
+    except ImportError:
+        return {}
+    out: dict = {}
+    for c in psutil.Process().children(recursive=True):
+        try:
+            cl, t = " ".join(c.cmdline()), c.cpu_times()
+        except psutil.Error:
+            continue
+        if "chrom" not in cl:
+            continue
+        kind = "gpu" if "--type=gpu" in cl else "renderer" if "--type=renderer" in cl else "other"
+        out[kind] = out.get(kind, 0.0) + t.user + t.system
+    return out
+
+
+def _raf_and_cpu(page, seconds: float) -> tuple[float, dict]:
+    """(frames/s the tab drew over ``seconds``, chromium CPU ms per drawn frame by process kind)."""
+    c0, t0 = _chromium_cpu_s(), time.perf_counter()
+    raf = page.evaluate(_RAF_JS, int(seconds * 1000))
+    c1, n = _chromium_cpu_s(), raf * (time.perf_counter() - t0)
+    return raf, {k: (c1[k] - c0.get(k, 0.0)) / max(n, 1.0) * 1e3 for k in c1}
+
+
+def _load() -> str:
+    return "load average " + " ".join(open("/proc/loadavg").read().split()[:3])
 
 
 _RAF_JS = """(ms) => new Promise(res => { let n = 0; const t0 = performance.now();
@@ -122,21 +157,34 @@ def bench_playback(app, seconds: float, page=None) -> None:
     p.set_playing(True)
     if page is not None:
         time.sleep(1.0)
+        _settled_raf(page)
     n0, t0 = p.frames_shown, time.perf_counter()
-    raf = page.evaluate(_RAF_JS, int(seconds * 1000)) if page is not None else None
+    raf, cpu = _raf_and_cpu(page, seconds) if page is not None else (None, None)
     if page is None:
         time.sleep(seconds)
     dt = time.perf_counter() - t0
     fps = (p.frames_shown - n0) / dt
+    hidden = None
+    if page is not None:               # the wing hidden, its updates still sent: the cost of handling them
+        wv.set_visible(False)
+        _settled_raf(page)
+        hidden = _raf_and_cpu(page, seconds)
+        wv.set_visible(True)
     p.set_playing(False)
     print(f"playback, full GA10-41 wing with membrane ({wv.anim.pos_m.shape[1]} links × 2 wings, "
           f"{wv._membrane_v.shape[1]} membrane vertices): {fps:.1f} frames/s sent (target 30: ratio {fps / 30:.2f}; "
           f"≥ 1 meets it; loop cap {PLAYBACK_FPS:.0f}/s)")
     if raf is not None:
+        def ms(c: dict) -> str:
+            return ", ".join(f"{k} {v:.0f}" for k, v in sorted(c.items()))
         print(f"  headless chromium (software WebGL) drew {raf:.1f} frames/s while it played (target 30: ratio "
-              f"{raf / 30:.2f}) and {paused:.1f} frames/s with the same wing paused")
-    print(f"  scene messages per frame: {len(wv.tube_meshes)} tube meshes + membrane + {len(wv._posed)} CJ frames "
-          f"× 2 (position, orientation)")
+              f"{raf / 30:.2f}) and {paused:.1f} frames/s with the same wing paused (nothing to redraw); {_load()}")
+        print(f"  chromium CPU per drawn frame while playing, ms: {ms(cpu)} (30 frames/s needs each ≤ 33)")
+        print(f"  wing hidden, its updates still sent: {hidden[0]:.1f} frames/s; chromium CPU per drawn frame, ms: "
+              f"{ms(hidden[1])}")
+    print(f"  scene messages per frame: the tube mesh's instance positions + orientations "
+          f"({len(wv.tube_instances)} instances) + membrane vertices + {len(wv._posed)} CJ frames × 2 "
+          f"(position, orientation)")
     # per-frame cost: batched pose updates vs re-sending every tube and the membrane
     anim = wv.anim
     n = 100

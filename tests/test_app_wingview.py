@@ -25,7 +25,9 @@ def test_rest_wing_tubes_membrane_and_mirror_follow_the_layout(app):
     lay = app.wing.layout
     assert lay.kind == "full" and not wv.running
     L = len(wv.anim.link_spar)
-    assert len(wv.tube_meshes) == len(set(wv.anim.link_colors))        # one mesh per link colour
+    assert len(wv.tube_instances) == 2 * L                              # one instance per link and wing
+    assert {tuple(int(c) for c in col) for col in np.asarray(wv.tubes.batched_colors)} == \
+        {tuple(int(c) for c in col) for col in wv.anim.link_colors}    # coloured per link
     # every link of both wings is drawn: its tube in the link frame is radius = diameter / 2 of its
     # spar, length = the spar's reach (along frame y); the drawn vertices are that tube in the pose
     # of the frame shown, and the left wing's are the mirror image of the right's
@@ -36,12 +38,12 @@ def test_rest_wing_tubes_membrane_and_mirror_follow_the_layout(app):
         v = np.asarray(wv.tube_local[k])
         assert np.hypot(v[:, 0], v[:, 2]).max() == pytest.approx(spar.diameter_m / 2, rel=1e-6)
         assert np.ptp(v[:, 1]) == pytest.approx(lay.reach_m(sp))
-        g, a, b = wv.tube_slices[("r", k)]
-        drawn = np.asarray(wv.tube_meshes[g].vertices)[a:b]
+        drawn = wv.drawn_tube("r", k)
         pose = _rot(wv.anim.wxyz[i, k]) @ v.T
         assert np.allclose(drawn, pose.T + wv.anim.pos_m[i, k], atol=1e-6)
-        g, a, b = wv.tube_slices[("l", k)]
-        assert np.allclose(np.asarray(wv.tube_meshes[g].vertices)[a:b], drawn * (1, -1, 1), atol=1e-6)
+        left, mirrored = wv.drawn_tube("l", k), drawn * (1, -1, 1)
+        gap = np.linalg.norm(left[:, None] - mirrored[None], axis=-1)
+        assert gap.min(axis=0).max() < 1e-6 and gap.min(axis=1).max() < 1e-6
     assert np.allclose(wv.anim.pos_m[i, 0], lay.wing_root) and np.allclose(wv.anim.pos_m[i, 1], lay.ds_root,
                                                                            atol=1e-6)
     # membrane: LES from the wing root to the interface, DS from its root to the interface, then mirrored

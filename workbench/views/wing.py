@@ -5,12 +5,12 @@ solid (when the session knows the design it came from) or as a labelled joint, t
 left wing, the tip trails of the steady cycle and the stroke envelope swept by the LES (its
 lines at 13 frames of the steady cycle), and a colour bar for the quantity shown.
 
-Speed: faces are sent once per run. Each frame sends the vertices of one tube mesh per link
-colour (4: every link of both wings, posed on the server from precomputed arrays), the
-membrane's few vertices (2 × 2 × MEMBRANE_POINTS) and the CJ frames' poses, inside one
-``server.atomic()`` — about 10 messages, where one posed frame per link cost 2 × 2L + 4
-and a headless, GPU-less chromium spends most of a frame handling them. (A batched instanced
-mesh sends fewer messages but costs a software-rendered browser ten times more per frame.)
+Speed: geometry is sent once per run. Each frame sends the instance positions and orientations
+of ONE batched mesh holding every link tube of both wings (a unit tube, instance-scaled to the
+link's radius and length; coloured per instance), the membrane's few vertices
+(2 × 2 × MEMBRANE_POINTS) and the CJ frames' poses, inside one ``server.atomic()``. A headless,
+GPU-less chromium is bound by rasterising the moving scene in software, not by these updates
+(docs/decisions.md, "Wing playback, instanced meshes").
 
 Frame: body frame of SPEC §1 (x forward, y to the right tip, z down), metres; the left wing
 is the mirror image through the x–z plane (y → −y).
@@ -86,15 +86,14 @@ class WingView:
         self._rest = None                    # (anim, layout, solids) of the layout at rest
         self._handles: list = []
         self._cj_frames: list = []           # (handle, side, mark index)
-        self.tube_meshes: list = []          # one mesh per link colour (both wings), posed by vertices
-        self._tube_v: list = []              # per tube mesh: (F, V, 3) vertices of every frame
+        self.tubes = None                    # one batched mesh: every link tube of both wings
         self.tube_local: list = []           # per link: its tube's vertices in the link frame
-        self.tube_slices: dict = {}          # (side, link) → (tube mesh, first, end vertex)
+        self.tube_instances: dict = {}       # (side, link) → instance index in ``tubes``
         self._membrane = None
         self._label = None
         self._cj_solid_handles: list = []
         self._lock = threading.RLock()
-        self._unit_tube = meshes.tube_y(0.0, 1.0, 1.0, segments=14)
+        self._unit_tube = meshes.tube_y(0.0, 1.0, 1.0)
 
     def set_visible(self, visible: bool) -> None:
         self.node.visible = visible
@@ -134,7 +133,7 @@ class WingView:
             except Exception:  # already gone with its parent
                 pass
         self._handles, self._cj_frames, self._cj_solid_handles = [], [], []
-        self.tube_meshes, self._tube_v, self.tube_slices = [], [], {}
+        self.tubes, self.tube_instances = None, {}
         self._membrane = self._label = None
         self.cj_kinds, self.cj_colors = [], []
         self.legend = None
@@ -158,36 +157,10 @@ class WingView:
             spar = list(anim.link_spar) or ["les"] * L
             radius = np.array([self._radius(layout, s) for s in spar])
             bench = layout is not None and layout.kind == "benchtop"
-            # tubes: one mesh per link colour holding that colour's links of both wings (the rig: the
-            # right wing only); the server poses their vertices every frame (one message per mesh)
-            self.tube_local = []                                     # per link: its tube (V, 3) in the link frame
-            faces = []
-            for k in range(L):
-                v, f = meshes.tube_y(float(seg[k, 0, 1]), float(seg[k, 1, 1]), float(radius[k]))
-                self.tube_local.append(v)
-                faces.append(f)
-            groups: dict = {}
-            for k in range(L):
-                groups.setdefault(tuple(int(c) for c in anim.link_colors[k]), []).append(k)
-            self.tube_meshes, self._tube_v, self.tube_slices = [], [], {}
-            sides = ("r",) if bench else ("r", "l")
-            for g, (col, ks) in enumerate(groups.items()):
-                vs, fs, n = [], [], 0
-                for side in sides:
-                    for k in ks:
-                        w = np.einsum("fij,vj->fvi", R[:, k], self.tube_local[k]) + anim.pos_m[:, k, None, :]
-                        f = faces[k]
-                        if side == "l":                              # the mirror image, winding kept outward
-                            w = w * (1, -1, 1)
-                            f = f[:, ::-1]
-                        self.tube_slices[(side, k)] = (g, n, n + w.shape[1])
-                        vs.append(w.astype(np.float32))
-                        fs.append(f + n)
-                        n += w.shape[1]
-                V = np.concatenate(vs, axis=1)                       # (F, n, 3)
-                self._tube_v.append(V)
-                self.tube_meshes.append(self._add(sc.add_mesh_simple(
-                    f"/wing/tubes{g}", V[0], np.vstack(fs).astype(np.uint32), color=col, **NO_SHADOW)))
+            # tubes: ONE batched (instanced) mesh of a unit tube, one instance per link and wing side (the
+            # rig: the right wing only), scaled (radius, length, radius) and posed every frame by its
+            # instance arrays (an instance-buffer update in the tab, no geometry message)
+            self._build_tubes(anim, R, seg, radius, ("r",) if bench else ("r", "l"))
             if bench:                        # the rig: a clamp block at the wing root on a post to the floor
                 wr = np.array(layout.wing_root)
                 self._add(sc.add_box("/wing/rig/clamp", dimensions=(0.04, 0.03, 0.04), color=(200, 120, 60),
@@ -220,6 +193,48 @@ class WingView:
             self._posed = [j for j, fr in enumerate(self._cj_frames) if not (bench and j % 2 == 1)]
             self.stats["geometry_sends"] += 1
             self.apply_frame(anim.loop_start if running else 0)
+
+    def _build_tubes(self, anim, R: np.ndarray, seg: np.ndarray, radius: np.ndarray, sides: tuple) -> None:
+        """The link tubes as one batched mesh: instance ``tube_instances[(side, k)]`` is link k's tube
+        (y from its segment's start to end in the link frame, the spar's radius) in the pose of frame i:
+        position ``_tube_pos[i, j]``, orientation ``_tube_wxyz[i, j]``, per-axis scale (r, length, r).
+        The left wing's instance is the mirror image M (R v + p), M = diag(1, −1, 1): since the unit tube is
+        symmetric under x → −x (Mx), M R v = (M R Mx)(Mx v) draws it with the proper rotation M R Mx, whose
+        quaternion is (z, y, x, w) of R's (w, x, y, z), outward winding kept."""
+        F, L = anim.pos_m.shape[:2]
+        uv, uf = self._unit_tube
+        inst = [(side, k) for side in sides for k in range(L)]
+        N = len(inst)
+        self._tube_pos = np.zeros((F, N, 3), np.float32)
+        self._tube_wxyz = np.zeros((F, N, 4), np.float32)
+        scales = np.zeros((N, 3), np.float32)
+        colors = np.zeros((N, 3), np.uint8)
+        self.tube_local, self.tube_instances = [], {}
+        for k in range(L):
+            lo, hi = sorted((float(seg[k, 0, 1]), float(seg[k, 1, 1])))
+            self.tube_local.append(uv * (radius[k], hi - lo, radius[k]) + (0.0, lo, 0.0))
+        for j, (side, k) in enumerate(inst):
+            lo, hi = sorted((float(seg[k, 0, 1]), float(seg[k, 1, 1])))
+            p = anim.pos_m[:, k] + R[:, k, :, 1] * lo                 # the tube's start: R (0, lo, 0) + p
+            q = np.asarray(anim.wxyz[:, k], float)
+            if side == "l":
+                p = p * (1, -1, 1)
+                q = q[:, [3, 2, 1, 0]]
+            self._tube_pos[:, j], self._tube_wxyz[:, j] = p, q
+            scales[j] = (radius[k], hi - lo, radius[k])
+            colors[j] = tuple(int(c) for c in anim.link_colors[k])
+            self.tube_instances[(side, k)] = j
+        self.tubes = self._add(self.scene.add_batched_meshes_simple(
+            "/wing/tubes", uv, uf, batched_wxyzs=self._tube_wxyz[0], batched_positions=self._tube_pos[0],
+            batched_scales=scales, batched_colors=colors, lod="off", **NO_SHADOW))
+
+    def drawn_tube(self, side: str, k: int) -> np.ndarray:
+        """World vertices (V, 3) [m] of link k's tube on ``side`` ("r"/"l") as the scene holds them now
+        (the unit tube under the batched mesh's instance scale, orientation and position)."""
+        j = self.tube_instances[(side, k)]
+        h = self.tubes
+        v = self._unit_tube[0] * np.asarray(h.batched_scales)[j]
+        return v @ _rot(np.asarray(h.batched_wxyzs)[j]).T + np.asarray(h.batched_positions)[j]
 
     @staticmethod
     def _radius(layout, spar: str) -> float:
@@ -394,8 +409,9 @@ class WingView:
         with self._lock:
             ctx = server.atomic() if server is not None else _Null()
             with ctx:
-                for h, V in zip(self.tube_meshes, self._tube_v):
-                    h.vertices = V[i]
+                if self.tubes is not None:
+                    self.tubes.batched_positions = self._tube_pos[i]
+                    self.tubes.batched_wxyzs = self._tube_wxyz[i]
                 for j in self._posed:               # the hidden left wing of the rig is not posed
                     fr = self._cj_frames[j]
                     fr.position = self._cj_pos[i, j]
