@@ -26,8 +26,10 @@ def test_rest_wing_tubes_membrane_and_mirror_follow_the_layout(app):
     assert lay.kind == "full" and not wv.running
     L = len(wv.anim.link_spar)
     assert len(wv.tube_instances) == 2 * L                              # one instance per link and wing
-    assert {tuple(int(c) for c in col) for col in np.asarray(wv.tubes.batched_colors)} == \
-        {tuple(int(c) for c in col) for col in wv.anim.link_colors}    # coloured per link
+    from workbench.views.meshes import instance_rgb_shown
+    shown = instance_rgb_shown(np.asarray(wv.tubes.batched_colors))     # each instance shows its link's colour
+    for (side, k), j in wv.tube_instances.items():                      # (viser reads these as linear RGB)
+        assert np.abs(shown[j] - np.asarray(wv.anim.link_colors[k], float)).max() <= 3.0
     # every link of both wings is drawn: its tube in the link frame is radius = diameter / 2 of its
     # spar, length = the spar's reach (along frame y); the drawn vertices are that tube in the pose
     # of the frame shown, and the left wing's are the mirror image of the right's

@@ -25,17 +25,23 @@ def quat_y_to(d) -> tuple[float, float, float, float]:
     return (float(np.cos(ang / 2)), *(float(v) for v in np.sin(ang / 2) * axis))
 
 
-def tube_y(y0: float, y1: float, radius: float, segments: int = 12) -> tuple[np.ndarray, np.ndarray]:
+def tube_y(y0: float, y1: float, radius: float, segments: int = 12,
+           sharp_caps: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Closed cylinder along +y from y0 to y1 (m) of ``radius`` (m): (vertices (V, 3) float32,
-    faces (F, 3) uint32, outward winding)."""
+    faces (F, 3) uint32, outward winding). ``sharp_caps``: the caps get their own rings, so smoothed
+    vertex normals are radial on the side and axial on the caps (and stay so under a per-axis
+    instance scale, whichever way the renderer transforms normals)."""
     a = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
     ring = np.c_[radius * np.cos(a), np.zeros(segments), radius * np.sin(a)]
     v = np.vstack([ring + (0, y0, 0), ring + (0, y1, 0), [(0, y0, 0), (0, y1, 0)]])
-    f = []
     n = segments
+    c0, c1 = (2 * n + 2, 3 * n + 2) if sharp_caps else (0, n)        # first vertex of each cap's ring
+    if sharp_caps:
+        v = np.vstack([v, ring + (0, y0, 0), ring + (0, y1, 0)])
+    f = []
     for i in range(n):
         j = (i + 1) % n
-        f += [(i, j, n + i), (j, n + j, n + i), (2 * n, j, i), (2 * n + 1, n + i, n + j)]
+        f += [(i, j, n + i), (j, n + j, n + i), (2 * n, c0 + j, c0 + i), (2 * n + 1, c1 + i, c1 + j)]
     return v.astype(np.float32), np.asarray(f, np.uint32)
 
 
@@ -69,6 +75,23 @@ def strip_faces(n: int) -> np.ndarray:
     for i in range(n - 1):
         f += [(i, i + 1, n + i), (i + 1, n + i + 1, n + i)]
     return np.asarray(f, np.uint32)
+
+
+def instance_rgb(rgb) -> np.ndarray:
+    """uint8 (..., 3) to send as a viser batched mesh's ``batched_colors`` so that an instance shows
+    the sRGB colour ``rgb`` (0–255) as a plain mesh of that ``color`` does: viser's client reads
+    per-instance colours as linear RGB (``Color.setRGB``), a plain mesh's as sRGB, so the sRGB
+    transfer function is undone here (IEC 61966-2-1)."""
+    c = np.asarray(rgb, float) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.round(lin * 255.0).astype(np.uint8)
+
+
+def instance_rgb_shown(sent) -> np.ndarray:
+    """The sRGB colour (0–255, float) an instance sent as ``sent`` (uint8, linear) shows: the inverse
+    of :func:`instance_rgb` up to its rounding."""
+    lin = np.asarray(sent, float) / 255.0
+    return 255.0 * np.where(lin <= 0.0031308, 12.92 * lin, 1.055 * lin ** (1 / 2.4) - 0.055)
 
 
 def colormap(u: np.ndarray) -> np.ndarray:

@@ -93,7 +93,7 @@ class WingView:
         self._label = None
         self._cj_solid_handles: list = []
         self._lock = threading.RLock()
-        self._unit_tube = meshes.tube_y(0.0, 1.0, 1.0)
+        self._unit_tube = meshes.tube_y(0.0, 1.0, 1.0, sharp_caps=True)
 
     def set_visible(self, visible: bool) -> None:
         self.node.visible = visible
@@ -195,7 +195,8 @@ class WingView:
             self.apply_frame(anim.loop_start if running else 0)
 
     def _build_tubes(self, anim, R: np.ndarray, seg: np.ndarray, radius: np.ndarray, sides: tuple) -> None:
-        """The link tubes as one batched mesh: instance ``tube_instances[(side, k)]`` is link k's tube
+        """The link tubes as one batched mesh of a unit tube with sharp caps (its normals radial on
+        the side, so the instance scale keeps them so): instance ``tube_instances[(side, k)]`` is link k's tube
         (y from its segment's start to end in the link frame, the spar's radius) in the pose of frame i:
         position ``_tube_pos[i, j]``, orientation ``_tube_wxyz[i, j]``, per-axis scale (r, length, r).
         The left wing's instance is the mirror image M (R v + p), M = diag(1, −1, 1): since the unit tube is
@@ -222,7 +223,7 @@ class WingView:
                 q = q[:, [3, 2, 1, 0]]
             self._tube_pos[:, j], self._tube_wxyz[:, j] = p, q
             scales[j] = (radius[k], hi - lo, radius[k])
-            colors[j] = tuple(int(c) for c in anim.link_colors[k])
+            colors[j] = meshes.instance_rgb(anim.link_colors[k])     # shown as the link colour (sRGB)
             self.tube_instances[(side, k)] = j
         self.tubes = self._add(self.scene.add_batched_meshes_simple(
             "/wing/tubes", uv, uf, batched_wxyzs=self._tube_wxyz[0], batched_positions=self._tube_pos[0],
