@@ -70,6 +70,14 @@ def _shot(page, name: str) -> None:
     page.screenshot(path=str(ARTIFACTS / name))
 
 
+def _doc_shot(page, path) -> None:
+    """A README screenshot: as ``page.screenshot``, without viser's "Software WebGL rendering detected"
+    toast (true of this GPU-less test browser, not of what a user sees); other notifications stay."""
+    page.evaluate("""() => { for (const el of document.querySelectorAll('.mantine-Notification-root')) {
+        if (el.textContent.includes('Software WebGL')) el.style.visibility = 'hidden'; } }""")
+    page.screenshot(path=str(path))
+
+
 _T0 = [0.0]
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from _apputil import ROOT, copy_examples, wait_until, write_yawed_case, open_app
-from test_browser import _fill, _page, _shot, browser  # noqa: F401  (fixture re-used)
+from test_browser import _doc_shot, _fill, _page, _shot, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
 pytestmark = pytest.mark.browser
@@ -114,7 +114,7 @@ def test_diagnosis_in_the_browser_and_effect_toggle(browser, tmp_path):
         res = np.linalg.norm(np.nan_to_num(rec[i]) - np.nan_to_num(mod[i]), axis=-1)
         assert (cols == colormap(res / r.residual_max_m)).all() and len(set(map(tuple, cols))) > 1
         page.get_by_text(re.compile("coloured by the residual")).first.wait_for()
-        page.screenshot(path=str(ROOT / "docs" / "img" / "diagnosis.png"))
+        _doc_shot(page, ROOT / "docs" / "img" / "diagnosis.png")
         page.get_by_text("Apply the found effect").first.click()
         page.get_by_text(f"Fit RMSE {d['rmse_pct_retuned']:.3f} %").first.wait_for()
         assert r.effect.value is False and r.displayed_rmse_pct() == pytest.approx(d["rmse_pct_retuned"])

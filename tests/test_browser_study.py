@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from _apputil import ROOT, copy_examples, wait_until, open_app
-from test_browser import _fill, _log, _page, _shot, browser  # noqa: F401  (fixture re-used)
+from test_browser import _doc_shot, _fill, _log, _page, _shot, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
 pytestmark = pytest.mark.browser
@@ -118,7 +118,7 @@ def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
         f1 = loc.inner_text()
         wait_until(lambda: loc.inner_text() != f1, "frames to advance")
         _shot(page, "tour-dsnm-from-study.png")
-        page.screenshot(path=str(ROOT / "docs" / "img" / "dsnm-from-study.png"))
+        _doc_shot(page, ROOT / "docs" / "img" / "dsnm-from-study.png")
         # a trial picked in Insight's parallel coordinates is the Study's selection (and sphere)
         other = next(i for i in app.study.table_ids if i != rid)
         page.get_by_role("tab", name="Insight").click(force=True)
@@ -126,7 +126,7 @@ def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
         wait_until(lambda: app.study.selected_id == other and app.study.point.value == str(other), "the pick")
         assert tuple(app.study._nodes[other].color) == (230, 30, 30)
         page.get_by_text(re.compile(rf"design \*\*{other}\*\* in red|design {other} in red")).first.wait_for()
-        page.screenshot(path=str(ROOT / "docs" / "img" / "study-dashboard.png"))
+        _doc_shot(page, ROOT / "docs" / "img" / "study-dashboard.png")
         page.close()
     finally:
         app.stop()

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from _apputil import ROOT, copy_examples, open_app, wait_until
-from test_browser import _control_id, _fill, _frame_no, _log, _page, browser  # noqa: F401  (fixture re-used)
+from test_browser import _doc_shot, _control_id, _fill, _frame_no, _log, _page, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
 pytestmark = pytest.mark.browser
@@ -65,7 +65,7 @@ def test_ga10_41_wing_animates_with_membrane_ccm_solid_and_trails(browser, tmp_p
         _dismiss_notifications(page)
         page.wait_for_timeout(3000)
         DOCS_IMG.mkdir(parents=True, exist_ok=True)
-        page.screenshot(path=str(DOCS_IMG / "wing.png"))
+        _doc_shot(page, DOCS_IMG / "wing.png")
 
         _log("DSNM run")
         _click(page.get_by_role("tab", name="DSNM"))
@@ -94,6 +94,6 @@ def test_ga10_41_wing_animates_with_membrane_ccm_solid_and_trails(browser, tmp_p
         _click(page.get_by_role("button", name="3/4"))
         _dismiss_notifications(page)
         page.wait_for_timeout(3000)
-        page.screenshot(path=str(DOCS_IMG / "wing-animated.png"))
+        _doc_shot(page, DOCS_IMG / "wing-animated.png")
     finally:
         app.stop()
