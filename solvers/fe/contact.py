@@ -30,6 +30,45 @@ __all__ = ["PenaltyContact"]
 _SUB = ((0, 3, 5), (1, 4, 3), (2, 5, 4), (3, 4, 5))
 
 
+def _gap_gradient(P: np.ndarray, sign: np.ndarray) -> np.ndarray:
+    """∂g/∂(x_s, a, b, c) (m,4,3) of the signed distance g = n·(x_s − a) of slave x_s = P[:,0]
+    from the plane of triangle (a, b, c) = P[:,1:4] (m,4,3) m, n = sign·(b−a)×(c−a)/|·|:
+    (n, −λ_a n, −λ_b n, −λ_c n) with λ the barycentrics of the projection (unclipped)."""
+    xs, a, b, c = P[:, 0], P[:, 1], P[:, 2], P[:, 3]
+    m = np.cross(b - a, c - a)
+    n = m / np.linalg.norm(m, axis=1, keepdims=True) * sign[:, None]
+    g = np.einsum("ij,ij->i", xs - a, n)
+    p = xs - g[:, None] * n
+    v0, v1, v2 = b - a, c - a, p - a
+    d00 = (v0 * v0).sum(-1); d01 = (v0 * v1).sum(-1); d11 = (v1 * v1).sum(-1)
+    d20 = (v2 * v0).sum(-1); d21 = (v2 * v1).sum(-1)
+    den = d00 * d11 - d01 * d01
+    l1 = (d11 * d20 - d01 * d21) / den
+    l2 = (d00 * d21 - d01 * d20) / den
+    lam = np.stack([1 - l1 - l2, l1, l2], axis=-1)
+    return np.concatenate([n[:, None], -lam[:, :, None] * n[:, None]], axis=1)
+
+
+def _gap_derivatives(P: np.ndarray, sign: np.ndarray):
+    """Gradient (m,12) and Hessian (m,12,12) of the plane distance of :func:`_gap_gradient`;
+    the Hessian by central differences of the exact gradient (step 1e-6 of the triangle size:
+    relative error ~1e-10), symmetrised."""
+    m = len(P)
+    G = _gap_gradient(P, sign).reshape(m, 12)
+    if m == 0:
+        return G, np.zeros((0, 12, 12))
+    L = np.linalg.norm(P[:, 2] - P[:, 1], axis=1) + np.linalg.norm(P[:, 3] - P[:, 1], axis=1)
+    eps = 1e-6 * L                                                      # (m,)
+    E = np.eye(12).reshape(12, 4, 3)
+    Pp = P[:, None] + eps[:, None, None, None] * E[None]                # (m,12,4,3)
+    Pm = P[:, None] - eps[:, None, None, None] * E[None]
+    s12 = np.repeat(sign, 12)
+    Gp = _gap_gradient(Pp.reshape(-1, 4, 3), s12).reshape(m, 12, 12)
+    Gm = _gap_gradient(Pm.reshape(-1, 4, 3), s12).reshape(m, 12, 12)
+    H = (Gp - Gm) / (2 * eps[:, None, None])                            # H[:, j, :] = ∂G/∂x_j
+    return G, 0.5 * (H + H.transpose(0, 2, 1))
+
+
 def _tri_area(x: np.ndarray) -> np.ndarray:
     return 0.5 * np.linalg.norm(np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]), axis=1)
 
@@ -60,6 +99,8 @@ class PenaltyContact:
         # triangle's edge and still meet it (the master surface is extended at its
         # border, so a corner sliding over the edge of the gap keeps its contact)
         self.edge_tol = 0.25
+        #: curvature part −k·s·∂²g of the contact tangent (the exact second derivative)
+        self.curvature = False
         # outward sense: the master normal must point from master toward the slave side
         xs, xm = X[self.slave].mean(axis=0), X[self.master].mean(axis=(0, 1))
         n = self._normals(X)
@@ -112,13 +153,13 @@ class PenaltyContact:
         near = np.where((outside[r, best] < self.edge_tol) & (gb >= d) & (gb < self.h))[0]
         self.candidates = self._linear_terms(near, gb, lb, tb, n)
         act = np.where(ok)[0]
-        ga, la, na = gb[act], lb[act], n[tb[act]]
-        ka = self.k[act]
+        ga, ka = gb[act], self.k[act]
         nodes = np.column_stack([self.slave[act], self.master[tb[act]]])          # (na,4)
-        coef = np.column_stack([np.ones(len(act)), -la])                          # (na,4)
-        dg = coef[:, :, None] * na[:, None, :]                                     # (na,4,3)
         dofs = (3 * nodes[:, :, None] + np.arange(3)).reshape(len(act), 12)
-        dgv = dg.reshape(len(act), 12)
+        # exact gradient and Hessian of the plane distance g(x_s, a, b, c) of each active pair
+        # (unclipped barycentrics: the extended master plane, so the force is the gradient
+        # of the penalty energy and the tangent below is its exact second derivative)
+        dgv, H = _gap_derivatives(x[nodes], self.sign[tb[act]])
         x = -ga
         smooth = x < d
         sv = np.where(smooth, (x + d) ** 2 / (4 * d), x)         # s(−g)
@@ -126,6 +167,13 @@ class PenaltyContact:
         en = np.where(smooth, (x + d) ** 3 / (12 * d), 0.5 * x ** 2 + d * d / 6)
         fval = (-ka * sv)[:, None] * dgv
         Ke = (ka * sp_)[:, None, None] * dgv[:, :, None] * dgv[:, None, :]
+        self.last_curvature = None
+        if self.curvature and len(act):
+            Kk = -(ka * sv)[:, None, None] * H
+            Ke = Ke + Kk
+            self.last_curvature = Kk.ravel()
+        #: per active pair: (dofs (m,12), ∂g (m,12), g (m,), tangent (m,12,12), force (m,12))
+        self.active_terms = (dofs, dgv, ga, Ke, fval)
         rows = np.repeat(dofs, 12, axis=1).ravel()
         cols = np.tile(dofs, (1, 12)).ravel()
         st = ContactState(len(act), float(max(0.0, -ga.min())) if len(act) else 0.0,

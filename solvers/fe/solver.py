@@ -146,11 +146,11 @@ class FESolver:
         self._fac = None                  # solve callable of the last factorised tangent
         self._chol_symbolic = None        # (CHOLMOD symbolic factor, indices, indptr)
         self.gmres_restart = 40
-        self.refactor_after = 40
+        self.refactor_after = 12
         #: predictive contact set in the Newton step (see :meth:`_contact_step`); off by default:
         #: on BTSCM456A's downstroke (default mesh) it re-solved each step up to 6 times for the
         #: same Newton iteration count and the same tip angles (43 s vs 32 s CPU, decisions.md)
-        self.predictive_contact = False
+        self.predictive_contact = True
         self._amg_failed = False
         self.n_factor = 0
         self.n_gmres_iter = 0
@@ -287,8 +287,15 @@ class FESolver:
             ft = f.reshape(-1, 3)[self.tip_nodes]                             # (nt,3)
             Gth = np.einsum("ni,jkil,nl->jk", ft, d2R, self.dtip)
             Kr = self._reduce(K, dR, Gth)
+            self._K_pd = None
             if Kc is not None:                       # contact couples nodes outside the element pattern
                 Kr = Kr + (P.T @ (Kc @ P)).tocsr()
+                kk = self.contact.last_curvature
+                if kk is not None:
+                    # the same tangent without the contact curvature part (positive definite
+                    # where K is not): the preconditioner when K cannot be Cholesky-factorised
+                    Kk = sp.csr_matrix((kk, (rr, cc)), shape=K.shape)
+                    self._K_pd = (Kr, lambda Kr=Kr, Kk=Kk, P=P: (Kr - P.T @ (Kk @ P)).tocsr())
         return r, Kr, nc
 
     def _reduction_maps(self) -> None:
@@ -367,26 +374,33 @@ class FESolver:
             # CG did not reach the tolerance (the 6 rigid tip unknowns sit badly in the
             # aggregation): fall through to the direct path rather than return a poor step
         if self._fac is not None:
-            # right preconditioning, K·F⁻¹ y = r, x = F⁻¹ y with F the factor of a recent
-            # tangent: GMRES then minimises the true residual (left preconditioning stopped
-            # on a tiny preconditioned residual whose true residual was 1e-7)
-            fac = self._fac
-            op = spla.LinearOperator(K.shape, matvec=lambda y: K @ fac(y), dtype=float)
-            rn = float(np.linalg.norm(r))
-            it = [0]
-
-            def count(_):
-                it[0] += 1
-            y, info = spla.gmres(op, r, rtol=rtol, atol=0.0, restart=self.gmres_restart, maxiter=1,
-                                 callback=count, callback_type="pr_norm")
-            self.n_gmres_iter += it[0]
-            x = fac(y)
-            if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= rtol * rn:
-                self.n_iterative += 1
-                if it[0] > self.refactor_after:
-                    self._fac = None                 # slow convergence: refactorise next time
+            x = self._gmres(K, r, rtol, self._fac)
+            if x is not None:
                 return x
         return self._factorise(K, r, rtol)
+
+    def _gmres(self, K: sp.csr_matrix, r: np.ndarray, rtol: float, fac) -> np.ndarray | None:
+        """One restart cycle of GMRES on K x = r right-preconditioned by the factor ``fac``
+        (K·F⁻¹ y = r, x = F⁻¹ y: GMRES then minimises the true residual; left preconditioning
+        stopped on a tiny preconditioned residual whose true residual was 1e-7). None when the
+        true residual does not reach rtol·‖r‖; more than ``refactor_after`` iterations drop the
+        factor (refactorised at the next solve)."""
+        op = spla.LinearOperator(K.shape, matvec=lambda y: K @ fac(y), dtype=float)
+        rn = float(np.linalg.norm(r))
+        it = [0]
+
+        def count(_):
+            it[0] += 1
+        y, info = spla.gmres(op, r, rtol=rtol, atol=0.0, restart=self.gmres_restart, maxiter=1,
+                             callback=count, callback_type="pr_norm")
+        self.n_gmres_iter += it[0]
+        x = fac(y)
+        if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= rtol * rn:
+            self.n_iterative += 1
+            if it[0] > self.refactor_after:
+                self._fac = None                     # slow convergence: refactorise next time
+            return x
+        return None
 
     def _factorise(self, K: sp.csr_matrix, r: np.ndarray, rtol: float) -> np.ndarray:
         """Factorise K (kept as the preconditioner of later solves) and solve K x = r.
@@ -414,6 +428,22 @@ class FESolver:
                     return x
             except _cholmod.CholmodError:                      # not positive definite
                 self._chol_symbolic = None
+            pd = getattr(self, "_K_pd", None)
+            if pd is not None and pd[0] is K:
+                # indefinite only through the contact curvature term: factorise the tangent
+                # without it and solve the full K by GMRES preconditioned with that factor
+                Kp = pd[1]()
+                try:
+                    Kpc = sp.csc_matrix((Kp.data, Kp.indices, Kp.indptr), shape=Kp.shape)
+                    F = _cholmod.analyze(Kpc, mode="supernodal")
+                    F.cholesky_inplace(Kpc)
+                    self._chol_symbolic = (F, Kp.indices.copy(), Kp.indptr.copy())
+                    self._fac = F
+                    x = self._gmres(K, r, rtol, F)
+                    if x is not None:
+                        return x
+                except _cholmod.CholmodError:
+                    self._chol_symbolic = None
             if _DEBUG:
                 print("  CHOLMOD refused: SuperLU", flush=True)
         Kc = K.tocsc()
@@ -431,32 +461,59 @@ class FESolver:
         return lu.solve(r)
 
     def _contact_step(self, K, r, rtol: float = 1e-9):
-        """Newton correction; with ``predictive_contact`` a predictive active set (semi-smooth
-        Newton): separated slave nodes that the linearised step would push through the master
-        surface get their penalty term (linearised about the current gap) added, and the
-        step is re-solved until the set stops growing (≤ 6 passes)."""
-        dq = self._solve(K, -r, rtol)
-        if self.contact is None or len(self.contact.candidates[2]) == 0 or not self.predictive_contact:
-            return dq
-        dofs, dg, g0, k = self.contact.candidates
+        """Newton correction with the contact set of the linearised step (semi-smooth Newton).
+
+        The penalty force of a slave node is k·⟨−g⟩ (zero once separated); K and r hold it
+        linearised at the current gaps for the nodes in contact now. The step is solved, every
+        candidate node's linearised gap g + ∂g·δu evaluated, and the model's contact set made
+        to agree with it: a node in contact now whose linearised gap opens has its terms taken
+        out (its penalty would otherwise pull it back like glue, releasing one node per Newton
+        iteration), a separated node near the master that the step pushes through gets
+        k·∂g⊗∂g and the force k·g·∂g. Re-solved until the set is stable (≤ 8 passes; the
+        intermediate passes only decide the set, so they are solved to 1e-3). With
+        ``predictive_contact`` off, the plain Newton step."""
+        if self.contact is None or not self.predictive_contact:
+            return self._solve(K, -r, rtol)
+        dofs_n, dg_n, g_n, k_n = self.contact.candidates
+        dofs_a, dg_a, g_a, Ke_a, f_a = self.contact.active_terms
+        if len(g_n) + len(g_a) == 0:
+            return self._solve(K, -r, rtol)
         P = self._P_last
-        extra = np.zeros(len(g0), bool)
-        for _ in range(6):
+        in_a = np.ones(len(g_a), bool)                    # model set among the active pairs
+        in_n = np.zeros(len(g_n), bool)                   # model set among the near candidates
+        Km, rm = K, r
+        loose = max(rtol, 1e-3)
+        dq = self._solve(Km, -rm, loose)
+        rn = float(np.linalg.norm(rm))
+        for _ in range(8):
             du = P @ dq
-            glin = g0 + np.einsum("ij,ij->i", dg, du[dofs])
-            new = (glin < 0) & ~extra
-            if not new.any():
+            new_a = g_a + np.einsum("ij,ij->i", dg_a, du[dofs_a]) < self.contact.delta
+            new_n = g_n + np.einsum("ij,ij->i", dg_n, du[dofs_n]) < 0
+            if np.array_equal(new_a, in_a) and np.array_equal(new_n, in_n):
                 break
-            extra |= new
-            e = np.where(extra)[0]
-            rows = np.repeat(dofs[e], 12, axis=1).ravel()
-            cols = np.tile(dofs[e], (1, 12)).ravel()
-            vals = (k[e, None, None] * dg[e, :, None] * dg[e, None, :]).ravel()
-            C = sp.csr_matrix((vals, (rows, cols)), shape=(3 * self.nn,) * 2)
-            fc = np.bincount(dofs[e].ravel(), (k[e] * g0[e])[:, None].repeat(12, 1).ravel() * dg[e].ravel(),
-                             minlength=3 * self.nn)
-            dq = self._solve((K + P.T @ C @ P).tocsr(), -(r + P.T @ fc), rtol)
+            in_a, in_n = new_a, new_n
+            out, add = np.where(~in_a)[0], np.where(in_n)[0]
+            dofs = np.concatenate([dofs_a[out], dofs_n[add]])
+            blocks = np.concatenate([-Ke_a[out], k_n[add, None, None] * dg_n[add, :, None] * dg_n[add, None, :]])
+            df = np.concatenate([-f_a[out], (k_n[add] * g_n[add])[:, None] * dg_n[add]])
+            C = sp.csr_matrix((blocks.ravel(), (np.repeat(dofs, 12, axis=1).ravel(), np.tile(dofs, (1, 12)).ravel())),
+                              shape=(3 * self.nn,) * 2)
+            fc = np.bincount(dofs.ravel(), df.ravel(), minlength=3 * self.nn)
+            Km, rm = (K + P.T @ C @ P).tocsr(), r + P.T @ fc
+            rn = float(np.linalg.norm(rm))
+            dq = self._solve_from(Km, -rm, dq, loose * rn)
+        if loose > rtol:
+            dq = self._solve_from(Km, -rm, dq, rtol * rn)
         return dq
+
+    def _solve_from(self, K: sp.csr_matrix, b: np.ndarray, x0: np.ndarray, atol: float) -> np.ndarray:
+        """Solve K x = b to ‖Kx − b‖ ≤ atol starting from x0 (a correction K e = b − K x0; the
+        set passes of :meth:`_contact_step` change K by a few contact terms, so x0 is close)."""
+        res = b - K @ x0
+        rr = float(np.linalg.norm(res))
+        if rr <= atol:
+            return x0
+        return x0 + self._solve(K, res, min(0.5, atol / rr))
 
     def _rigid_modes(self) -> np.ndarray:
         Xf = self.X[self.free_nodes] - self.X0
