@@ -235,3 +235,37 @@ def test_ramp_stops_at_the_stress_limit_as_the_cj_cases_do(bar):
     from solvers.fe.calculix import run_calculix
     with pytest.raises(ValueError, match="not supported by the CalculiX backend"):
         run_calculix(bar, [case])                     # it parses no stresses: refused, not ignored
+
+
+def test_contact_force_is_the_energy_gradient_and_the_tangent_its_derivative():
+    """Penetrated slave nodes of the notch hinge: the penalty force is −∂E/∂x of the contact
+    energy (central differences), and the tangent with the curvature term is ∂f/∂x (so Newton
+    can converge quadratically once the contact set is settled)."""
+    m = hinge_mesh(size_m=0.002)
+    c = FESolver(m, LinearElastic(E, NU)).contact
+    rng = np.random.default_rng(7)
+    # slave nodes moved off the master's edges (the faceted master is only C0 across them:
+    # the slave and master faces are meshed alike, so slave nodes project onto master edges)
+    x = m.points_m.copy()
+    x[c.slave] += rng.normal(size=(len(c.slave), 3)) * 2e-5
+    c.evaluate(x)
+    g, _, tri, inside = c.last_pairing
+    n = c._cur_normals[tri]
+    sel = inside
+    # push the slave nodes through the master plane by 1–3 µm, move everything by 0.1 µm at random
+    x[c.slave[sel]] -= (g[sel] + rng.uniform(1e-6, 3e-6, sel.sum()))[:, None] * n[sel]
+    x += rng.normal(size=x.shape) * 1e-7
+    c.curvature = True
+    fi, fv, rr, cc, kv, st = c.evaluate(x)
+    assert st.n_active >= 10
+    f = np.bincount(fi, fv, minlength=x.size)
+    K = np.zeros((x.size, x.size))
+    np.add.at(K, (rr, cc), kv)
+    v = rng.normal(size=x.shape) * 1e-8
+    ep = c.evaluate(x + v)[5].energy_j
+    em = c.evaluate(x - v)[5].energy_j
+    assert (ep - em) / 2 == pytest.approx(f @ v.ravel(), rel=1e-5)
+    fp = np.bincount(*c.evaluate(x + v)[:2], minlength=x.size)
+    fm = np.bincount(*c.evaluate(x - v)[:2], minlength=x.size)
+    fd = (fp - fm) / 2
+    assert np.linalg.norm(K @ v.ravel() - fd) <= 1e-5 * np.linalg.norm(fd)

@@ -151,6 +151,8 @@ class FESolver:
         #: on BTSCM456A's downstroke (default mesh) it re-solved each step up to 6 times for the
         #: same Newton iteration count and the same tip angles (43 s vs 32 s CPU, decisions.md)
         self.predictive_contact = True
+        #: the contact curvature term in the tangent once the contact set has settled (see _newton)
+        self.contact_curvature = False
         self._amg_failed = False
         self.n_factor = 0
         self.n_gmres_iter = 0
@@ -529,7 +531,10 @@ class FESolver:
 
     def _newton(self, q: np.ndarray, M: np.ndarray, ref: float):
         """Newton with backtracking line search. Returns (q, iterations, residual, converged, contact)."""
+        if self.contact is not None:
+            self.contact.curvature = False
         r, K, nc = self._system(q, M)
+        nc_prev = nc
         if _DEBUG:
             print(f"  start |r| {np.linalg.norm(r):.3e}", flush=True)
         for it in range(1, self.max_iter + 1):
@@ -568,6 +573,12 @@ class FESolver:
                 print(f"  it {it} alpha {alpha:.3g} |r| {rnt:.3e} ref {ref:.3e} contact {nc}", flush=True)
             if rnt <= self.tol * ref:
                 return q, it, rnt, True, nc
+            if self.contact is not None:
+                # the contact curvature term −k·s·∂²g (exact tangent, quadratic convergence) once
+                # the contact set has settled: near equilibrium with the set of the last step;
+                # far from it the term is indefinite and the Gauss–Newton part converges better
+                self.contact.curvature = self.contact_curvature and rnt < 1e-2 * ref and nct == nc_prev
+            nc_prev = nct
             r, K, nc = self._system(q, M)
         return q, self.max_iter, float(np.linalg.norm(r)), False, nc
 
