@@ -11,12 +11,16 @@ A_s the slave node's tributary area and h the mean slave-face size (so the
 penetration stays ≈ h/penalty·σ/E). The penalty is C1-regularised over a
 band δ = 2e-4·h: pressure k·s(−g) with s(x) = 0 for x ≤ −δ, (x + δ)²/(4δ) for
 |x| < δ, x for x ≥ δ (a contact force of at most kδ/4 acts just before touch;
-this removes the active-set chatter of a plain penalty). The Newton step is
-limited so that a separated slave node moves at most onto the master surface
-(:meth:`step_limit`); next iteration it is in the band and its stiffness is in
-the tangent (event-limited steps instead of overshoot and bounce). The tangent keeps n and ξ fixed within an
-iteration (the usual linearisation; Newton still converges because the gap
-faces stay nearly flat). Pairing is refreshed every iteration.
+this removes the active-set chatter of a plain penalty). A slave node may project
+up to ``edge_tol`` (barycentric) beyond its master triangle: the plane is extended
+there, and the barycentrics λ of the projection are used unclipped, so the force
+−k·s(−g)·∂g, ∂g = (n, −λ_a n, −λ_b n, −λ_c n), is the exact gradient of the penalty
+energy (clipped λ made it non-conservative and the tangent 9–49 % off finite
+differences along the Newton step for the edge nodes of BTSCM456A, which all project
+outside by 0.1–0.25: Newton converged linearly). Tangent: k·s'·∂g⊗∂g, plus with
+``curvature`` the exact −k·s·∂²g (∂²g by central differences of the exact gradient).
+:meth:`step_limit` (not used by the solver) bounds a step so that no separated slave
+node passes the master. Pairing is refreshed every evaluation.
 """
 from __future__ import annotations
 

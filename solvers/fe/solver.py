@@ -89,7 +89,7 @@ class FESolver:
     """
 
     #: changes whenever a change of the solver can change its results (evaluation caches key on it)
-    VERSION = "2"
+    VERSION = "3"
 
     def __init__(self, mesh, material: LinearElastic | MultilinearElastic | None = None,
                  contact: bool | None = None, contact_penalty: float = 10.0,
@@ -147,11 +147,11 @@ class FESolver:
         self._chol_symbolic = None        # (CHOLMOD symbolic factor, indices, indptr)
         self.gmres_restart = 40
         self.refactor_after = 12
-        #: predictive contact set in the Newton step (see :meth:`_contact_step`); off by default:
-        #: on BTSCM456A's downstroke (default mesh) it re-solved each step up to 6 times for the
-        #: same Newton iteration count and the same tip angles (43 s vs 32 s CPU, decisions.md)
+        #: semi-smooth Newton: the contact set of the linearised step (see :meth:`_contact_step`);
+        #: on BTSCM456A's downstroke 21 instead of 42 Newton iterations (decisions.md, session 7)
         self.predictive_contact = True
-        #: the contact curvature term in the tangent once the contact set has settled (see _newton)
+        #: the contact curvature term in the tangent once the contact set has settled (see
+        #: _newton); off: it saved no iteration on BTSCM456A (the faceted master is only C0)
         self.contact_curvature = False
         self._amg_failed = False
         self.n_factor = 0
