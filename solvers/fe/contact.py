@@ -34,6 +34,18 @@ __all__ = ["PenaltyContact"]
 _SUB = ((0, 3, 5), (1, 4, 3), (2, 5, 4), (3, 4, 5))
 
 
+def _barycentric(a: np.ndarray, b: np.ndarray, c: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Barycentric coordinates (λa, λb, λc) of points p in the planes of triangles (a, b, c), unclipped;
+    any leading shape (..., 3) → (..., 3)."""
+    v0, v1, v2 = b - a, c - a, p - a
+    d00 = (v0 * v0).sum(-1); d01 = (v0 * v1).sum(-1); d11 = (v1 * v1).sum(-1)
+    d20 = (v2 * v0).sum(-1); d21 = (v2 * v1).sum(-1)
+    den = d00 * d11 - d01 * d01
+    l1 = (d11 * d20 - d01 * d21) / den
+    l2 = (d00 * d21 - d01 * d20) / den
+    return np.stack([1 - l1 - l2, l1, l2], axis=-1)
+
+
 def _gap_gradient(P: np.ndarray, sign: np.ndarray) -> np.ndarray:
     """∂g/∂(x_s, a, b, c) (m,4,3) of the signed distance g = n·(x_s − a) of slave x_s = P[:,0]
     from the plane of triangle (a, b, c) = P[:,1:4] (m,4,3) m, n = sign·(b−a)×(c−a)/|·|:
@@ -43,13 +55,7 @@ def _gap_gradient(P: np.ndarray, sign: np.ndarray) -> np.ndarray:
     n = m / np.linalg.norm(m, axis=1, keepdims=True) * sign[:, None]
     g = np.einsum("ij,ij->i", xs - a, n)
     p = xs - g[:, None] * n
-    v0, v1, v2 = b - a, c - a, p - a
-    d00 = (v0 * v0).sum(-1); d01 = (v0 * v1).sum(-1); d11 = (v1 * v1).sum(-1)
-    d20 = (v2 * v0).sum(-1); d21 = (v2 * v1).sum(-1)
-    den = d00 * d11 - d01 * d01
-    l1 = (d11 * d20 - d01 * d21) / den
-    l2 = (d00 * d21 - d01 * d20) / den
-    lam = np.stack([1 - l1 - l2, l1, l2], axis=-1)
+    lam = _barycentric(a, b, c, p)
     return np.concatenate([n[:, None], -lam[:, :, None] * n[:, None]], axis=1)
 
 
@@ -135,14 +141,7 @@ class PenaltyContact:
         nn = n[cand]
         g = np.einsum("skj,skj->sk", xs[:, None] - a, nn)
         p = xs[:, None] - g[..., None] * nn
-        v0, v1, v2 = b - a, c - a, p - a
-        d00 = (v0 * v0).sum(-1); d01 = (v0 * v1).sum(-1); d11 = (v1 * v1).sum(-1)
-        d20 = (v2 * v0).sum(-1); d21 = (v2 * v1).sum(-1)
-        den = d00 * d11 - d01 * d01
-        l1 = (d11 * d20 - d01 * d21) / den
-        l2 = (d00 * d21 - d01 * d20) / den
-        l0 = 1 - l1 - l2
-        lam = np.stack([l0, l1, l2], axis=-1)
+        lam = _barycentric(a, b, c, p)
         outside = np.clip(-lam, 0, None).sum(-1)
         # prefer inside candidates, then smallest |g|; clip barycentrics to the triangle
         score = outside * 1e3 + np.abs(g) / max(self.h, 1e-30) * 1e-3

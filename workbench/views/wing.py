@@ -210,12 +210,11 @@ class WingView:
         self._tube_wxyz = np.zeros((F, N, 4), np.float32)
         scales = np.zeros((N, 3), np.float32)
         colors = np.zeros((N, 3), np.uint8)
-        self.tube_local, self.tube_instances = [], {}
-        for k in range(L):
-            lo, hi = sorted((float(seg[k, 0, 1]), float(seg[k, 1, 1])))
-            self.tube_local.append(uv * (radius[k], hi - lo, radius[k]) + (0.0, lo, 0.0))
+        span = [sorted((float(seg[k, 0, 1]), float(seg[k, 1, 1]))) for k in range(L)]   # (lo, hi) in y
+        self.tube_local = [uv * (radius[k], hi - lo, radius[k]) + (0.0, lo, 0.0) for k, (lo, hi) in enumerate(span)]
+        self.tube_instances = {}
         for j, (side, k) in enumerate(inst):
-            lo, hi = sorted((float(seg[k, 0, 1]), float(seg[k, 1, 1])))
+            lo, hi = span[k]
             p = anim.pos_m[:, k] + R[:, k, :, 1] * lo                 # the tube's start: R (0, lo, 0) + p
             q = np.asarray(anim.wxyz[:, k], float)
             if side == "l":

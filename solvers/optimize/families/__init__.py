@@ -11,16 +11,8 @@ Families
 ``btscm_fe`` / ``fscm_fe``  (a)/(b) on the real FE (``solvers.fe``) when that package is present.
 ``dsnm_cj``         (c) CJ stiffness and placement in the wing (DSNM, §4.3, Configurations 1–3).
 
-The stand-in (declared as such in every output: ``standin = 1``) is NOT FE. It is a
-rotational-spring model of the half-ring hinge calibrated to the FSCM: curved-beam
-compliance c_b = π·Rc/(E·I), I = lw·Rt³/12 about the hinge axis a; the hinge axis lies
-in the x–y plane at φj from y and is turned about y by ϑa (SPEC §3); compliance about
-the two other axes is c_b/ρ_t; the ACG closes after a hinge rotation
-g/(lh·sin φc) and then the hinge is ``contact_factor`` times stiffer. Peak stress is the
-curved-beam bending stress M·(Rt/2)/I·(1 + Rt/(4Rc)); mass is Delrin of the block of
-length eq. 2.1 minus the hole, the hinge pocket and the gap slot. It reproduces the
-trends SPEC §4 lists (thin Rt: larger angles and stress; φj > 90° negative twist in
-upstroke; ϑa couples bending to sweep; the gap closes in upstroke for ϑa ∈ [90°,180°]).
+The stand-ins are NOT FE (declared as such in every output: ``standin = 1``); their model is
+described in ``ccm_standin``.
 """
 from __future__ import annotations
 
