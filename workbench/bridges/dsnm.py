@@ -125,7 +125,8 @@ def objectives_markdown(summary: dict, anim: Optional[Animation] = None) -> str:
             rows.append(f"| {f} | {what} | {obj[key]:.3f} {unit} |")
     extra = []
     if "cycles_run" in summary:
-        extra.append(f"{summary['cycles_run']} cycles run")
+        n = summary["cycles_run"]
+        extra.append(f"{n} cycle{'' if n == 1 else 's'} run")
     if "steady" in summary:
         extra.append("steady" if summary["steady"] else "**not steady yet**")
     return "\n".join(rows) + ("\n\n" + ", ".join(extra) if extra else "")
