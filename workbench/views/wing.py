@@ -440,7 +440,7 @@ class WingView:
         c = np.array([0.0, 0.0, 0.0])
         if preset == "3/4":          # aimed at the left wing so both wings clear the GUI panel on the right
             c = np.array([0.0, -0.22 * span / 0.55, 0.0])
-            pos = tuple(c + np.array([0.62, -0.58, -0.62]) * span / 0.55)
+            pos = tuple(c + np.array([0.45, -0.42, -0.45]) * span / 0.55)   # ~0.8 m away: the wing fills the view
         elif preset == "front":
             pos = (1.6 * span, 0.0, -0.3)
         elif preset == "top":
