@@ -107,3 +107,30 @@ def test_table_5_4_ka_acceptance(t54):
 def test_table_5_4_stiffness_acceptance(t54):
     for k, seed in (("kφφ", 7.4), ("kθθ", 5.9), ("kθφ", 1.1), ("kψψ", 3.8), ("kψφ", 2.9)):
         assert t54[k] == pytest.approx(seed, rel=0.20), k
+
+
+# --- §5.5.1: the selection windows FSCM474A / FSCM145B were picked from --------------------
+
+def test_table_5_4_cj_reproduces_the_set_a_window_of_section_5_5_1():
+    """Held out, fast: the seed's own CJ of FSCM474A (Table 5.4, our SPEC §5 law and its Ks signs)
+    under App. A.2's downstroke (−0.635 N·m bending, +0.1 N·m sweep, pre-contact) must give the
+    forward sweep that put FSCM474A in Set A (§5.5.1: 2–2.5°; §5.6.1: "2° of forward sweep").
+    With the coupling sign flipped the sweep would be +5.3° (backward)."""
+    import math
+
+    import numpy as np
+
+    from geometry.joint import cj_preset
+    q = np.linalg.solve(cj_preset("fscm474a").ks_nm_per_rad, np.array([-0.635, 0.0, 0.1]))
+    assert q[0] < 0 and 2.0 <= -math.degrees(q[2]) <= 2.5
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 15: our FSCM474A is stiffer than the dissertation's (the Table 5.4 "
+                                       "gap seen from §5.5.1): downstroke forward sweep 1.6° (coarse) / 1.75° "
+                                       "(default mesh) below Set A's 2–2.5° (decisions.md, 'CCM geometry against "
+                                       "the text (issue 15, session 7)')")
+def test_fscm474a_downstroke_sweep_in_set_a_window():
+    rows = ex("50_table_5_3_designs").rows(quick=True)
+    fwd = by_quantity(rows, "FSCM474A downstroke forward sweep")["ours"]
+    assert 2.0 <= fwd <= 2.5
