@@ -32,10 +32,10 @@ def _samples():
 class LinearProblem(Problem):
     """Problem whose 'simulation' is pred = base + Σ_name value·signature[name] (no DSNM)."""
 
-    def __init__(self, samples, signatures: dict, base: np.ndarray):
+    def __init__(self, samples, signatures: dict, base: np.ndarray, **kw):
         rig = benchtop_rig(ccm=False)
         super().__init__(samples, layout_from_rig(rig.to_dict()), {"spar_es_rel": 1.0, "spar_beta_s": 0.001},
-                         nominal_specs=SPAR_SPECS, spar_flex=True)
+                         nominal_specs=SPAR_SPECS, spar_flex=True, **kw)
         self.sig = signatures
         self.base = base
         self.effects = {}
@@ -195,18 +195,23 @@ def test_nothing_named_explains_it_then_the_unnamed_term_is_fitted_and_reported_
 
 class _SlowProblem(LinearProblem):
     """As LinearProblem, but every new 'simulation' checks the search's CPU budget first (as
-    Problem._cycle does) and then burns 20 ms of CPU, like a slow DSNM run."""
+    Problem._cycle does) and then burns 20 ms of CPU, like a slow DSNM run. As in Problem._cycle, a
+    change of the output-only frame origin is no new simulation."""
 
     def _cycle(self, values, effects):
-        from solvers.identify.select import BudgetExhausted
+        from solvers.identify.select import ORIGIN_NAMES, BudgetExhausted
 
-        if self.remaining_cpu_s() <= 0:
-            raise BudgetExhausted("the CPU budget of the diagnosis is spent")
-        import time
+        key = (tuple(sorted((k, v) for k, v in values.items() if k not in ORIGIN_NAMES)), tuple(effects))
+        seen = self.__dict__.setdefault("_seen", set())
+        if key not in seen:
+            if self.remaining_cpu_s() <= 0:
+                raise BudgetExhausted("the CPU budget of the diagnosis is spent")
+            import time
 
-        c = time.process_time()
-        while time.process_time() - c < 0.02:
-            pass
+            c = time.process_time()
+            while time.process_time() - c < 0.02:
+                pass
+            seen.add(key)
         return super()._cycle(values, effects)
 
 
@@ -238,3 +243,110 @@ def test_the_search_has_a_cpu_budget_and_says_where_it_stopped():
         search(p, structural=False, cpu_budget_s=-1.0)
     full = search(_SlowProblem(s, sig, s.mean_m - sh["B"] - sh["C"]), structural=False)
     assert full.stopped is None and set(full.accepted) == {"eff_B", "eff_C"}
+
+
+# -- the frame origin and the smallest effect of interest (issue 16, session 8) ---------------------------
+def _rotation(s, base):
+    """The change of ``base`` markers (n, M, 3) per radian of a camera yaw about z: (−y, x, 0)."""
+    sig = np.zeros_like(base)
+    sig[..., 0] = -base[..., 1]
+    sig[..., 1] = base[..., 0]
+    return sig
+
+
+def _with_rotation(s, truth_rad: float, tolerance_rad: float, base=None, **kw):
+    """A LinearProblem whose recording is the model (``base``, default the recording's cycle mean)
+    turned by ``truth_rad`` about z, with a rotation candidate that declares ``tolerance_rad``."""
+    sh = _shapes(s)
+    base = s.mean_m if base is None else base
+    model = base - truth_rad * _rotation(s, base)
+    p = LinearProblem(s, {"es": sh["es"], "eff_rot": _rotation(s, base)}, model, **kw)
+    p.effects["eff_rot"] = Effect("eff_rot", "a camera yaw", "the camera frame is turned about z " * 2,
+                                  "markers turned by γ " * 3,
+                                  (Parameter("eff_rot.p", -0.2, 0.2, 0.0, probe=1e-3, tolerance=tolerance_rad,
+                                             label="γ", unit="rad", report_scale=180 / math.pi, report_unit="°"),),
+                                  "x in proportion to span " * 2, output=lambda m, v: m, place="camera", axis="z")
+    return p
+
+
+def test_the_smallest_effect_rule_drops_a_rotation_inside_its_tolerance_and_keeps_a_larger_one():
+    """A yaw of 0.035° pays on BIC and held-out χ² (it moves the tip marker 0.3 mm against 0.9 mm of
+    noise over 6 cycles) but lies inside the declared 0.05° tolerance: not a finding, and said so; a
+    yaw of 0.15° is one; with the rule off (statistics alone) the 0.035° yaw is accepted."""
+    from solvers.identify import SmallestEffect, build_diagnosis
+
+    s = _samples()
+    tol = math.radians(0.05)
+    small = search(_with_rotation(s, math.radians(0.035), tol), structural=False)
+    assert small.accepted == ()
+    assert "eff_rot" in small.below_interest and "tolerance" in small.below_interest["eff_rot"]
+    alone = search(_with_rotation(s, math.radians(0.035), tol), structural=False, smallest_effect=None)
+    assert alone.accepted == ("eff_rot",)
+    assert math.degrees(alone.final.values["eff_rot.p"]) == pytest.approx(0.035, abs=0.012)
+    p = _with_rotation(s, math.radians(0.035), tol)
+    d = build_diagnosis(p, search(p, structural=False), 0.0)
+    assert d.findings == [] and "Below the smallest effect of interest: a camera yaw pays" in d.note()
+    assert d.to_dict()["smallest_effect"]["noise_fraction"] == SmallestEffect().noise_fraction
+    large = search(_with_rotation(s, math.radians(0.15), tol), structural=False)
+    assert large.accepted == ("eff_rot",) and not large.below_interest
+    # an override of the declared tolerance is honoured
+    tight = search(_with_rotation(s, math.radians(0.035), tol), structural=False,
+                   smallest_effect={"tolerances": {"eff_rot.p": math.radians(0.01)}})
+    assert tight.accepted == ("eff_rot",)
+
+
+def test_the_smallest_effect_rule_judges_what_an_effect_changes_against_the_scatter():
+    """Without a tolerance, the rule compares the largest change an effect makes (one marker, axis and
+    twentieth of the cycle, switched off in its fitted model) with the single-sample scatter: an
+    effect moving the tip by ~0.6 σ is dropped under a declared 1.0 σ and kept under 0.3 σ."""
+    from solvers.identify.select import effect_size
+
+    s = _samples()
+    sh = _shapes(s)
+    amp = 0.6 * s.sigma_m[-1, 2] / 1.5e-3        # B peaks at 1.5 mm at the tip: scale it to 0.6 σ there
+    sig = {"es": sh["es"], "eff_B": sh["B"]}
+    res = search(LinearProblem(s, sig, s.mean_m - amp * sh["B"]), structural=False, smallest_effect=0.3)
+    assert res.accepted == ("eff_B",)
+    p = LinearProblem(s, sig, s.mean_m - amp * sh["B"])
+    size, where = effect_size(p, res.final, "eff_B")
+    assert size == pytest.approx(0.6, rel=0.2) and "S500 z" in where
+    res1 = search(LinearProblem(s, sig, s.mean_m - amp * sh["B"]), structural=False, smallest_effect=1.0)
+    assert res1.accepted == () and "below the declared 1×" in res1.below_interest["eff_B"]
+
+
+def test_the_smallest_effect_option_rejects_bad_values_by_name():
+    from solvers.identify import SmallestEffect
+
+    s = _samples()
+    for bad, msg in ((-0.1, "noise_fraction = -0.1"), (float("nan"), "noise_fraction = nan"),
+                     ("big", "smallest_effect = 'big'"), ({"fraction": 1}, "unknown field"),
+                     ({"tolerances": {"eff_rot.p": -1.0}}, "tolerances\\['eff_rot.p'\\] = -1.0")):
+        with pytest.raises(ValueError, match=msg):
+            search(_with_rotation(s, 0.0, 0.0), structural=False, smallest_effect=bad)
+    with pytest.raises(ValueError, match="unknown parameter\\(s\\) \\['camera_roll'\\]"):
+        search(_with_rotation(s, 0.0, 0.0), structural=False,
+               smallest_effect=SmallestEffect(tolerances={"camera_roll": 0.001}))
+    with pytest.raises(ValueError, match="tolerance = -1"):
+        Parameter("x", 0.0, 1.0, 0.0, tolerance=-1)
+
+
+def test_the_frame_origin_is_fitted_so_an_offset_root_marker_is_no_camera_rotation():
+    """The recording's origin is the mean of one noisy marker; an error of it shifts every other
+    marker alike. Made 3 standard errors of the root marker's mean here, it is absorbed by the
+    origin nuisance (its prior: that mean and standard error) and no rotation is accepted; with the
+    origin held exact, the rotation candidate (no tolerance, so statistics alone judge it) pays."""
+    import dataclasses
+
+    s0 = _samples()
+    se = s0.origin_train_se_m
+    c = 3.0 * float(se[0])
+    y = s0.y_m.copy()
+    y[..., 0] += c                                   # every spar marker: the origin is c off in x
+    s = dataclasses.replace(s0, y_m=y, mean_m=s0.mean_m + np.array([c, 0.0, 0.0]))
+    assert np.all(np.abs(s0.origin_train_m) < 4 * se)   # the prior the root marker gives
+    fitted = search(_with_rotation(s, 0.0, 0.0, base=s0.mean_m), structural=False, smallest_effect=None)
+    assert fitted.accepted == ()
+    assert fitted.final.values["origin_dx"] == pytest.approx(c, abs=0.5 * c)
+    held = search(_with_rotation(s, 0.0, 0.0, base=s0.mean_m, fit_origin=False), structural=False,
+                  smallest_effect=None)
+    assert held.accepted == ("eff_rot",)

@@ -22,7 +22,7 @@ from .dsnm_model import (DSNM_TUNABLE, calibrate_dsnm, corrected_driver, default
                          simulate_cycle)
 from .effects import REGISTRY, Effect, effect, register_effect
 from .localise import Localisation, localise
-from .select import FitResult, Problem, SearchResult, at_noise_floor, refit, screen, search
+from .select import FitResult, Problem, SearchResult, SmallestEffect, at_noise_floor, refit, screen, search
 from .diagnosis import Diagnosis, Finding, build_diagnosis, problem_for
 from .api import DISPLAY_UNITS, Fit, diagnose, fit
 
@@ -30,5 +30,5 @@ __all__ = ["Parameter", "CycleRecording", "CycleSamples", "samples_from_recordin
            "ModelCycle", "calibrate", "evaluate", "rmse_eq334", "DSNM_TUNABLE", "calibrate_dsnm", "corrected_driver",
            "default_param_specs", "dsnm_model", "simulate_cycle", "REGISTRY", "Effect", "effect", "register_effect",
            "Localisation", "localise", "FitResult", "Problem", "SearchResult", "at_noise_floor", "refit", "screen",
-           "search", "Diagnosis", "Finding", "build_diagnosis", "problem_for", "DISPLAY_UNITS", "Fit", "diagnose",
+           "search", "SmallestEffect", "Diagnosis", "Finding", "build_diagnosis", "problem_for", "DISPLAY_UNITS", "Fit", "diagnose",
            "fit"]

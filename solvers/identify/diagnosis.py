@@ -19,7 +19,7 @@ from solvers.progress import Progress, report
 from .effects import CCM_SPECS, SPAR_SPECS
 from .localise import Localisation, localise
 from .recording import AXES, CycleRecording, CycleSamples
-from .select import FitResult, Problem, SearchResult, at_bounds, search
+from .select import FitResult, Problem, SearchResult, at_bounds, effect_size, search
 
 __all__ = ["Finding", "Diagnosis", "diagnose", "problem_for"]
 
@@ -49,6 +49,11 @@ class Finding:
     ambiguous_with: list = field(default_factory=list)
     separation: str = ""
     at_bound: dict = field(default_factory=dict)
+    #: what it changes in the final model: the largest RMS change of the markers over one cell
+    #: (marker × axis × 1/20 cycle) when switched off, over that cell's single-sample scatter
+    #: (``select.effect_size``; the smallest effect of interest is judged on it), and where
+    size_ratio: float = float("nan")
+    size_where: str = ""
 
     def to_dict(self) -> dict:
         return {"effect": self.effect, "title": self.title, "mechanism": self.mechanism, "term": self.term,
@@ -57,7 +62,8 @@ class Finding:
                 "delta_bic": self.delta_bic, "heldout_delta_chi2": self.heldout_delta_chi2,
                 "signature_share": self.signature_share, "alternatives": self.alternatives,
                 "place": self.place, "axis": self.axis, "kind": self.kind, "ambiguous_with": self.ambiguous_with,
-                "separation": self.separation, "at_bound": self.at_bound}
+                "separation": self.separation, "at_bound": self.at_bound,
+                "size_ratio_to_scatter": self.size_ratio, "size_where": self.size_where}
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +96,10 @@ class Diagnosis:
     failed: list = field(default_factory=list)
     #: why the search stopped early (its CPU budget ran out), or None
     stopped: str | None = None
+    #: candidates that paid but are below the smallest effect of interest (sentences)
+    below_interest: list = field(default_factory=list)
+    #: the smallest effect of interest in force ({noise_fraction, tolerances}) or None
+    smallest_effect: dict | None = None
 
     def note(self) -> str:
         L = []
@@ -119,6 +129,8 @@ class Diagnosis:
             L.append(f"At a bound: {t}.")
         for t in self.failed:
             L.append(f"Not assessed: {t}.")
+        for t in self.below_interest:
+            L.append(f"Below the smallest effect of interest: {t}.")
         if self.stopped:
             L.append(f"Stopped early: {self.stopped}.")
         if self.unexplained:
@@ -151,6 +163,8 @@ class Diagnosis:
             "at_bound": list(self.at_bound),
             "failed": list(self.failed),
             "stopped": self.stopped,
+            "below_interest": list(self.below_interest),
+            "smallest_effect": self.smallest_effect,
             "note": self.note(),
         }
 
@@ -327,11 +341,16 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
             sep = _separation(problem, fr, st.refits[amb[0]])
             evidence += (" The data cannot tell it from " + " or ".join(problem.effects[a].title for a in amb)
                          + f" (ΔBIC within {st.refits[amb[0]].bic - fr.bic:.1f}). {sep}")
+        try:
+            size, size_where = effect_size(problem, res.final, e.name)
+        except Exception:  # noqa: BLE001 — the report must not fail on a measure of size (e.g. the budget)
+            size, size_where = float("nan"), ""
         findings.append(Finding(e.name, e.title if not amb else
                                 " or ".join([e.title] + [problem.effects[a].title for a in amb]),
                                 e.mechanism, e.term, evidence, where.summary, own,
                                 pct(base.rmse_held_m), pct(fr.rmse_held_m), float(dbic), float(dheld),
-                                float(scr[st.accepted].score), alts, e.place, e.axis, e.kind, amb, sep, bound))
+                                float(scr[st.accepted].score), alts, e.place, e.axis, e.kind, amb, sep, bound,
+                                size, size_where))
     final = res.final
     last = res.steps[-1]
     unexplained = None
@@ -364,11 +383,17 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                      res.localisation_final,
                      {k: v for k, v in _param_entries(problem, res.retuned.values, res.retuned.half_width, nominal_names).items()},
                      _param_entries(problem, final.values, final.half_width, [n for n in final.names
-                                                                    if not n.startswith("driver_")]),
+                                                                    if not n.startswith(("driver_", "origin_"))]),
                      overlay, s.n_cycles, int(np.unique(s.cycle[problem.held]).size), problem.n_evaluations,
                      float(seconds), screened, res.retuned.chi2_train / res.retuned.n_train,
                      3.0 * math.sqrt(2.0 / res.retuned.n_train), dropped_notes, at_bound_notes, failed,
-                     res.stopped)
+                     res.stopped, list(res.below_interest.values()),
+                     None if res.smallest_effect is None else
+                     {"noise_fraction": res.smallest_effect.noise_fraction,
+                      "tolerances": {n: problem.spec(n).tolerance if n not in res.smallest_effect.tolerances
+                                     else res.smallest_effect.tolerances[n]
+                                     for n in sorted({p.name for e in problem.effects.values() for p in e.params
+                                                      if p.tolerance > 0} | set(res.smallest_effect.tolerances))}})
 
 
 def _separation(problem: Problem, a: FitResult, b: FitResult) -> str:
@@ -385,13 +410,19 @@ def _separation(problem: Problem, a: FitResult, b: FitResult) -> str:
 
 
 def diagnose(recording, rig, *, candidates=None, structural: bool = True, progress: Progress | None = None,
-             spar_flex: bool | None = None, **kw) -> Diagnosis:
+             spar_flex: bool | None = None, smallest_effect="default", **kw) -> Diagnosis:
     """Diagnose a benchtop ``recording`` (kinematics Recording or :class:`CycleRecording`) against its ``rig``
     (parsed rig/1). ``structural``: also the candidates generated from the model's structure (screened
     when no named effect pays); ``spar_flex``: see :func:`problem_for`; ``kw`` go to
-    :func:`~solvers.identify.select.search` (``cpu_budget_s``: the search's cost bound)."""
+    :func:`~solvers.identify.select.search` (``cpu_budget_s``: the search's cost bound; ``smallest_effect``:
+    the smallest effect of interest, :class:`~solvers.identify.select.SmallestEffect` — default its
+    defaults, None: statistics alone)."""
+    from .select import SmallestEffect
+
+    rule = SmallestEffect() if isinstance(smallest_effect, str) and smallest_effect == "default" \
+        else SmallestEffect.of(smallest_effect)            # bad values fail here, before any work
     t0 = time.perf_counter()
     report(progress, 0.0, "cycles and noise floor")
     problem = problem_for(recording, rig, structural=structural, spar_flex=spar_flex)
-    res = search(problem, candidates=candidates, progress=progress, structural=structural, **kw)
+    res = search(problem, candidates=candidates, progress=progress, structural=structural, smallest_effect=rule, **kw)
     return build_diagnosis(problem, res, time.perf_counter() - t0)

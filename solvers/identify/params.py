@@ -23,7 +23,9 @@ class Parameter(Variable):
     of an effect parameter (:attr:`absent`); ``probe``: a typical size (``nominal + probe`` within the
     bounds); ``log``: search log(value) uniformly (lower > 0); ``nominal_in_bounds=False`` lets the
     no-effect value sit just outside the bounds when an effect cannot be simulated continuously down
-    to "off" (a clamp compliance → 0 is an infinitely stiff spring)."""
+    to "off" (a clamp compliance → 0 is an infinitely stiff spring); ``tolerance``: the smallest
+    departure from the no-effect value of interest (0: none declared; see
+    :class:`solvers.identify.select.SmallestEffect`)."""
 
     nominal: float = 0.0
     log: bool = False
@@ -33,6 +35,9 @@ class Parameter(Variable):
     report_scale: float = 1.0
     report_unit: str = ""
     nominal_in_bounds: bool = True
+    #: a declared tolerance [SI, same unit]: a departure from the no-effect value this small is not of
+    #: interest (the rig is not built closer; e.g. camera alignment 0.05°); 0 = none declared
+    tolerance: float = 0.0
 
     def __post_init__(self) -> None:
         lo, hi = self.lower, self.upper
@@ -44,6 +49,8 @@ class Parameter(Variable):
             raise ValueError(f"parameter {self.name!r}: nominal {self.nominal!r} must be finite")
         if self.nominal_in_bounds and not lo <= self.nominal <= hi:
             raise ValueError(f"parameter {self.name!r}: nominal = {self.nominal:g} lies outside [{lo:g}, {hi:g}]")
+        if not (math.isfinite(self.tolerance) and self.tolerance >= 0):
+            raise ValueError(f"parameter {self.name!r}: tolerance = {self.tolerance!r} must be finite and ≥ 0")
         if self.log and lo <= 0:
             raise ValueError(f"parameter {self.name!r}: log search needs lower bound > 0, got {lo:g}")
         if not self.label:

@@ -48,7 +48,10 @@ class CycleSamples:
     cycles; period_s, n_cycles;
     mean_m: (n, M, 3) the cycle mean at each sample's τ; sigma_m: (M, 3);
     noise_floor_m; reference_length_m (for %); phase_tau: τ of A, B, C, D;
-    mean_harmonics, mean_coef (M, 3, 2H+1): the Fourier cycle mean.
+    mean_harmonics, mean_coef (M, 3, 2H+1): the Fourier cycle mean;
+    origin_train_m / origin_held_m (3,) and their standard errors: the wing-root marker's mean on the
+    training / held-out cycles relative to ``origin`` (the diagnosis fits the frame origin as a
+    nuisance with that prior, issue 16).
     """
 
     tau: np.ndarray
@@ -70,6 +73,13 @@ class CycleSamples:
     phase_tau: dict
     mean_harmonics: int
     mean_coef: np.ndarray
+    #: the wing-root marker's mean over the training (even) and held-out (odd) whole cycles, relative
+    #: to the origin above [m] (3,), and their standard errors (its own scatter / √n) [m] (3,): the
+    #: origin is one noisy marker's mean, so the frame's origin is a nuisance parameter with this prior
+    origin_train_m: np.ndarray = None
+    origin_train_se_m: np.ndarray = None
+    origin_held_m: np.ndarray = None
+    origin_held_se_m: np.ndarray = None
 
     @property
     def noise_floor_pct(self) -> float:
@@ -138,6 +148,22 @@ def samples_from_recording(rec: Recording, driver_pair: tuple[str, str], markers
     if not np.all(np.isfinite(origin)):
         raise ValueError(f"recording: wing-root marker {driver_pair[0]!r} has no valid sample")
     y = np.array(rec.positions_m[inside][:, idx, :]) - origin
+    # the origin is the mean of one noisy marker (σ/√n ≈ 0.02 mm per axis at 0.9 mm, 25 cycles): its
+    # error is common to every marker and the other markers resolve it, so the diagnosis fits the
+    # origin as a nuisance with the prior these means give (train / held-out cycles apart)
+    wr = root[inside] - origin
+    even_wr = (ci % 2) == 0
+
+    def _wr_mean(sel):
+        v = wr[sel]
+        n = np.sum(np.isfinite(v), axis=0)
+        if np.any(n < 2):
+            raise ValueError(f"recording: wing-root marker {driver_pair[0]!r} has fewer than 2 valid samples in "
+                             "the training or held-out cycles")
+        return np.nanmean(v, axis=0), np.nanstd(v, axis=0, ddof=1) / np.sqrt(n)
+
+    o_tr, o_tr_se = _wr_mean(even_wr)
+    o_h, o_h_se = _wr_mean(~even_wr)
     # driver: Fourier series of the driver angle (harmonics by BIC over all cycles unless given);
     # the model's driver comes from the training (even) cycles only, and the held-out (odd) cycles
     # give an independent measurement of its coefficients for the held-out check
@@ -196,7 +222,8 @@ def samples_from_recording(rec: Recording, driver_pair: tuple[str, str], markers
     tc = float(fine[up[0]]) if up.size else 0.5
     return CycleSamples(tau, ci.astype(int), y, tuple(labels), dist, driver, driver_cov, driver_train_coef,
                         driver_held_coef, driver_held_cov, T, nc, mean, sigma,
-                        noise, float(reference_length_m), {"A": 0.0, "B": tb, "C": tc, "D": td}, Hm, mean_coef)
+                        noise, float(reference_length_m), {"A": 0.0, "B": tb, "C": tc, "D": td}, Hm, mean_coef,
+                        o_tr, np.maximum(o_tr_se, 1e-9), o_h, np.maximum(o_h_se, 1e-9))
 
 
 class CycleRecording:

@@ -46,7 +46,7 @@ from .params import Parameter
 from .recording import CycleSamples
 
 __all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
-           "at_noise_floor", "BudgetExhausted"]
+           "at_noise_floor", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES", "origin_specs"]
 
 
 class BudgetExhausted(RuntimeError):
@@ -65,6 +65,118 @@ def driver_specs(harmonics: int) -> tuple[Parameter, ...]:
             for k in range(1, H + 1)]
     return tuple(out)
 
+
+#: the frame-origin nuisance (m): recorded markers = model markers (relative to the pivot) + δo
+ORIGIN_NAMES = ("origin_dx", "origin_dy", "origin_dz")
+
+
+def origin_specs() -> tuple[Parameter, ...]:
+    """Nuisance offsets of the recording's origin (the mean wing-root marker) from the model's pivot,
+    per axis [m]. The wing-root marker's mean carries its noise (0.9 mm / √2300 ≈ 0.02 mm per axis on
+    a 25-cycle recording), common to every marker; 19 other markers resolve that, and with the origin
+    held exact a camera rotation fitted it on the blind controls (issue 16). Prior: the root marker's
+    own mean and standard error on the training cycles (:class:`CycleSamples` ``origin_train_m``)."""
+    return tuple(Parameter(n, -0.005, 0.005, 0.0, probe=2e-5, label=f"δ origin {n[-1]}", unit="m",
+                           report_scale=1e3, report_unit="mm") for n in ORIGIN_NAMES)
+
+
+#: default of :attr:`SmallestEffect.noise_fraction` (module docstring of :class:`SmallestEffect`)
+SMALLEST_NOISE_FRACTION = 0.05
+
+
+@dataclass(frozen=True)
+class SmallestEffect:
+    """The smallest effect of interest, declared before the search (issue 16): a candidate that pays
+    (BIC and held-out χ²) is accepted only if it is also of interest —
+
+    * ``noise_fraction``: switching the effect off in its fitted model (every other value kept)
+      changes the predicted markers by at least this fraction of the recording's single-sample
+      scatter σ in some cell (marker × axis × 1/20 of the cycle; RMS over the cell's samples);
+      0 turns the test off;
+    * ``tolerances`` {parameter name: SI value}: overrides of the parameters' declared
+      :attr:`Parameter.tolerance` (camera alignment 0.05° about each axis). An effect with a
+      declared tolerance is of interest only when one of its parameters departs from its no-effect
+      value by more than it; 0 removes a tolerance.
+
+    20 markers × 400 Hz × 25 cycles resolve patterns far below a marker's noise (0.06 mm of camera
+    yaw at the tip against 0.9 mm): without a declared size every such pattern of model-form error
+    is a "finding". ``None`` for the whole rule (``search(smallest_effect=None)``) is the old
+    behaviour (statistics alone)."""
+
+    noise_fraction: float = SMALLEST_NOISE_FRACTION
+    tolerances: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        f = self.noise_fraction
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not math.isfinite(f) or not 0.0 <= f <= 10.0:
+            raise ValueError(f"smallest_effect.noise_fraction = {f!r}: allowed a number in [0, 10] (a fraction "
+                             "of the single-sample scatter; 0 = off)")
+        if not isinstance(self.tolerances, Mapping):
+            raise ValueError(f"smallest_effect.tolerances = {self.tolerances!r}: allowed a mapping "
+                             "{parameter name: tolerance in SI units ≥ 0}")
+        for k, v in self.tolerances.items():
+            if not isinstance(k, str) or isinstance(v, bool) or not isinstance(v, (int, float)) \
+                    or not math.isfinite(v) or v < 0:
+                raise ValueError(f"smallest_effect.tolerances[{k!r}] = {v!r}: allowed a finite number ≥ 0 "
+                                 "(SI units of that parameter) keyed by a parameter name")
+        object.__setattr__(self, "noise_fraction", float(f))
+        object.__setattr__(self, "tolerances", {k: float(v) for k, v in self.tolerances.items()})
+
+    @classmethod
+    def of(cls, value) -> "SmallestEffect | None":
+        """``None`` → None (no rule), a number → that noise fraction with the declared tolerances,
+        a mapping → its fields, a :class:`SmallestEffect` as is; anything else: ValueError."""
+        if value is None or isinstance(value, SmallestEffect):
+            return value
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return cls(noise_fraction=value)
+        if isinstance(value, Mapping):
+            bad = set(value) - {"noise_fraction", "tolerances"}
+            if bad:
+                raise ValueError(f"smallest_effect: unknown field(s) {sorted(bad)}; allowed: noise_fraction, tolerances")
+            return cls(**dict(value))
+        raise ValueError(f"smallest_effect = {value!r}: allowed None, a noise fraction in [0, 10], a mapping "
+                         "{noise_fraction, tolerances} or a SmallestEffect")
+
+    def tolerance(self, p: Parameter) -> float:
+        return float(self.tolerances.get(p.name, p.tolerance))
+
+
+def effect_size(problem: "Problem", fr: "FitResult", name: str) -> tuple[float, str]:
+    """What effect ``name`` changes in its fitted model ``fr``: the largest RMS change of the
+    predicted markers over one cell (marker × axis × 1/20 of the cycle) when it is switched off with
+    every other value kept, in units of that marker/axis's single-sample scatter σ; and where
+    (marker, axis, bin)."""
+    e = problem.effects[name]
+    off = {k: v for k, v in fr.values.items() if k not in e.param_names()}
+    others = tuple(x for x in fr.effects if x != name)
+    d = fr.pred_m - problem.predict(off, others)
+    s = problem.samples
+    d[~np.isfinite(s.y_m)] = np.nan
+    loc = localise(d, s.tau, s.sigma_m, s.phase_tau, s.labels, s.distance_m, mean_params=2 * s.mean_harmonics + 1)
+    j, a, b = np.unravel_index(int(np.argmax(loc.ratio_fine)), loc.ratio_fine.shape)
+    peak = float(loc.ratio_fine[j, a, b])
+    lo, hi = loc.fine_edges[b], loc.fine_edges[b + 1]
+    return peak, f"{s.labels[j]} {'xyz'[a]} at τ {lo:.2f}–{hi:.2f}, {peak:.2f}× its single-sample scatter"
+
+
+def _of_interest(problem: "Problem", fr: "FitResult", name: str, rule: SmallestEffect | None) -> str | None:
+    """None when effect ``name`` (fitted in ``fr``) is of interest under ``rule``; else why not (words)."""
+    if rule is None:
+        return None
+    e = problem.effects[name]
+    why = []
+    tol = [(p, rule.tolerance(p)) for p in e.params if rule.tolerance(p) > 0]
+    if tol and not any(abs(fr.values[p.name] - p.absent) > t for p, t in tol):
+        why.append("its parameters sit inside their declared tolerances (" + "; ".join(
+            f"{p.label} = {p.fmt(fr.values[p.name]).split(' = ', 1)[1]} within ±{t * p.report_scale:.3g}"
+            f"{(' ' + (p.report_unit or p.unit)) if (p.report_unit or p.unit) else ''}" for p, t in tol) + ")")
+    if rule.noise_fraction > 0:
+        peak, where = effect_size(problem, fr, name)
+        if peak < rule.noise_fraction:
+            why.append(f"switched off, it changes the prediction by at most {peak:.3f}× the single-sample scatter "
+                       f"({where}), below the declared {rule.noise_fraction:g}×")
+    return "; and ".join(why) if why else None
 
 
 def _scale(spec: Parameter) -> float:
@@ -107,12 +219,15 @@ class Problem:
     ``effects.SPAR_SPECS``). sim_kw: overrides of ``dsnm_terms.DSNM_SIM``. Every prediction is one steady DSNM cycle
     (:meth:`dsnm_terms.DSNMSetup.simulate`), cached by its values; with ``warm_start`` each run
     starts from the end state of the last run of the same model structure (2 cycles instead of
-    4–10 from rest; the steady-state tolerance, 1e-6 m, bounds the difference).
+    4–10 from rest; the steady-state tolerance, 1e-6 m, bounds the difference). ``fit_origin``: the
+    frame origin (the mean wing-root marker) is a nuisance offset with the prior the root marker's
+    scatter gives (:func:`origin_specs`); False holds it exact (the behaviour before issue 16, session 8).
     """
 
     def __init__(self, samples: CycleSamples, layout, nominal: Mapping[str, float], *, beta_s: float = 0.0014,
                  sim_samples: int = 128, nominal_specs: Sequence[Parameter] = NOMINAL_SPECS,
-                 sim_kw: Mapping | None = None, warm_start: bool = True, spar_flex: bool = True):
+                 sim_kw: Mapping | None = None, warm_start: bool = True, spar_flex: bool = True,
+                 fit_origin: bool = True):
         self.samples = samples
         self.layout = layout
         self.nominal = dict(nominal)
@@ -130,12 +245,23 @@ class Problem:
         self.train, self.held = samples.split()
         self.w = 1.0 / samples.sigma_m  # (M, 3)
         nd = samples.driver_cov.shape[0]
-        self.driver_specs = driver_specs((nd - 1) // 2)
-        self._driver_names = tuple(d.name for d in self.driver_specs)
+        drv_specs = driver_specs((nd - 1) // 2)
+        self._driver_names = tuple(d.name for d in drv_specs)
         L = np.linalg.cholesky(samples.driver_cov + 1e-18 * np.eye(nd))
-        self._prior_w = np.linalg.inv(L)
         Lh = np.linalg.cholesky(samples.driver_held_cov + 1e-18 * np.eye(nd))
-        self._held_w = np.linalg.inv(Lh)
+        pw, hw = np.linalg.inv(L), np.linalg.inv(Lh)
+        # the nuisance parameters: the driver's Fourier coefficients, then the frame origin (when the
+        # samples carry the root marker's statistics); their whitened priors are block-diagonal
+        self._origin = bool(fit_origin) and samples.origin_train_m is not None
+        if self._origin:
+            drv_specs = drv_specs + origin_specs()
+            pw = _block_diag(pw, np.diag(1.0 / np.asarray(samples.origin_train_se_m, float)))
+            hw = _block_diag(hw, np.diag(1.0 / np.asarray(samples.origin_held_se_m, float)))
+        #: every nuisance parameter (driver corrections and the origin offset), fitted in every fit
+        self.driver_specs = drv_specs
+        self._nuisance_names = tuple(d.name for d in drv_specs)
+        self._prior_w = pw
+        self._held_w = hw
         self._cache: dict = {}
         self._warm: dict = {}
         self.warm_start = bool(warm_start)
@@ -157,6 +283,18 @@ class Problem:
         """CPU seconds left of the search's budget (inf without one)."""
         return math.inf if self.cpu_deadline is None else self.cpu_deadline - time.process_time()
 
+    def _origin_delta(self, values: Mapping[str, float]) -> np.ndarray:
+        """The frame-origin offset δo (3,) [m] in ``values``."""
+        return np.array([float(values.get(n, 0.0)) for n in ORIGIN_NAMES])
+
+    def _nuisance(self, values: Mapping[str, float]) -> np.ndarray:
+        """Every nuisance value minus its prior mean (driver: 0; origin: the root marker's mean), in
+        the order of :attr:`driver_specs`, for the training prior (``held``: the held-out one)."""
+        v = self._driver_delta(values)
+        if self._origin:
+            v = np.concatenate([v, self._origin_delta(values) - self.samples.origin_train_m])
+        return v
+
     def _driver_delta(self, values: Mapping[str, float]) -> np.ndarray:
         """The driver corrections in ``values`` as a coefficient vector (c, a1..aH, b1..bH), rad."""
         return np.array([float(values.get(n, 0.0)) for n in self._driver_names])
@@ -176,7 +314,7 @@ class Problem:
     def _cycle(self, values: Mapping[str, float], effects: Sequence[str]):
         """(spline of the steady cycle's markers in τ, its values at the samples, output effects)."""
         effs = [self.effects[e] for e in effects]
-        out_only = {p.name for e in effs if e.dsnm is None for p in e.params}
+        out_only = {p.name for e in effs if e.dsnm is None for p in e.params} | set(ORIGIN_NAMES)
         dyn = {k: float(v) for k, v in values.items() if k not in out_only}
         key = (tuple(sorted(dyn.items())), tuple(sorted(e.name for e in effs if e.dsnm is not None)))
         out_effects = [e for e in effs if e.output is not None]
@@ -224,7 +362,7 @@ class Problem:
         (cs, cyc), out_effects = self._cycle(values, effects)
         for e in out_effects:
             cyc = e.output(cyc, values)
-        return cyc
+        return cyc + self._origin_delta(values) if self._origin else cyc
 
     def predict_at(self, values: Mapping[str, float], effects: Sequence[str], tau: np.ndarray) -> np.ndarray:
         """Model markers (len(tau), M, 3) at normalised times ``tau`` (for overlays)."""
@@ -232,7 +370,7 @@ class Problem:
         cyc = cs(np.asarray(tau, float) % 1.0)
         for e in out_effects:
             cyc = e.output(cyc, values)
-        return cyc
+        return cyc + self._origin_delta(values) if self._origin else cyc
 
     def weighted(self, pred: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """Residuals (y − pred)/σ of the valid samples in ``mask``, flattened."""
@@ -240,8 +378,9 @@ class Problem:
         return r[np.isfinite(r)]
 
     def prior_residual(self, values: Mapping[str, float]) -> np.ndarray:
-        """Whitened driver corrections: the Gaussian prior the driver-angle scatter sets."""
-        return self._prior_w @ self._driver_delta(values)
+        """Whitened nuisance values: the Gaussian prior the driver-angle scatter (and the root marker's
+        scatter, for the origin) sets."""
+        return self._prior_w @ self._nuisance(values)
 
     def penalty_residual(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
         """Regularisation rows of the effects that have one (the nonparametric term's roughness)."""
@@ -252,8 +391,10 @@ class Problem:
         """The model's driver (training measurement + corrections) against the held-out cycles'
         own driver measurement, whitened — part of the held-out check, so an effect absorbed by
         the driver corrections is tested on unseen driver data too."""
-        d = self.samples.driver_train_coef + self._driver_delta(values)
-        return self._held_w @ (d - self.samples.driver_held_coef)
+        d = self.samples.driver_train_coef + self._driver_delta(values) - self.samples.driver_held_coef
+        if self._origin:       # the model's origin against the held-out cycles' own root-marker mean
+            d = np.concatenate([d, self._origin_delta(values) - self.samples.origin_held_m])
+        return self._held_w @ d
 
     def specs_for(self, effects: Sequence[str]) -> tuple[Parameter, ...]:
         specs = list(self.nominal_specs) + list(self.driver_specs)
@@ -305,6 +446,13 @@ class Problem:
 #: integrated adaptively (LSODA), so its output is smooth only down to ~1e-7 relative; scipy's
 #: default step at x = 0 (1.5e-8) would difference integrator noise
 FD_STEP = 0.02
+
+
+def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros((a.shape[0] + b.shape[0], a.shape[1] + b.shape[1]))
+    out[:a.shape[0], :a.shape[1]] = a
+    out[a.shape[0]:, a.shape[1]:] = b
+    return out
 
 
 def _fd_jac(fun, lo: np.ndarray, hi: np.ndarray, step: float = FD_STEP):
@@ -387,7 +535,7 @@ class Candidate:
 def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list[Candidate]:
     """Signature screening of ``candidates`` against the base fit's residual (module docstring, 2)."""
     tr = problem.train
-    drv_names = list(problem._driver_names)
+    drv_names = list(problem._nuisance_names)
     # data rows, then the driver-prior rows (a re-tuned driver pays its prior: absorbing an effect
     # into the driver nuisance is not free, so the screen must see that cost too)
     r = np.concatenate([problem.weighted(base.pred_m, tr), -problem.prior_residual(base.values)])
@@ -511,6 +659,10 @@ class SearchResult:
     dropped: tuple = ()
     #: why the search stopped early (its CPU budget ran out), or None
     stopped: str | None = None
+    #: candidates that paid but fell below the smallest effect of interest: name → the sentence
+    below_interest: dict = field(default_factory=dict)
+    #: the rule in force (:class:`SmallestEffect`) or None
+    smallest_effect: "SmallestEffect | None" = None
 
 
 def _localise(problem: Problem, fr: FitResult) -> Localisation:
@@ -571,7 +723,7 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
            bic_margin: float = 10.0, heldout_margin: float = 10.0, max_effects: int = 3,
            ambiguity_margin: float = 6.0, max_widen: int = 2, backward: bool = True, structural: bool = True,
            nonparametric: bool = True, progress: Progress | None = None,
-           cpu_budget_s: float | None = None) -> SearchResult:
+           cpu_budget_s: float | None = None, smallest_effect="default") -> SearchResult:
     """The whole selection loop (module docstring). After each acceptance every accepted effect is
     re-tested in the current model (backward step: refit without it; dropped unless it still pays on
     both BIC and held-out χ²); a parameter at a bound gets the bound widened and the fit redone; a
@@ -580,7 +732,20 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
     ``cpu_budget_s``: the cost bound of the whole search in process CPU seconds (None: none). Every
     new DSNM run checks it and no run outlasts it; when it runs out the search stops with the model
     accepted so far and says so (``SearchResult.stopped``); if it runs out before the nominal
-    parameters are re-tuned, :class:`BudgetExhausted` is raised."""
+    parameters are re-tuned, :class:`BudgetExhausted` is raised.
+
+    ``smallest_effect``: the smallest effect of interest (:class:`SmallestEffect`; "default": its
+    defaults; a number: the noise fraction; None: no such rule). A candidate that pays but is not of
+    interest is not accepted and is reported in ``SearchResult.below_interest``; the backward step
+    drops an accepted effect that is no longer of interest too."""
+    rule = SmallestEffect() if isinstance(smallest_effect, str) and smallest_effect == "default" \
+        else SmallestEffect.of(smallest_effect)
+    if rule is not None:
+        known = {p.name for e in problem.effects.values() for p in e.params}
+        bad = sorted(set(rule.tolerances) - known)
+        if bad:
+            raise ValueError(f"smallest_effect.tolerances: unknown parameter(s) {bad}; allowed: the candidates' "
+                             f"parameters, e.g. {sorted(known)[:8]}")
     names = problem.candidate_names(candidates)
     if cpu_budget_s is not None:
         if not (isinstance(cpu_budget_s, (int, float)) and math.isfinite(cpu_budget_s) and cpu_budget_s > 0):
@@ -588,13 +753,14 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
         problem.cpu_deadline = time.process_time() + float(cpu_budget_s)
     try:
         return _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects,
-                       ambiguity_margin, max_widen, backward, structural, nonparametric, progress, cpu_budget_s)
+                       ambiguity_margin, max_widen, backward, structural, nonparametric, progress, cpu_budget_s,
+                       rule)
     finally:
         problem.cpu_deadline = None
 
 
 def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects, ambiguity_margin,
-            max_widen, backward, structural, nonparametric, progress, cpu_budget_s) -> SearchResult:
+            max_widen, backward, structural, nonparametric, progress, cpu_budget_s, rule=None) -> SearchResult:
     """The loop of :func:`search` (its arguments, checked)."""
     # tiers: the named physics first; the candidates generated from the model's structure only when no
     # named one pays (affordable: a structural screen is one linearised run per candidate)
@@ -613,6 +779,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
     steps: list[Step] = []
     accepted: list[str] = []
     dropped_all: list[str] = []
+    below: dict[str, str] = {}          # paid but below the smallest effect of interest: name → why
     frac = 0.15
     stage = ["screening"]
     stopped = None
@@ -628,7 +795,8 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             scr_all: list = []
             best = None
             for tier in tiers:
-                remaining = [n for n in tier if n not in accepted and n not in dropped_all and n not in problem.failed]
+                remaining = [n for n in tier if n not in accepted and n not in dropped_all and n not in problem.failed
+                             and n not in below]
                 if not remaining:
                     continue
                 rep(frac, f"screening {len(remaining)} candidates")
@@ -657,6 +825,11 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                     refits[n] = fr
                 passing = {n: fr for n, fr in refits.items() if pays(fr, base, bic_margin, heldout_margin)
                            and n not in problem.failed}
+                for n in list(passing):        # the smallest effect of interest, declared up front
+                    why = _of_interest(problem, passing[n], n, rule)
+                    if why is not None:
+                        below[n] = _below_text(problem, passing[n], base, n, why)
+                        del passing[n]
                 best = min(passing, key=lambda n: passing[n].bic) if passing else None
                 if best is not None:
                     break
@@ -676,7 +849,11 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                         problem.failed.setdefault(npc.name, problem.last_failure)
                     refits[npc.name] = fr
                     if pays(fr, base, bic_margin, heldout_margin) and npc.name not in problem.failed:
-                        best = npc.name
+                        why = _of_interest(problem, fr, npc.name, rule)
+                        if why is None:
+                            best = npc.name
+                        else:
+                            below[npc.name] = _below_text(problem, fr, base, npc.name, why)
             if best is None:
                 steps.append(Step(base, scr, refits, None, loc))
                 break
@@ -697,7 +874,8 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                         others = tuple(a for a in new_base.effects if a != old)
                         rep(frac + 0.2, f"re-testing {old} with {best} in the model")
                         without = refit(problem, others, {k: v for k, v in new_base.values.items()}, max_nfev=20)
-                        if not pays(new_base, without, bic_margin, heldout_margin):
+                        if not pays(new_base, without, bic_margin, heldout_margin) or \
+                                _of_interest(problem, new_base, old, rule) is not None:
                             dropped[old] = without
                             accepted.remove(old)
                             dropped_all.append(old)
@@ -720,7 +898,13 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
         steps.append(Step(base, [], {}, None, loc_final))
     report(progress, 1.0, "done")
     return SearchResult(untuned, retuned, steps, base, tuple(accepted), at_noise_floor(base), loc_final,
-                        dict(problem.failed), tuple(dropped_all), stopped)
+                        dict(problem.failed), tuple(dropped_all), stopped, below, rule)
+
+
+def _below_text(problem: "Problem", fr: "FitResult", base: "FitResult", name: str, why: str) -> str:
+    e = problem.effects[name]
+    return (f"{e.title} pays (ΔBIC {fr.bic - base.bic:+.1f}, held-out Δχ² {fr.chi2_held - base.chi2_held:+.1f}) but "
+            f"is below the smallest effect of interest: {why}; not reported as a finding")
 
 
 def _fit_fixed(problem: Problem, values: Mapping[str, float]) -> FitResult:

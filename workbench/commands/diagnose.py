@@ -11,7 +11,7 @@ from pathlib import Path
 
 from solvers.progress import Progress
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "smallest_effect_arg"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,6 +25,42 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cpu-budget", type=float, default=None, metavar="SECONDS",
                         help="cost bound of the search in CPU seconds: when spent, it stops with the effects "
                              "accepted so far and says so (default: none; every DSNM run has its own cap)")
+    parser.add_argument("--smallest-effect", default=None, metavar="FRACTION|off",
+                        help="smallest effect of interest: an effect that pays is reported only if switching it off "
+                             "changes the prediction by at least FRACTION of the single-sample scatter in some "
+                             "marker/axis/twentieth of the cycle (default 0.05; 'off': statistics alone, no "
+                             "tolerances either)")
+    parser.add_argument("--tolerance", action="append", default=[], metavar="PARAM=VALUE",
+                        help="a declared tolerance of an effect parameter in SI units (repeatable), e.g. "
+                             "camera_yaw_rad=0.0017; the declared ones (camera alignment 0.05°) hold otherwise")
+
+
+def smallest_effect_arg(fraction: str | None, tolerances: list[str]):
+    """``--smallest-effect`` / ``--tolerance`` → the ``smallest_effect`` of :func:`solvers.identify.diagnose`
+    (checked there: ValueError naming the field, the value and what is allowed)."""
+    from solvers.identify import SmallestEffect
+
+    if fraction is not None and fraction.strip().lower() == "off":
+        if tolerances:
+            raise ValueError("--tolerance with --smallest-effect off: the rule is off; drop one of them")
+        return None
+    if fraction is None:
+        f = SmallestEffect().noise_fraction
+    else:
+        try:
+            f = float(fraction)
+        except ValueError:
+            raise ValueError(f"--smallest-effect {fraction!r}: allowed a number in [0, 10] or 'off'") from None
+    tol = {}
+    for t in tolerances:
+        name, sep, val = t.partition("=")
+        try:
+            tol[name.strip()] = float(val)
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            raise ValueError(f"--tolerance {t!r}: allowed PARAM=VALUE (a parameter name and a number in SI units)")
+    return SmallestEffect(noise_fraction=f, tolerances=tol)
 
 
 def run(args: argparse.Namespace, progress: Progress | None = None) -> dict:
@@ -46,7 +82,8 @@ def run(args: argparse.Namespace, progress: Progress | None = None) -> dict:
     if budget is not None and not (budget > 0 and budget < float("inf")):
         raise ValueError(f"--cpu-budget {budget!r}: must be a finite number of CPU seconds > 0")
     d = diagnose(rec, rig, candidates=cands, structural=not getattr(args, "no_structural", False), progress=progress,
-                 cpu_budget_s=budget)
+                 cpu_budget_s=budget, smallest_effect=smallest_effect_arg(getattr(args, "smallest_effect", None),
+                                                                          getattr(args, "tolerance", None) or []))
     out = d.to_dict()
     if args.overlay:
         out["overlay"] = {k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in d.overlay.items()}

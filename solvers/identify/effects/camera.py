@@ -1,4 +1,9 @@
-"""Camera-frame misalignment: recorded markers = R_y(β)·R_z(γ)·model markers (no dynamics)."""
+"""Camera-frame misalignment: recorded markers = R_y(β)·R_z(γ)·model markers (no dynamics).
+
+Declared tolerance (:attr:`Parameter.tolerance`): 0.05° about each axis — what a benchtop's camera
+calibration (a wand and an L-frame laid on the rig) is trusted to; a fitted misalignment inside it is
+not of interest (:class:`solvers.identify.select.SmallestEffect`, issue 16).
+"""
 from __future__ import annotations
 
 import math
@@ -9,10 +14,13 @@ import numpy as np
 from ..params import Parameter
 from .base import DEG, Effect, register_effect
 
+#: the camera alignment a benchtop is set up to (rad, each axis)
+ALIGNMENT_TOLERANCE_RAD = math.radians(0.05)
+
 PARAMS = (Parameter("camera_yaw_rad", -0.2, 0.2, 0.0, probe=math.radians(0.5), label="γ (about z)", unit="rad",
-                    report_scale=DEG, report_unit="°"),
+                    report_scale=DEG, report_unit="°", tolerance=ALIGNMENT_TOLERANCE_RAD),
           Parameter("camera_pitch_rad", -0.2, 0.2, 0.0, probe=math.radians(0.5), label="β (about y)", unit="rad",
-                    report_scale=DEG, report_unit="°"))
+                    report_scale=DEG, report_unit="°", tolerance=ALIGNMENT_TOLERANCE_RAD))
 
 
 def output(markers: np.ndarray, v: Mapping[str, float]) -> np.ndarray:
