@@ -81,7 +81,7 @@ def origin_specs() -> tuple[Parameter, ...]:
 
 
 #: default of :attr:`SmallestEffect.noise_fraction` (module docstring of :class:`SmallestEffect`)
-SMALLEST_NOISE_FRACTION = 0.05
+SMALLEST_NOISE_FRACTION = 0.1
 
 
 @dataclass(frozen=True)

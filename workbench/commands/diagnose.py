@@ -28,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--smallest-effect", default=None, metavar="FRACTION|off",
                         help="smallest effect of interest: an effect that pays is reported only if switching it off "
                              "changes the prediction by at least FRACTION of the single-sample scatter in some "
-                             "marker/axis/twentieth of the cycle (default 0.05; 'off': statistics alone, no "
+                             "marker/axis/twentieth of the cycle (default 0.1; 'off': statistics alone, no "
                              "tolerances either)")
     parser.add_argument("--tolerance", action="append", default=[], metavar="PARAM=VALUE",
                         help="a declared tolerance of an effect parameter in SI units (repeatable), e.g. "
