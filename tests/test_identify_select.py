@@ -286,6 +286,7 @@ def test_the_smallest_effect_rule_drops_a_rotation_inside_its_tolerance_and_keep
     p = _with_rotation(s, math.radians(0.035), tol)
     d = build_diagnosis(p, search(p, structural=False), 0.0)
     assert d.findings == [] and "Below the smallest effect of interest: a camera yaw pays" in d.note()
+    assert "inside their declared tolerances" in d.note() and "no candidate above the smallest effect" in d.note()
     assert d.to_dict()["smallest_effect"]["noise_fraction"] == SmallestEffect().noise_fraction
     large = search(_with_rotation(s, math.radians(0.15), tol), structural=False)
     assert large.accepted == ("eff_rot",) and not large.below_interest

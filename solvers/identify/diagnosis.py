@@ -113,7 +113,9 @@ class Diagnosis:
         if not self.findings:
             if self.at_noise_floor:
                 L.append("No omitted effect is needed: re-tuning the nominal parameters brings the model to the "
-                         "noise floor, and no candidate improves the held-out cycles and the BIC together.")
+                         "noise floor, and no candidate" + (" above the smallest effect of interest"
+                                                           if self.below_interest else "")
+                         + " improves the held-out cycles and the BIC together.")
         for i, f in enumerate(self.findings, 1):
             head = "Unnamed (not in the library, modelled without a name)" if f.kind == "nonparametric" else "Missing"
             L.append(f"{i}. {head}: {f.title}. {f.mechanism}")

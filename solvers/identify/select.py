@@ -904,7 +904,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
 def _below_text(problem: "Problem", fr: "FitResult", base: "FitResult", name: str, why: str) -> str:
     e = problem.effects[name]
     return (f"{e.title} pays (ΔBIC {fr.bic - base.bic:+.1f}, held-out Δχ² {fr.chi2_held - base.chi2_held:+.1f}) but "
-            f"is below the smallest effect of interest: {why}; not reported as a finding")
+            f"{why}; not reported as a finding")
 
 
 def _fit_fixed(problem: Problem, values: Mapping[str, float]) -> FitResult:
