@@ -351,3 +351,19 @@ def test_the_frame_origin_is_fitted_so_an_offset_root_marker_is_no_camera_rotati
     held = search(_with_rotation(s, 0.0, 0.0, base=s0.mean_m, fit_origin=False), structural=False,
                   smallest_effect=None)
     assert held.accepted == ("eff_rot",)
+
+
+def test_the_cli_flags_of_the_smallest_effect_become_the_rule_or_a_named_error():
+    from solvers.identify import SmallestEffect
+    from workbench.commands.diagnose import smallest_effect_arg
+
+    assert smallest_effect_arg(None, []) == SmallestEffect()
+    assert smallest_effect_arg("off", []) is None
+    r = smallest_effect_arg("0.3", ["camera_yaw_rad=0.002"])
+    assert r.noise_fraction == 0.3 and r.tolerances == {"camera_yaw_rad": 0.002}
+    for frac, tol, msg in (("lots", [], "--smallest-effect 'lots'"), ("-1", [], "noise_fraction = -1"),
+                           (None, ["camera_yaw_rad"], "--tolerance 'camera_yaw_rad'"),
+                           (None, ["camera_yaw_rad=x"], "--tolerance 'camera_yaw_rad=x'"),
+                           ("off", ["camera_yaw_rad=0.1"], "the rule is off")):
+        with pytest.raises(ValueError, match=msg):
+            smallest_effect_arg(frac, tol)
