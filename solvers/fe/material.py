@@ -19,9 +19,22 @@ uniaxial test reproduces the curve exactly at small strain. F is piecewise
 linear between the points and continues past the last point with a slope of
 1e-3·E0 (keeps the tangent positive definite). Compression mirrors tension
 because the law depends on |e| only. Decision recorded in docs/decisions.md.
+
+Volume barrier (issue 17, session 8): the bulk term K·tr(E) is measured in Green–Lagrange
+strain, which does not see volume loss when one stretch shrinks while another grows
+(tr E ≈ 0 at stretches 0.18 / 1.0 / 1.39, J = 0.25): under uniaxial strain its nominal
+stress λ·S11 has a minimum at λ ≈ 0.59 and the law is unstable below it. Thin hinges of the
+BTSCM study crushed single corner elements that way (J → 0.25, Cauchy von Mises 166 MPa) and
+their Newton iterations stalled at 95–99 % of the load. ``MultilinearElastic`` therefore adds
+a barrier energy U(x) = K·x³/(6w) on x = ln(j_barrier/J) > 0 (J = det F; j_barrier 0.9,
+w 0.1): zero with its first two derivatives at J = j_barrier, so every state with J ≥ 0.9
+everywhere (all designs that converged before) is unchanged, and it stiffens to the bulk
+modulus K at 10 % further volume loss. S gains −U'(x)·C⁻¹ and the tangent
+U''·C⁻¹⊗C⁻¹ + 2U'·𝕀(C⁻¹), 𝕀_IJKL = ½(C⁻¹_IK C⁻¹_JL + C⁻¹_IL C⁻¹_JK).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,6 +48,8 @@ DELRIN_CURVE = ((0, 0), (1, 14), (2, 22), (4, 31), (6, 36), (8, 39), (10, 41),
                 (14, 43), (20, 44.5), (30, 45), (40, 45))
 
 _I6 = np.array([1.0, 1, 1, 0, 0, 0])
+_VI = np.array([0, 1, 2, 1, 0, 0])         # Voigt index a -> tensor (I, J)
+_VJ = np.array([0, 1, 2, 2, 2, 1])
 _PDEV = np.diag([1.0, 1, 1, 0.5, 0.5, 0.5]) - np.outer(_I6, _I6) / 3.0
 
 
@@ -89,6 +104,10 @@ class MultilinearElastic:
     rho_kg_m3: float = 1420.0
     yield_pa: float = 45e6
     name: str = "delrin"
+    #: volume ratio J below which the barrier energy acts (see the module docstring); 0: off
+    j_barrier: float = 0.9
+    #: the barrier reaches the bulk modulus K at x = ln(j_barrier/J) = barrier_width
+    barrier_width: float = 0.1
 
     def __post_init__(self) -> None:
         check_positive("E_pa", self.E_pa, "Pa")
@@ -102,6 +121,8 @@ class MultilinearElastic:
         eq = c[:, 0] - (1 - 2 * self.nu) * c[:, 1] / (3 * self.E_pa)
         if np.any(np.diff(eq) <= 0):
             raise ValueError("curve is steeper than E_pa somewhere; the equivalent-strain map is not monotone")
+        check_range("j_barrier", self.j_barrier, 0.0, 0.999)
+        check_positive("barrier_width", self.barrier_width)
         object.__setattr__(self, "_eq", eq)
         object.__setattr__(self, "_sig", c[:, 1].copy())
 
@@ -138,6 +159,20 @@ class MultilinearElastic:
         S = self.K * tr[:, None] * _I6 + phi[:, None] * ev
         D = (self.K * np.outer(_I6, _I6)[None] + phi[:, None, None] * _PDEV[None]
              + c2[:, None, None] * ev[:, :, None] * ev[:, None, :])
+        if self.j_barrier > 0:
+            C = 2.0 * E + np.eye(3)
+            detC = np.linalg.det(C)
+            sel = np.flatnonzero(detC < self.j_barrier ** 2)
+            if len(sel):                       # the volume barrier (module docstring)
+                Ci = np.linalg.inv(C[sel])
+                x = math.log(self.j_barrier) - 0.5 * np.log(detC[sel])
+                U1 = self.K * x * x / (2.0 * self.barrier_width)         # dU/dx
+                U2 = self.K * x / self.barrier_width                     # d²U/dx²
+                Civ = _voigt(Ci)
+                A = 0.5 * (Ci[:, _VI[:, None], _VI[None, :]] * Ci[:, _VJ[:, None], _VJ[None, :]]
+                           + Ci[:, _VI[:, None], _VJ[None, :]] * Ci[:, _VJ[:, None], _VI[None, :]])
+                S[sel] -= U1[:, None] * Civ
+                D[sel] += U2[:, None, None] * Civ[:, :, None] * Civ[:, None, :] + 2.0 * U1[:, None, None] * A
         return S, D
 
 

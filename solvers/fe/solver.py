@@ -89,7 +89,7 @@ class FESolver:
     """
 
     #: changes whenever a change of the solver can change its results (evaluation caches key on it)
-    VERSION = "3"
+    VERSION = "4"
 
     def __init__(self, mesh, material: LinearElastic | MultilinearElastic | None = None,
                  contact: bool | None = None, contact_penalty: float = 10.0,
@@ -154,6 +154,8 @@ class FESolver:
         #: _newton); off: it saved no iteration on BTSCM456A (the faceted master is only C0)
         self.contact_curvature = False
         self._amg_failed = False
+        self._last_shifted = False
+        self.n_shifted = 0                # steps with a shifted (indefinite) tangent
         self.n_factor = 0
         self.n_gmres_iter = 0
         self.n_iterative = 0
@@ -364,7 +366,12 @@ class FESolver:
         """Solve K x = r to ‖Kx − r‖ ≤ rtol·‖r‖: GMRES right-preconditioned by the last
         sparse LU factor of a (recent) tangent, refactorising when one restart cycle
         (``gmres_restart`` iterations) does not reach the tolerance."""
-        use_amg = self.linear_solver == "amg" or (self.linear_solver == "auto" and self.ndof > 60000)
+        # "auto" takes AMG only without CHOLMOD: smoothed-aggregation CG never converged on these
+        # tangents (the 6 tip unknowns; indefinite ones abort CG), and in the 40 x 10 study it
+        # cost the > 60 000-DOF thin-hinge designs ~2 min each before falling back (session 8)
+        self._last_shifted = False
+        use_amg = self.linear_solver == "amg" or (self.linear_solver == "auto" and self.ndof > 60000
+                                                   and _cholmod is None)
         if use_amg and not self._amg_failed:
             import pyamg
             ml = pyamg.smoothed_aggregation_solver(K, B=self._rigid_modes(), symmetry="symmetric",
@@ -446,6 +453,9 @@ class FESolver:
                         return x
                 except _cholmod.CholmodError:
                     self._chol_symbolic = None
+            x = self._shifted_step(K, r)
+            if x is not None:
+                return x
             if _DEBUG:
                 print("  CHOLMOD refused: SuperLU", flush=True)
         Kc = K.tocsc()
@@ -461,6 +471,39 @@ class FESolver:
         lu = spla.splu(Kc, permc_spec="MMD_AT_PLUS_A")
         self._fac = lu.solve
         return lu.solve(r)
+
+    def _shifted_step(self, K: sp.csr_matrix, r: np.ndarray) -> np.ndarray | None:
+        """Solution of (K + τ·|diag K|) x = r for the smallest τ = 1e-4·10ᵏ (k ≤ 6) that CHOLMOD
+        accepts: the step for a tangent that is not positive definite (issue 17, session 8).
+
+        Far from equilibrium (a predictor that overshoots, a thin hinge at 20–30° of bending
+        with its tip-rotation term Gθ) the reduced tangent can be indefinite; its Newton step
+        heads for a saddle and SuperLU (the old fallback) cost ~10× a Cholesky on these meshes.
+        The shifted matrix is positive definite, so the step descends the potential energy;
+        near a stable equilibrium the tangent is positive definite again and the plain Newton
+        step returns (the converged state is decided by the residual alone). The factor is
+        not kept (the next solve factorises the true tangent). None when no τ works."""
+        d = np.abs(K.diagonal())
+        d = np.where(d > 0, d, d.max())
+        tau = 1e-4
+        for _ in range(7):
+            Ks = (K + sp.diags(tau * d)).tocsc()
+            try:
+                F = _cholmod.analyze(Ks, mode="supernodal")
+                F.cholesky_inplace(Ks)
+                x = F(r)
+            except _cholmod.CholmodError:
+                tau *= 10.0
+                continue
+            if not np.all(np.isfinite(x)):
+                return None
+            self.n_shifted += 1
+            self._fac = None
+            self._last_shifted = True
+            if _DEBUG:
+                print(f"  indefinite tangent: shifted by {tau:.0e}·|diag K|", flush=True)
+            return x
+        return None
 
     def _contact_step(self, K, r, rtol: float = 1e-9):
         """Newton correction with the contact set of the linearised step (semi-smooth Newton).
@@ -513,7 +556,7 @@ class FESolver:
         set passes of :meth:`_contact_step` change K by a few contact terms, so x0 is close)."""
         res = b - K @ x0
         rr = float(np.linalg.norm(res))
-        if rr <= atol:
+        if rr <= atol or self._last_shifted:        # a shifted (descent) step is not refined
             return x0
         return x0 + self._solve(K, res, min(0.5, atol / rr))
 

@@ -17,13 +17,16 @@
                "exploration": num (β of the σ bonus, 1), "local_fraction": num (0.3)},
  "archive": "file name in the study file's folder",
  "cache": "file name in the study file's folder" | null,   # evaluation cache shared by studies
- "confirm": null | {"family_params": {...}}}   # multi-fidelity: see below
+ "confirm": null | {"family_params": {...}, "budget": int|null}}   # multi-fidelity: see below
 ```
 With ``confirm``, every evaluation of the search is a screening run (``family_params``,
 e.g. the coarse mesh; archived ``screened``); when the search stops, each design of the
 screened APOF is run again with ``family_params`` updated by ``confirm.family_params``
 (e.g. the default mesh) and archived ``ok``: the reported APOF holds confirmed
-designs only.
+designs only. ``confirm.budget`` (null: all) caps how many designs of the screened APOF
+are confirmed; they are taken in order of decreasing crowding distance on the screened
+front (its extremes first, ties by archive id), and the study result says how many
+screened-front designs stay unconfirmed (never shown as Pareto-optimal).
 ```
 ```
 Units are those of the variable and output names (deg, mm, N·m/rad, %), i.e. the
@@ -93,7 +96,8 @@ STUDY_SCHEMA: dict = {
         "archive": {"type": "string", "minLength": 1},
         "cache": {"type": ["string", "null"], "minLength": 1},
         "confirm": {"type": ["object", "null"], "additionalProperties": False, "required": ["family_params"],
-                    "properties": {"family_params": {"type": "object"}}},
+                    "properties": {"family_params": {"type": "object"},
+                                   "budget": {"type": ["integer", "null"], "minimum": 0}}},
     },
 }
 

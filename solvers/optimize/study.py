@@ -69,12 +69,17 @@ class StudyResult:
     corrupt_lines: int = 0
     spread_history: tuple[float, ...] = ()
     messages: tuple[str, ...] = ()
+    #: multi-fidelity: designs of the screened APOF confirmed, and those left unconfirmed
+    #: (over the confirmation budget; never on the reported APOF); None without ``confirm``
+    confirmed: int | None = None
+    unconfirmed: int | None = None
 
     def to_dict(self) -> dict:
         return {"evaluations": self.evaluations, "designs": self.designs, "unique": self.unique,
                 "apof_size": self.apof_size, "generations": self.generations, "stop_reason": self.stop_reason,
                 "archive": self.archive, "seconds": self.seconds, "corrupt_lines": self.corrupt_lines,
-                "spread_history": list(self.spread_history), "messages": list(self.messages)}
+                "spread_history": list(self.spread_history), "messages": list(self.messages),
+                "confirmed": self.confirmed, "unconfirmed": self.unconfirmed}
 
 
 def _enc(v):
@@ -312,9 +317,13 @@ class Study:
             p.update(self.spec.confirm["family_params"])
         return p
 
-    def _confirm(self, gen: int, executor: Executor, writer: ArchiveWriter) -> int:
-        """Run every design of the screened APOF at the confirmation fidelity (generation
-        ``gen``, archived ``ok``); returns how many were run or found in the archive."""
+    def confirmation_order(self) -> list[dict]:
+        """The screened APOF (unique, unpenalised, non-dominated ``screened`` records) in the
+        order confirmation takes it: decreasing crowding distance on that front (NSGA-II's
+        crowding, pymoo's ``calc_crowding_distance``: the extremes of every objective first),
+        ties by archive id. A budgeted confirmation runs a prefix of this list, so the
+        confirmed designs spread over the whole front instead of crowding one end of it."""
+        from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
         from solvers.insight import nondominated_mask
         scr = [r for r in self.records if r["status"] == "screened" and (r.get("penalty") or 0.0) <= 0.0]
         seen, cand = [], []
@@ -326,12 +335,24 @@ class Study:
             seen.append(x)
             cand.append(r)
         if not cand:
-            return 0
-        nd = nondominated_mask(np.array([r["F"] for r in cand], float))
+            return []
+        F = np.array([r["F"] for r in cand], float)
+        nd = nondominated_mask(F)
         cand = [r for r, k in zip(cand, nd) if k]
-        X = np.array([[r["inputs"][n] for n in self.names] for r in cand], float)
-        self.evaluate_batch(gen, X, executor, writer, confirm=True, screened_ids=[r["id"] for r in cand])
-        return len(cand)
+        cd = np.asarray(calc_crowding_distance(F[nd]), float)
+        return [cand[i] for i in sorted(range(len(cand)), key=lambda i: (-cd[i], cand[i]["id"]))]
+
+    def _confirm(self, gen: int, executor: Executor, writer: ArchiveWriter) -> tuple[int, int]:
+        """Run the screened APOF at the confirmation fidelity (generation ``gen``, archived
+        ``ok``), at most ``confirm.budget`` designs in :meth:`confirmation_order`; returns
+        (designs confirmed, run now or found in the archive; size of the screened APOF)."""
+        order = self.confirmation_order()
+        budget = self.spec.confirm.get("budget")
+        take = order if budget is None else order[:int(budget)]
+        if take:
+            X = np.array([[r["inputs"][n] for n in self.names] for r in take], float)
+            self.evaluate_batch(gen, X, executor, writer, confirm=True, screened_ids=[r["id"] for r in take])
+        return len(take), len(order)
 
     def _cached_map(self, executor: Executor, to_eval: list[dict], params: dict | None = None):
         """Results of ``to_eval`` in order: from the evaluation cache where it has them, the
@@ -445,6 +466,7 @@ class Study:
         contents = self._load_archive()
         messages = [contents.message()] if contents.problems else []
         s = self.spec
+        confirmed = unconfirmed = None
         gen, pop, hist, ext, stop = -1, None, [], None, None
         if resume and self.checkpoint_path.exists():
             gen, pop, hist, ext, stop = self._load_checkpoint()
@@ -479,9 +501,13 @@ class Study:
                 self._save_checkpoint(gen, pop, hist, ext, None)
             if s.confirm:
                 report(progress, 0.99, "confirming the screened APOF")
-                n_conf = self._confirm(gen + 1, ex, writer)
-                messages.append(f"{n_conf} screened APOF designs confirmed at "
-                                f"{self.spec.confirm['family_params']} (generation {gen + 1})")
+                n_conf, n_front = self._confirm(gen + 1, ex, writer)
+                budget = self.spec.confirm.get("budget")
+                confirmed, unconfirmed = n_conf, n_front - n_conf
+                messages.append(f"{n_conf} of {n_front} screened APOF designs confirmed at "
+                                f"{self.spec.confirm['family_params']} (generation {gen + 1}"
+                                + ("" if budget is None else f"; budget {budget}, in crowding-distance order")
+                                + f"); {unconfirmed} unconfirmed, not reported as Pareto-optimal")
             self._save_checkpoint(gen, pop, hist, ext, stop)
             if self.cache is not None:
                 messages.append(f"evaluation cache {self.cache_path.name}: {self.cache.hits} results reused, "
@@ -493,7 +519,8 @@ class Study:
         return StudyResult(evaluations=self.evaluations(), designs=len(self.records), unique=len(uniq),
                            apof_size=len(ap), generations=gen, stop_reason=stop, archive=str(self.archive_path),
                            seconds=time.perf_counter() - t0, corrupt_lines=len(contents.problems),
-                           spread_history=tuple(hist), messages=tuple(messages))
+                           spread_history=tuple(hist), messages=tuple(messages), confirmed=confirmed,
+                           unconfirmed=unconfirmed)
 
 
 class _Null:
