@@ -4,7 +4,11 @@ Runs ``sessions/btscm-fe.study.json`` (coarse-mesh screening pre-screened by the
 surrogate, confirmation of the screened APOF on the default mesh) with the budget given
 here, in a fresh folder with a fresh evaluation cache, and prints the wall time, the CPU
 seconds of this process and its workers, the FE-run counts (screening, confirmation)
-and the confirmed APOF size. With ``--compare`` it then runs plain NSGA-II on the coarse
+and the confirmed APOF size. ``--confirm-budget N`` confirms at most N designs of the
+screened APOF, in order of crowding distance on it (``confirm.budget`` of the study file,
+:meth:`solvers.optimize.Study.confirmation_order`); the reported APOF is the non-dominated
+set of the confirmed designs only, and the screened-front designs left unconfirmed are
+counted in the output. The wall time of each phase (search, confirmation) is printed. With ``--compare`` it then runs plain NSGA-II on the coarse
 mesh with ``--plain-factor`` times as many FE runs and prints both hypervolumes
 (normalised together over the union of both screened fronts; reference point 1.1), the
 ratio and both run counts. Issue 17 targets: population 40 × ≥ 10 generations in
@@ -20,7 +24,9 @@ the sets, the stroke ratios and the chosen designs are printed next to BTSCM456A
 (Table 2.4, ζUD 1.24 / 1.86) or FSCM474A/145B (Table 5.3).
 
 Usage: ``python benchmarks/fe_study.py [--pop 40] [--gens 10] [--per-gen 25] [--workers 2]
-[--compare] [--plain-factor 3] [--select btscm|fscm [--archive A --study S]]``
+[--confirm-budget 60] [--keep DIR] [--compare] [--plain-factor 3]
+[--select btscm|fscm [--archive A --study S]]``. The issue-17 measurement (idle machine):
+``python benchmarks/fe_study.py --pop 40 --gens 10 --per-gen 25 --workers 2 --confirm-budget 60``.
 """
 from __future__ import annotations
 
@@ -49,9 +55,13 @@ def _cpu() -> float:
     return me.ru_utime + me.ru_stime + ch.ru_utime + ch.ru_stime
 
 
-def _run(doc: dict, folder: Path, workers: int):
+def _run(doc: dict, folder: Path, workers: int, phases: dict | None = None):
     t0, c0 = time.perf_counter(), _cpu()
-    res = Study(parse_study(doc), folder / doc["archive"], workers=workers).run()
+
+    def progress(frac, msg):                      # the moment the confirmation phase starts
+        if phases is not None and msg.startswith("confirming") and "confirm_start" not in phases:
+            phases["confirm_start"] = time.perf_counter() - t0
+    res = Study(parse_study(doc), folder / doc["archive"], workers=workers).run(progress=progress)
     return res, time.perf_counter() - t0, _cpu() - c0, read_archive(folder / doc["archive"]).records
 
 
@@ -66,6 +76,9 @@ def main() -> None:
     ap.add_argument("--gens", type=int, default=10)
     ap.add_argument("--per-gen", type=int, default=25, help="FE runs a generation chosen by the surrogate")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--confirm-budget", type=int, default=None,
+                    help="confirm at most this many screened-APOF designs, in crowding-distance order (default: all)")
+    ap.add_argument("--keep", help="run in this folder (kept) instead of a temporary one")
     ap.add_argument("--compare", action="store_true")
     ap.add_argument("--plain-factor", type=float, default=3.0)
     ap.add_argument("--select", choices=("btscm", "fscm"), help="the §2.6 / §5.5.1 selection (see above)")
@@ -75,11 +88,17 @@ def main() -> None:
     if a.select:
         return select(a)
     base = json.loads((ROOT / "sessions" / "btscm-fe.study.json").read_text())
+    if a.confirm_budget is not None and a.confirm_budget < 0:
+        raise SystemExit(f"--confirm-budget = {a.confirm_budget} is not allowed; give a count >= 0")
     doc = dict(base, budget={"population": a.pop, "generations": a.gens}, convergence=None,
-               surrogate=dict(base["surrogate"], evaluations_per_generation=a.per_gen))
-    with tempfile.TemporaryDirectory() as tmp:
+               surrogate=dict(base["surrogate"], evaluations_per_generation=a.per_gen),
+               confirm=dict(base["confirm"], budget=a.confirm_budget))
+    if a.keep:
+        Path(a.keep).mkdir(parents=True, exist_ok=True)
+    with (tempfile.TemporaryDirectory() if not a.keep else _Keep(a.keep)) as tmp:
         tmp = Path(tmp)
-        res, wall, cpu, recs = _run(doc, tmp, a.workers)
+        phases: dict = {}
+        res, wall, cpu, recs = _run(doc, tmp, a.workers, phases)
         n_scr = sum(1 for r in recs if r["status"] == "screened" or
                     (r["status"] == "failed" and r.get("fidelity") != "confirm"))
         n_conf = sum(1 for r in recs if r.get("fidelity") == "confirm")
@@ -87,8 +106,14 @@ def main() -> None:
               f"generation after the initial population, {a.workers} worker(s):")
         print(f"  wall {wall / 60:.1f} min, CPU {cpu / 60:.1f} min (this process + workers; load average "
               f"{os.getloadavg()[0]:.1f})")
+        t_conf = phases.get("confirm_start", wall)
+        n_bad = sum(1 for r in recs if r.get("fidelity") == "confirm" and r["status"] != "ok")
+        print(f"  search {t_conf / 60:.1f} min wall, confirmation {(wall - t_conf) / 60:.1f} min wall")
         print(f"  FE runs: {n_scr} coarse-mesh screening + {n_conf} default-mesh confirmation = {n_scr + n_conf}; "
-              f"confirmed APOF {res.apof_size} designs (screened APOF {len(_front(recs, 'screened'))})")
+              f"screened APOF {res.confirmed + res.unconfirmed} designs, {res.confirmed} confirmed "
+              f"(budget {'all' if a.confirm_budget is None else a.confirm_budget}, crowding-distance order; "
+              f"{n_bad} of them failed at the default mesh), {res.unconfirmed} unconfirmed and not reported; "
+              f"reported (confirmed) APOF {res.apof_size} designs")
         for m in res.messages:
             print("  " + m)
         if not a.compare:
@@ -107,6 +132,17 @@ def main() -> None:
         print(f"coarse mesh: surrogate-assisted HV {h_s:.4f} with {n_scr} FE runs; plain NSGA-II HV {h_p:.4f} "
               f"with {pres.evaluations} FE runs ({pwall / 60:.1f} min wall); ratio {h_s / h_p:.3f} "
               f"(target >= 0.98)")
+
+
+class _Keep:
+    def __init__(self, path):
+        self.path = path
+
+    def __enter__(self):
+        return self.path
+
+    def __exit__(self, *exc):
+        return None
 
 
 def select(a) -> None:

@@ -269,3 +269,52 @@ def test_contact_force_is_the_energy_gradient_and_the_tangent_its_derivative():
     fm = np.bincount(*c.evaluate(x - v)[:2], minlength=x.size)
     fd = (fp - fm) / 2
     assert np.linalg.norm(K @ v.ravel() - fd) <= 1e-5 * np.linalg.norm(fd)
+
+
+def _uniaxial_strain_nominal_stress(mat, lam):
+    """λ·S11 (Pa) under homogeneous uniaxial strain F = diag(λ, 1, 1)."""
+    Eg = np.zeros((len(lam), 3, 3))
+    Eg[:, 0, 0] = (lam ** 2 - 1) / 2
+    S, _ = mat.stress_tangent(Eg)
+    return lam * S[:, 0]
+
+
+def test_delrin_law_stays_stable_in_compression_and_is_unchanged_above_the_barrier():
+    """Uniaxial strain: the nominal stress must rise with the stretch (Drucker stability) down to
+    λ = 0.2 and go to −∞ as the volume vanishes. The bulk term K·tr(E) alone has its minimum
+    at λ ≈ 0.59 (the Green–Lagrange measure does not see volume loss); the volume barrier below
+    J = 0.9 must remove it and leave every state with J ≥ 0.9 exactly as before."""
+    mat = delrin()
+    plain = type(mat)(mat.E_pa, mat.nu, mat.curve, j_barrier=0.0)
+    lam = np.linspace(0.2, 1.0, 161)
+    P0 = _uniaxial_strain_nominal_stress(plain, lam)
+    assert not np.all(np.diff(P0) > 0)                      # the unbarriered law turns round
+    P = _uniaxial_strain_nominal_stress(mat, lam)
+    assert np.all(np.diff(P) > 0)
+    assert _uniaxial_strain_nominal_stress(mat, np.array([0.05]))[0] < -10 * mat.K
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(400, 3, 3)) * 0.03
+    Eg = 0.5 * (A + A.transpose(0, 2, 1))
+    J = np.sqrt(np.linalg.det(2 * Eg + np.eye(3)))
+    keep = J >= 0.9
+    assert keep.sum() > 300
+    S, D = mat.stress_tangent(Eg[keep])
+    S0, D0 = plain.stress_tangent(Eg[keep])
+    assert np.array_equal(S, S0) and np.array_equal(D, D0)
+
+
+def test_material_tangent_matches_finite_differences_inside_the_volume_barrier():
+    mat = delrin()
+    Eg = np.diag([-0.2, 0.01, 0.02]) + 0.01
+    assert np.sqrt(np.linalg.det(2 * Eg + np.eye(3))) < 0.85      # the barrier acts here
+    S, D = mat.stress_tangent(Eg[None])
+    h = 1e-7
+    for col, (i, j) in enumerate([(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)]):
+        dE = np.zeros((3, 3))
+        if i == j:
+            dE[i, i] = h
+        else:
+            dE[i, j] = dE[j, i] = h / 2
+        Sp, _ = mat.stress_tangent((Eg + dE)[None])
+        Sm, _ = mat.stress_tangent((Eg - dE)[None])
+        assert np.allclose((Sp - Sm)[0] / (2 * h), D[0][:, col], rtol=1e-6, atol=1e-6 * np.abs(D[0]).max())
