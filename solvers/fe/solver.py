@@ -416,13 +416,15 @@ class FESolver:
 
         CHOLMOD's supernodal Cholesky (scikit-sparse) when it is installed: its symbolic
         analysis (fill-reducing ordering) is kept while K's pattern stays the same, so a
-        refactorisation is numeric only; a K that is not positive definite, or no
-        scikit-sparse, falls back to SuperLU in symmetric mode (diagonal pivots, minimum
-        degree on K + Kᵀ), then to SuperLU with partial pivoting."""
+        refactorisation is numeric only; a K that is not positive definite gets the shifted
+        descent step of :meth:`_shifted_step` (session 8); without scikit-sparse (or when no
+        shift works) SuperLU in symmetric mode (diagonal pivots, minimum degree on K + Kᵀ),
+        then SuperLU with partial pivoting."""
         self.n_factor += 1
         if _cholmod is not None:
             # K is symmetric, so its CSR arrays are the CSC arrays of K (no copy)
             Kc = sp.csc_matrix((K.data, K.indices, K.indptr), shape=K.shape)
+            refused = False
             try:
                 sym = self._chol_symbolic
                 if sym is None or not (len(sym[1]) == len(K.indices) and np.array_equal(sym[1], K.indices)
@@ -437,6 +439,7 @@ class FESolver:
                     return x
             except _cholmod.CholmodError:                      # not positive definite
                 self._chol_symbolic = None
+                refused = True
             pd = getattr(self, "_K_pd", None)
             if pd is not None and pd[0] is K:
                 # indefinite only through the contact curvature term: factorise the tangent
@@ -453,7 +456,7 @@ class FESolver:
                         return x
                 except _cholmod.CholmodError:
                     self._chol_symbolic = None
-            x = self._shifted_step(K, r)
+            x = self._shifted_step(K, r) if refused else None
             if x is not None:
                 return x
             if _DEBUG:
