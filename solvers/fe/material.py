@@ -28,7 +28,7 @@ BTSCM study crushed single corner elements that way (J → 0.25, Cauchy von Mise
 their Newton iterations stalled at 95–99 % of the load. ``MultilinearElastic`` therefore adds
 a barrier energy U(x) = K·x³/(6w) on x = ln(j_barrier/J) > 0 (J = det F; j_barrier 0.9,
 w 0.1): zero with its first two derivatives at J = j_barrier, so a state with J ≥ 0.9 at
-every quadrature point (the four reference designs: min J ≥ 0.968, coarse mesh) is unchanged,
+every quadrature point (BTSCM456A, BTSCM354B, FSCM474A: min J ≥ 0.968, coarse mesh) is unchanged,
 and it stiffens to the bulk modulus K at J ≈ 0.81. S gains −U'(x)·C⁻¹ and the tangent
 U''·C⁻¹⊗C⁻¹ + 2U'·𝕀(C⁻¹), 𝕀_IJKL = ½(C⁻¹_IK C⁻¹_JL + C⁻¹_IL C⁻¹_JK).
 """
