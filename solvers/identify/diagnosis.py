@@ -390,12 +390,11 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                      float(seconds), screened, res.retuned.chi2_train / res.retuned.n_train,
                      3.0 * math.sqrt(2.0 / res.retuned.n_train), dropped_notes, at_bound_notes, failed,
                      res.stopped, list(res.below_interest.values()),
-                     None if res.smallest_effect is None else
-                     {"noise_fraction": res.smallest_effect.noise_fraction,
-                      "tolerances": {n: problem.spec(n).tolerance if n not in res.smallest_effect.tolerances
-                                     else res.smallest_effect.tolerances[n]
-                                     for n in sorted({p.name for e in problem.effects.values() for p in e.params
-                                                      if p.tolerance > 0} | set(res.smallest_effect.tolerances))}})
+                     None if (rule := res.smallest_effect) is None else
+                     {"noise_fraction": rule.noise_fraction,
+                      "tolerances": dict(sorted({p.name: rule.tolerance(p) for e in problem.effects.values()
+                                                 for p in e.params if p.tolerance > 0 or p.name in rule.tolerances
+                                                 }.items()))})
 
 
 def _separation(problem: Problem, a: FitResult, b: FitResult) -> str:
@@ -421,8 +420,7 @@ def diagnose(recording, rig, *, candidates=None, structural: bool = True, progre
     defaults, None: statistics alone)."""
     from .select import SmallestEffect
 
-    rule = SmallestEffect() if isinstance(smallest_effect, str) and smallest_effect == "default" \
-        else SmallestEffect.of(smallest_effect)            # bad values fail here, before any work
+    rule = SmallestEffect.of(smallest_effect)            # bad values fail here, before any work
     t0 = time.perf_counter()
     report(progress, 0.0, "cycles and noise floor")
     problem = problem_for(recording, rig, structural=structural, spar_flex=spar_flex)

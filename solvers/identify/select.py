@@ -36,6 +36,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 from scipy.interpolate import CubicSpline
+from scipy.linalg import block_diag
 from scipy.optimize import least_squares
 
 from solvers.progress import Progress, report
@@ -124,10 +125,13 @@ class SmallestEffect:
 
     @classmethod
     def of(cls, value) -> "SmallestEffect | None":
-        """``None`` → None (no rule), a number → that noise fraction with the declared tolerances,
-        a mapping → its fields, a :class:`SmallestEffect` as is; anything else: ValueError."""
+        """``None`` → None (no rule), ``"default"`` → the defaults, a number → that noise fraction
+        with the declared tolerances, a mapping → its fields, a :class:`SmallestEffect` as is;
+        anything else: ValueError."""
         if value is None or isinstance(value, SmallestEffect):
             return value
+        if isinstance(value, str) and value == "default":
+            return cls()
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             return cls(noise_fraction=value)
         if isinstance(value, Mapping):
@@ -255,8 +259,8 @@ class Problem:
         self._origin = bool(fit_origin) and samples.origin_train_m is not None
         if self._origin:
             drv_specs = drv_specs + origin_specs()
-            pw = _block_diag(pw, np.diag(1.0 / np.asarray(samples.origin_train_se_m, float)))
-            hw = _block_diag(hw, np.diag(1.0 / np.asarray(samples.origin_held_se_m, float)))
+            pw = block_diag(pw, np.diag(1.0 / np.asarray(samples.origin_train_se_m, float)))
+            hw = block_diag(hw, np.diag(1.0 / np.asarray(samples.origin_held_se_m, float)))
         #: every nuisance parameter (driver corrections and the origin offset), fitted in every fit
         self.driver_specs = drv_specs
         self._nuisance_names = tuple(d.name for d in drv_specs)
@@ -446,13 +450,6 @@ class Problem:
 #: integrated adaptively (LSODA), so its output is smooth only down to ~1e-7 relative; scipy's
 #: default step at x = 0 (1.5e-8) would difference integrator noise
 FD_STEP = 0.02
-
-
-def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.zeros((a.shape[0] + b.shape[0], a.shape[1] + b.shape[1]))
-    out[:a.shape[0], :a.shape[1]] = a
-    out[a.shape[0]:, a.shape[1]:] = b
-    return out
 
 
 def _fd_jac(fun, lo: np.ndarray, hi: np.ndarray, step: float = FD_STEP):
@@ -738,8 +735,7 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
     defaults; a number: the noise fraction; None: no such rule). A candidate that pays but is not of
     interest is not accepted and is reported in ``SearchResult.below_interest``; the backward step
     drops an accepted effect that is no longer of interest too."""
-    rule = SmallestEffect() if isinstance(smallest_effect, str) and smallest_effect == "default" \
-        else SmallestEffect.of(smallest_effect)
+    rule = SmallestEffect.of(smallest_effect)
     if rule is not None:
         known = {p.name for e in problem.effects.values() for p in e.params}
         bad = sorted(set(rule.tolerances) - known)
