@@ -17,10 +17,20 @@ from __future__ import annotations
 
 import faulthandler
 import os
+import sys
 import time
 from pathlib import Path
 
 import pytest
+
+# Each xdist worker compiles into its own numba cache folder. With the default (``__pycache__``
+# beside the source, shared by all processes) two workers of a fresh clone compile and write the same
+# cache index at once, a known numba race (numba issues #4807, #10128) and a suspect of the two worker
+# crashes seen in sessions 7-8 (decisions.md, "A crashed test worker..."). Set before any project module
+# imports numba; the jobs' forkserver children inherit it. Outside xdist (a developer's run) nothing changes.
+_WORKER = os.environ.get("PYTEST_XDIST_WORKER")
+if _WORKER and "numba" not in sys.modules and not os.environ.get("NUMBA_CACHE_DIR"):
+    os.environ["NUMBA_CACHE_DIR"] = str(Path(__file__).resolve().parent.parent / ".numba-cache" / _WORKER)
 
 _fault_file = None
 
