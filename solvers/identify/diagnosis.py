@@ -303,7 +303,8 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                          "rmse_pct_after": pct(ar.rmse_held_m),
                          "params": {k: v["text"] for k, v in _param_entries(problem, ar.values, ar.half_width,
                                                                               problem.effects[n].param_names()).items()},
-                         "verdict": _verdict(ad, ah, bic_margin, heldout_margin, False)})
+                         "verdict": _verdict(ad, ah, bic_margin, heldout_margin, False) if ar.stopped_early is None
+                         else f"rejected: its refit could not come near the winner ({ar.stopped_early})"})
         where = _explained_where(problem, base, fr)
         ranked = [c.effect for c in st.screening]
         rank_txt = ", ".join(f"{problem.effects[c.effect].title} {c.predicted_dchi2:.0f}" for c in st.screening[:3])

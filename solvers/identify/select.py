@@ -47,7 +47,8 @@ from .params import Parameter
 from .recording import CycleSamples
 
 __all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
-           "at_noise_floor", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES", "origin_specs"]
+           "at_noise_floor", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES", "origin_specs",
+           "Jacobian", "REFIT_JACOBIAN"]
 
 
 class BudgetExhausted(RuntimeError):
@@ -210,6 +211,9 @@ class FitResult:
     pred_m: np.ndarray
     nfev: int
     success: bool
+    #: why the refit was stopped before its optimum (:data:`EARLY_STOP_FACTOR`), or None; its χ², BIC and
+    #: held-out χ² are then those of the last iterate (an upper bound of the optimum's) and it has no half widths
+    stopped_early: str | None = None
 
 
 class Problem:
@@ -452,27 +456,96 @@ class Problem:
 FD_STEP = 0.02
 
 
-def _fd_jac(fun, lo: np.ndarray, hi: np.ndarray, step: float = FD_STEP):
-    """Jacobian of ``fun`` by forward differences with a fixed step (backward at an upper bound)."""
-    def jac(z, *args):
-        f0 = fun(z)
-        J = np.empty((f0.size, z.size))
-        for i in range(z.size):
-            h = step if z[i] + step <= hi[i] else -step
+#: the Jacobian of every least-squares fit of the search (:class:`Jacobian` mode)
+REFIT_JACOBIAN = "nuisance"
+
+#: a candidate's refit given a BIC to ``beat`` stops once, after its second Jacobian, even this many times
+#: the χ² reduction the Gauss–Newton step of its linearised model predicts (no bounds, no trust region)
+#: would leave its BIC above that: it can neither win nor come within the ambiguity margin of the winner
+EARLY_STOP_FACTOR = 3.0
+
+
+class _CannotWin(Exception):
+    """Raised inside a refit's least squares when it cannot reach the BIC it was given to beat."""
+
+
+class Jacobian:
+    """The Jacobian callable of a least-squares fit whose residual is one DSNM run per point.
+
+    ``mode`` "fd": forward differences (:data:`FD_STEP`, backward at an upper bound) of every
+    column at every iterate — one DSNM run per dynamic parameter each (the reference).
+    "nuisance": the columns listed in ``frozen`` (the driver's Fourier corrections: nuisance
+    parameters held near zero by their prior, each a DSNM run) are differenced at the first
+    iterate and kept; every other column is differenced at every iterate. Only the path to the
+    optimum depends on the mode: every residual (χ², BIC, held-out χ²) is an exact run, and
+    :meth:`at` gives a forward-difference Jacobian of every column at the optimum for the half
+    widths. ``n_fd``/``n_update``: how many full / partial Jacobians were taken."""
+
+    def __init__(self, fun, lo: np.ndarray, hi: np.ndarray, mode: str = "fd", step: float = FD_STEP,
+                 frozen: Sequence[int] = (), monitor=None):
+        if mode not in ("fd", "nuisance"):
+            raise ValueError(f"jacobian = {mode!r}: allowed 'fd' or 'nuisance'")
+        self.fun, self.lo, self.hi, self.mode, self.step = fun, lo, hi, mode, float(step)
+        self.frozen = tuple(int(i) for i in frozen) if mode == "nuisance" else ()
+        self.n_fd = 0
+        self.n_update = 0
+        #: ``monitor(z, f, J, n)`` after the n-th Jacobian (may raise to stop the fit)
+        self.monitor = monitor
+        self._last = None          # (z, f, J, fresh: every column of J is a forward difference at z)
+
+    def _fd(self, z: np.ndarray, f0: np.ndarray, cols=None, J=None) -> np.ndarray:
+        if cols is None:
+            self.n_fd += 1
+            cols = range(z.size)
+        J = np.empty((f0.size, z.size)) if J is None else J
+        for i in cols:
+            h = self.step if z[i] + self.step <= self.hi[i] else -self.step
             zz = z.copy()
             zz[i] += h
-            J[:, i] = (fun(zz) - f0) / h
+            J[:, i] = (self.fun(zz) - f0) / h
         return J
-    return jac
+
+    def __call__(self, z, *args) -> np.ndarray:
+        z = np.asarray(z, float)
+        f = self.fun(z)
+        fresh = True
+        if self.mode == "fd" or self._last is None:
+            J = self._fd(z, f)
+        else:
+            J = self._last[2].copy()
+            self._fd(z, f, [i for i in range(z.size) if i not in self.frozen], J)
+            self.n_update += 1
+            fresh = not self.frozen
+        self._last = (z.copy(), f, J, fresh)
+        if self.monitor is not None:
+            self.monitor(z, f, J, self.n_fd + self.n_update)
+        return J.copy()
+
+    def at(self, z) -> np.ndarray:
+        """A forward-difference Jacobian of every column at ``z``: the last one when it was taken there
+        (in "nuisance" mode only its frozen columns are differenced anew)."""
+        z = np.asarray(z, float)
+        if self._last is not None and np.array_equal(self._last[0], z):
+            if self._last[3]:
+                return self._last[2]
+            if self.frozen:
+                J = self._fd(z, self._last[1], self.frozen, self._last[2].copy())
+                self._last = (z.copy(), self._last[1], J, True)
+                return J
+        return self._fd(z, self.fun(z))
 
 
 def refit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, float] | None = None,
-        *, max_nfev: int = 20) -> FitResult:
+        *, max_nfev: int = 20, jacobian: str | None = None, beat: float | None = None) -> FitResult:
     """Least-squares refit of every nominal parameter (+ driver nuisance) and the effects' parameters.
 
     Minimises Σ((y − model)/σ)² over the training cycles plus the driver prior; scaled
-    variables, bounds from the Parameters, trust-region reflective, finite differences.
-    The 95 % half widths come from the Jacobian at the optimum, inflated by √(χ²/dof) when > 1.
+    variables, bounds from the Parameters, trust-region reflective, at most ``max_nfev`` residual
+    evaluations; ``jacobian``: :class:`Jacobian` mode (None: :data:`REFIT_JACOBIAN`).
+    The 95 % half widths come from a forward-difference Jacobian at the optimum, inflated by
+    √(χ²/dof) when > 1. ``beat``: a BIC this fit matters only below (the best passing rival's plus
+    the ambiguity margin); the fit stops early when it cannot get there (:data:`EARLY_STOP_FACTOR`,
+    ``FitResult.stopped_early``).
     """
     effects = tuple(effects)
     specs = problem.specs_for(effects)
@@ -492,30 +565,59 @@ def refit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, flo
         return np.concatenate([problem.weighted(pred, problem.train), problem.prior_residual(v),
                                problem.penalty_residual(v, effects)])
 
-    res = least_squares(fun, x0, bounds=(lo, hi), method="trf", jac=_fd_jac(fun, lo, hi), x_scale=1.0,
-                        max_nfev=max_nfev, xtol=1e-5, ftol=1e-5)
-    v = values_of(res.x)
+    k = len(specs)
+    n_res = [0]
+
+    def fun_counted(z):
+        n_res[0] += 1
+        return fun(z)
+
+    def monitor(z, f, J, n_jac):
+        if beat is None or n_jac < 2:
+            return
+        step, *_ = np.linalg.lstsq(J, -f, rcond=None)
+        lin = f + J @ step
+        now = float(f @ f)
+        reach = now - EARLY_STOP_FACTOR * (now - float(lin @ lin))
+        n_data = int(np.count_nonzero(np.isfinite(problem.samples.y_m[problem.train])))
+        if reach + k * math.log(n_data) > beat:
+            raise _CannotWin(f"stopped after {n_jac} Jacobians: BIC {now + k * math.log(n_data):.1f}, and "
+                             f"{EARLY_STOP_FACTOR:g}× the linearised gain would leave it at "
+                             f"{reach + k * math.log(n_data):.1f}, above {beat:.1f}")
+
+    drv = set(problem._driver_names)
+    jac = Jacobian(fun, lo, hi, REFIT_JACOBIAN if jacobian is None else jacobian,
+                   frozen=[i for i, nm in enumerate(names) if nm in drv], monitor=monitor)
+    stopped = None
+    try:
+        res = least_squares(fun_counted, x0, bounds=(lo, hi), method="trf", jac=jac, x_scale=1.0,
+                            max_nfev=max_nfev, xtol=1e-5, ftol=1e-5)
+        x_end, success = res.x, bool(res.success)
+        J = jac.at(res.x) if jac.mode != "fd" else res.jac
+    except _CannotWin as exc:
+        x_end, success, J, stopped = jac._last[0], False, None, str(exc)
+    v = values_of(x_end)
     pred = problem.predict(v, effects)
     rt = problem.weighted(pred, problem.train)
     rh = problem.weighted(pred, problem.held)
     chi2_prior = float(np.sum(problem.prior_residual(v) ** 2) + np.sum(problem.penalty_residual(v, effects) ** 2))
     n = rt.size
-    k = len(specs)
     chi2 = float(np.sum(rt ** 2))
-    J = res.jac
     hw = {}
     try:
+        if J is None:                   # stopped early: no half widths (they would cost a Jacobian)
+            raise np.linalg.LinAlgError("no Jacobian")
         cov = np.linalg.pinv(J.T @ J)
         infl = max(1.0, (chi2 + chi2_prior) / max(n - k, 1))
         sd = np.sqrt(np.clip(np.diag(cov), 0, None) * infl) * scale
         hw = {nm: float(1.96 * s) for nm, s in zip(names, sd)}
-    except np.linalg.LinAlgError:  # pragma: no cover
+    except np.linalg.LinAlgError:
         hw = {nm: float("nan") for nm in names}
     s = problem.samples
     chi2_h = float(np.sum(rh ** 2) + np.sum(problem.held_driver_residual(v) ** 2))
     return FitResult(effects, names, v, hw, chi2, chi2_prior, n, k, chi2 + chi2_prior + k * math.log(n),
                      chi2_h, rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
-                     pred, int(res.nfev), bool(res.success))
+                     pred, n_res[0], success, stopped)
 
 
 @dataclass(frozen=True)
@@ -720,7 +822,7 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
            bic_margin: float = 10.0, heldout_margin: float = 10.0, max_effects: int = 3,
            ambiguity_margin: float = 6.0, max_widen: int = 2, backward: bool = True, structural: bool = True,
            nonparametric: bool = True, progress: Progress | None = None,
-           cpu_budget_s: float | None = None, smallest_effect="default") -> SearchResult:
+           cpu_budget_s: float | None = None, smallest_effect="default", early_stop: bool = True) -> SearchResult:
     """The whole selection loop (module docstring). After each acceptance every accepted effect is
     re-tested in the current model (backward step: refit without it; dropped unless it still pays on
     both BIC and held-out χ²); a parameter at a bound gets the bound widened and the fit redone; a
@@ -734,7 +836,11 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
     ``smallest_effect``: the smallest effect of interest (:class:`SmallestEffect`; "default": its
     defaults; a number: the noise fraction; None: no such rule). A candidate that pays but is not of
     interest is not accepted and is reported in ``SearchResult.below_interest``; the backward step
-    drops an accepted effect that is no longer of interest too."""
+    drops an accepted effect that is no longer of interest too.
+
+    ``early_stop``: a candidate's refit, once another candidate of the same round pays, stops when it
+    cannot come within ``ambiguity_margin`` of that one's BIC (:func:`refit` ``beat``); such a refit is
+    reported with the BIC it had reached (``FitResult.stopped_early``)."""
     rule = SmallestEffect.of(smallest_effect)
     if rule is not None:
         known = {p.name for e in problem.effects.values() for p in e.params}
@@ -750,13 +856,14 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
     try:
         return _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects,
                        ambiguity_margin, max_widen, backward, structural, nonparametric, progress, cpu_budget_s,
-                       rule)
+                       rule, bool(early_stop))
     finally:
         problem.cpu_deadline = None
 
 
 def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects, ambiguity_margin,
-            max_widen, backward, structural, nonparametric, progress, cpu_budget_s, rule=None) -> SearchResult:
+            max_widen, backward, structural, nonparametric, progress, cpu_budget_s, rule=None,
+            early_stop: bool = True) -> SearchResult:
     """The loop of :func:`search` (its arguments, checked)."""
     # tiers: the named physics first; the candidates generated from the model's structure only when no
     # named one pays (affordable: a structural screen is one linearised run per candidate)
@@ -809,16 +916,21 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                                     by_name[rv].predicted_dchi2 <= thresh + math.log(base.n_train):
                                 continue
                             pick_names.append(rv)
+                best_bic = math.inf          # the best refit so far that pays and is of interest
                 for i, n in enumerate(pick_names):
                     rep(frac + 0.1 * (i + 1) / max(len(pick_names), 1), f"refitting with {n}")
                     st = dict(base.values)
                     st.update(by_name[n].start)
                     nf0 = problem.n_failed
                     fr = refit(problem, tuple(base.effects) + (n,), st,
-                               max_nfev=10 if problem.effects[n].expensive else 20)
+                               max_nfev=10 if problem.effects[n].expensive else 20,
+                               beat=best_bic + ambiguity_margin if early_stop and math.isfinite(best_bic) else None)
                     if problem.n_failed > nf0:
                         problem.failed.setdefault(n, problem.last_failure)
                     refits[n] = fr
+                    if fr.bic < best_bic and n not in problem.failed and fr.stopped_early is None and \
+                            pays(fr, base, bic_margin, heldout_margin) and _of_interest(problem, fr, n, rule) is None:
+                        best_bic = fr.bic
                 passing = {n: fr for n, fr in refits.items() if pays(fr, base, bic_margin, heldout_margin)
                            and n not in problem.failed}
                 for n in list(passing):        # the smallest effect of interest, declared up front
@@ -917,7 +1029,7 @@ def _fit_fixed(problem: Problem, values: Mapping[str, float]) -> FitResult:
 
     lo = np.array([s.lower for s in specs]) / scale
     hi = np.array([s.upper for s in specs]) / scale
-    res = least_squares(fun, np.zeros(len(specs)), bounds=(lo, hi), jac=_fd_jac(fun, lo, hi), max_nfev=30)
+    res = least_squares(fun, np.zeros(len(specs)), bounds=(lo, hi), jac=Jacobian(fun, lo, hi), max_nfev=30)
     v = {**fixed, **dict(zip(names, (res.x * scale).tolist()))}
     pred = problem.predict(v)
     rt = problem.weighted(pred, problem.train)
