@@ -459,9 +459,12 @@ FD_STEP = 0.02
 #: the Jacobian of every least-squares fit of the search (:class:`Jacobian` mode)
 REFIT_JACOBIAN = "nuisance"
 
-#: a candidate's refit given a BIC to ``beat`` stops once, after its second Jacobian, even this many times
-#: the χ² reduction the Gauss–Newton step of its linearised model predicts (no bounds, no trust region)
-#: would leave its BIC above that: it can neither win nor come within the ambiguity margin of the winner
+#: a candidate's refit given a BIC to ``beat`` stops, after its second Jacobian, once either (a) this many
+#: times the χ² reduction the Gauss–Newton step of its linearised model predicts (no bounds, no trust
+#: region) or (b) this many times its last step's gain per residual evaluation over every evaluation it has
+#: left (``max_nfev``) would leave its BIC above that: it will end (at its optimum, or at its cap) where it
+#: can neither win nor come within the ambiguity margin of the winner. (b) assumes the gain per evaluation
+#: does not grow by more than this factor for the rest of the fit.
 EARLY_STOP_FACTOR = 3.0
 
 
@@ -572,18 +575,26 @@ def refit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, flo
         n_res[0] += 1
         return fun(z)
 
+    history: list = []            # (residual evaluations so far, χ²) at each Jacobian
+
     def monitor(z, f, J, n_jac):
+        now = float(f @ f)
+        history.append((n_res[0], now))
         if beat is None or n_jac < 2:
             return
         step, *_ = np.linalg.lstsq(J, -f, rcond=None)
         lin = f + J @ step
-        now = float(f @ f)
-        reach = now - EARLY_STOP_FACTOR * (now - float(lin @ lin))
-        n_data = int(np.count_nonzero(np.isfinite(problem.samples.y_m[problem.train])))
-        if reach + k * math.log(n_data) > beat:
-            raise _CannotWin(f"stopped after {n_jac} Jacobians: BIC {now + k * math.log(n_data):.1f}, and "
-                             f"{EARLY_STOP_FACTOR:g}× the linearised gain would leave it at "
-                             f"{reach + k * math.log(n_data):.1f}, above {beat:.1f}")
+        pen = k * math.log(int(np.count_nonzero(np.isfinite(problem.samples.y_m[problem.train]))))
+        reach_gn = now - EARLY_STOP_FACTOR * (now - float(lin @ lin))
+        (n0, c0), (n1, _) = history[-2], history[-1]
+        rate = max(c0 - now, 0.0) / max(n1 - n0, 1)
+        reach_rate = now - EARLY_STOP_FACTOR * rate * max(max_nfev - n1, 0)
+        reach = max(reach_gn, reach_rate)
+        if reach + pen > beat:
+            how = "the linearised gain" if reach_gn >= reach_rate else \
+                f"its last gain per evaluation over the {max(max_nfev - n1, 0)} evaluations left"
+            raise _CannotWin(f"stopped after {n_jac} Jacobians at BIC {now + pen:.1f}: {EARLY_STOP_FACTOR:g}× {how} "
+                             f"would leave it at {reach + pen:.1f}, above {beat:.1f}")
 
     drv = set(problem._driver_names)
     jac = Jacobian(fun, lo, hi, REFIT_JACOBIAN if jacobian is None else jacobian,
