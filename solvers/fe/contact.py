@@ -111,6 +111,10 @@ class PenaltyContact:
         self.edge_tol = 0.25
         #: curvature part −k·s·∂²g of the contact tangent (the exact second derivative)
         self.curvature = False
+        #: pairing hysteresis (see :meth:`evaluate`): the master triangle each slave node met at the
+        #: last evaluation (−1: none), None = off; :meth:`reset_pairing` clears it
+        self.pair_memory = np.full(len(self.slave), -1, dtype=np.int64)
+        self.pair_margin = 0.05
         # outward sense: the master normal must point from master toward the slave side
         xs, xm = X[self.slave].mean(axis=0), X[self.master].mean(axis=(0, 1))
         n = self._normals(X)
@@ -120,6 +124,11 @@ class PenaltyContact:
         t = x[self.master]
         n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
         return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    def reset_pairing(self) -> None:
+        """Forget the pairing of the last evaluation (a new load case starts from scratch)."""
+        if self.pair_memory is not None:
+            self.pair_memory[:] = -1
 
     def evaluate(self, x: np.ndarray, n_near: int = 8):
         """Current positions x (n,3) -> (f_idx, f_val, K_rows, K_cols, K_vals, state).
@@ -147,12 +156,24 @@ class PenaltyContact:
         score = outside * 1e3 + np.abs(g) / max(self.h, 1e-30) * 1e-3
         best = np.argmin(score, axis=1)
         r = np.arange(len(xs))
+        if self.pair_memory is not None:
+            # pairing hysteresis: keep the master triangle of the last evaluation while it is still
+            # acceptable and not worse than the best by more than ``pair_margin`` (barycentric);
+            # a node at the kink or the border of the faceted master otherwise flips between two
+            # triangles every Newton iteration, and Newton 2-cycles (FSCM474A upstroke, session 9)
+            hit = cand == self.pair_memory[:, None]
+            has = hit.any(axis=1)
+            jp = np.argmax(hit, axis=1)
+            keep = has & (outside[r, jp] < self.edge_tol) & (score[r, jp] <= score[r, best] + self.pair_margin * 1e3)
+            best = np.where(keep, jp, best)
         gb, lb, tb = g[r, best], lam[r, best], cand[r, best]
         d = self.delta
         ok = (outside[r, best] < self.edge_tol) & (gb < d) & (gb > -1.0 * self.h)
         lb = np.clip(lb, 0, 1)
         lb /= lb.sum(axis=1, keepdims=True)
         self.last_pairing = (gb, lb, tb, outside[r, best] < self.edge_tol)
+        if self.pair_memory is not None:
+            self.pair_memory = np.where(outside[r, best] < self.edge_tol, tb, -1)
         near = np.where((outside[r, best] < self.edge_tol) & (gb >= d) & (gb < self.h))[0]
         self.candidates = self._linear_terms(near, gb, lb, tb, n)
         act = np.where(ok)[0]

@@ -404,6 +404,8 @@ class FESolver:
                              callback=count, callback_type="pr_norm")
         self.n_gmres_iter += it[0]
         x = fac(y)
+        if _DEBUG:
+            print(f"    gmres {it[0]} its rtol {rtol:.1e} -> {np.linalg.norm(K @ x - r) / max(rn, 1e-300):.1e}", flush=True)
         if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= rtol * rn:
             self.n_iterative += 1
             if it[0] > self.refactor_after:
@@ -421,6 +423,8 @@ class FESolver:
         shift works) SuperLU in symmetric mode (diagonal pivots, minimum degree on K + Kᵀ),
         then SuperLU with partial pivoting."""
         self.n_factor += 1
+        if _DEBUG:
+            print("    factorise", flush=True)
         if _cholmod is not None:
             # K is symmetric, so its CSR arrays are the CSC arrays of K (no copy)
             Kc = sp.csc_matrix((K.data, K.indices, K.indptr), shape=K.shape)
@@ -651,6 +655,8 @@ class FESolver:
                  frac1: float = 1.0) -> CaseResult:
         """Solve one load case; never raises for non-convergence (see CaseResult.status)."""
         q = np.zeros(self.ndof)
+        if self.contact is not None:
+            self.contact.reset_pairing()
         pre = np.asarray(case.preload_nm, float)
         ramp = np.asarray(case.moment_nm, float)
         # reference force for convergence: internal-force scale of the load
