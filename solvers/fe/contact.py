@@ -176,6 +176,9 @@ class PenaltyContact:
             self.pair_memory = np.where(outside[r, best] < self.edge_tol, tb, -1)
         near = np.where((outside[r, best] < self.edge_tol) & (gb >= d) & (gb < self.h))[0]
         self.candidates = self._linear_terms(near, gb, lb, tb, n)
+        nt = len(self.master)
+        #: pair keys (slave index · n_master_triangles + triangle) of the near candidates
+        self.candidate_keys = near * nt + tb[near]
         act = np.where(ok)[0]
         ga, ka = gb[act], self.k[act]
         nodes = np.column_stack([self.slave[act], self.master[tb[act]]])          # (na,4)
@@ -198,6 +201,10 @@ class PenaltyContact:
             self.last_curvature = Kk.ravel()
         #: per active pair: (dofs (m,12), ∂g (m,12), g (m,), tangent (m,12,12), force (m,12))
         self.active_terms = (dofs, dgv, ga, Ke, fval)
+        #: per active pair: its key (as candidate_keys) and the Gauss–Newton stiffness k·s'(−g) (N/m):
+        #: without the curvature term its tangent block is k·s'·∂g⊗∂g (rank one)
+        self.active_keys = act * nt + tb[act]
+        self.active_coef = ka * sp_
         rows = np.repeat(dofs, 12, axis=1).ravel()
         cols = np.tile(dofs, (1, 12)).ravel()
         st = ContactState(len(act), float(max(0.0, -ga.min())) if len(act) else 0.0,

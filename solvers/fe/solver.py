@@ -79,6 +79,48 @@ class _Diverged(Exception):
     pass
 
 
+class _LowRank:
+    """Preconditioner (F + U C Uᵀ)⁻¹ by the Woodbury identity: F⁻¹y − Z (C⁻¹ + UᵀZ)⁻¹ Uᵀ F⁻¹y,
+    Z = F⁻¹U, for a factor F (solve callable, also of n×m blocks) of a contact-free reduced
+    tangent and the rank-one contact terms c_i u_i u_iᵀ (u_i = Pᵀ∂g_i, c_i = k·s' N/m).
+
+    The columns z_i = F⁻¹u_i are cached by contact pair (slave node, master triangle) for the
+    life of F and reused while ‖u_i − ũ_i‖ ≤ reuse·‖u_i‖ (ũ_i the vector they were computed for;
+    the preconditioner then uses ũ_i, consistently); new or moved pairs are solved as one block."""
+
+    def __init__(self, fac, reuse: float):
+        self.fac = fac
+        self.reuse = reuse
+        self.cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def preconditioner(self, keys: np.ndarray, U: np.ndarray, c: np.ndarray):
+        keep = c > 1e-12 * max(float(c.max()), 1e-300) if len(c) else np.zeros(0, bool)
+        keys, U, c = keys[keep], U[:, keep], c[keep]
+        m = len(keys)
+        if m == 0:
+            return self.fac
+        new = []
+        for j, k in enumerate(keys.tolist()):
+            hit = self.cache.get(k)
+            if hit is None or np.linalg.norm(U[:, j] - hit[0]) > self.reuse * np.linalg.norm(U[:, j]):
+                new.append(j)
+        if new:
+            Zn = np.asarray(self.fac(np.ascontiguousarray(U[:, new]))).reshape(len(U), len(new))
+            for i, j in enumerate(new):
+                self.cache[int(keys[j])] = (U[:, j].copy(), Zn[:, i].copy())
+        Ut = np.column_stack([self.cache[int(k)][0] for k in keys])
+        Z = np.column_stack([self.cache[int(k)][1] for k in keys])
+        S = np.diag(1.0 / c) + Ut.T @ Z
+        S = 0.5 * (S + S.T)
+        Si = np.linalg.inv(S)
+        fac = self.fac
+
+        def apply(y):
+            x0 = fac(y)
+            return x0 - Z @ (Si @ (Ut.T @ x0))
+        return apply
+
+
 class FESolver:
     """Prepared FE model of one mesh: call :meth:`run` with load cases.
 
@@ -147,6 +189,18 @@ class FESolver:
         self._chol_symbolic = None        # (CHOLMOD symbolic factor, indices, indptr)
         self.gmres_restart = 40
         self.refactor_after = 12
+        #: contact terms by a low-rank (Woodbury) update of the contact-free factor instead of a
+        #: refactorisation (:meth:`_solve_lowrank`, session 9)
+        self.lowrank_contact = True
+        #: a pair's F⁻¹u is reused while its reduced ∂g moved by less than this (relative)
+        self.lowrank_reuse = 1e-2
+        self._lowrank = None
+        self._K_el = None
+        #: a factorisation costs about this many preconditioned GMRES iterations (0.85 s vs 0.02 s on
+        #: BTSCM456A's 35 k DOF): the factor is renewed once the iterations beyond two a solve since it
+        #: was made exceed this (ski-rental rule; see :meth:`_stale`)
+        self.refactor_budget = 40.0
+        self._excess = 0.0
         #: semi-smooth Newton: the contact set of the linearised step (see :meth:`_contact_step`);
         #: on BTSCM456A's downstroke 21 instead of 42 Newton iterations (decisions.md, session 7)
         self.predictive_contact = True
@@ -291,6 +345,7 @@ class FESolver:
             ft = f.reshape(-1, 3)[self.tip_nodes]                             # (nt,3)
             Gth = np.einsum("ni,jkil,nl->jk", ft, d2R, self.dtip)
             Kr = self._reduce(K, dR, Gth)
+            self._K_el = Kr                          # the reduced tangent without the contact terms
             self._K_pd = None
             if Kc is not None:                       # contact couples nodes outside the element pattern
                 Kr = Kr + (P.T @ (Kc @ P)).tocsr()
@@ -362,10 +417,20 @@ class FESolver:
         data[m["pos_tt"]] = Ctt
         return sp.csr_matrix((data, m["ind"], m["ptr"]), shape=(self.ndof, self.ndof))
 
-    def _solve(self, K: sp.csr_matrix, r: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+    def _solve(self, K: sp.csr_matrix, r: np.ndarray, rtol: float = 1e-9, lowrank=None) -> np.ndarray:
         """Solve K x = r to ‖Kx − r‖ ≤ rtol·‖r‖: GMRES right-preconditioned by the last
         sparse LU factor of a (recent) tangent, refactorising when one restart cycle
-        (``gmres_restart`` iterations) does not reach the tolerance."""
+        (``gmres_restart`` iterations) does not reach the tolerance.
+
+        lowrank: None, or the contact part of K as (keys, dofs (m,12), ∂g (m,12), c (m,)) with
+        K = K_el + Σ c·(Pᵀ∂g)(Pᵀ∂g)ᵀ, K_el the reduced tangent of the last :meth:`_system`: then
+        only K_el is ever factorised (its pattern never changes, so neither does the symbolic
+        analysis) and the contact terms enter the preconditioner by the Woodbury identity
+        (:class:`_LowRank`) instead of a refactorisation (session 9)."""
+        if lowrank is not None and _cholmod is not None and getattr(self, "_K_el", None) is not None:
+            x = self._solve_lowrank(K, r, rtol, lowrank)
+            if x is not None:
+                return x
         # "auto" takes AMG only without CHOLMOD: smoothed-aggregation CG never converged on these
         # tangents (the 6 tip unknowns; indefinite ones abort CG), and in the 40 x 10 study it
         # cost the > 60 000-DOF thin-hinge designs ~2 min each before falling back (session 8)
@@ -386,9 +451,55 @@ class FESolver:
             x = self._gmres(K, r, rtol, self._fac)
             if x is not None:
                 return x
+        self._lowrank = None                         # a factor of the full K: not an elastic one
         return self._factorise(K, r, rtol)
 
-    def _gmres(self, K: sp.csr_matrix, r: np.ndarray, rtol: float, fac) -> np.ndarray | None:
+    def _solve_lowrank(self, K: sp.csr_matrix, r: np.ndarray, rtol: float, lowrank) -> np.ndarray | None:
+        """GMRES on K x = r preconditioned by (F + U C Uᵀ)⁻¹, F the factor of a recent
+        contact-free reduced tangent (refactorised from the current one when GMRES is slow),
+        U C Uᵀ the rank-one contact terms of ``lowrank`` (see :meth:`_solve`). None when the
+        contact-free tangent cannot be Cholesky-factorised (the caller then takes the full path)."""
+        keys, dofs, dg, c = lowrank
+        P = self._P_last
+        m = len(keys)
+        if m:
+            E = sp.csr_matrix((dg.ravel(), (dofs.ravel(), np.repeat(np.arange(m), 12))), shape=(3 * self.nn, m))
+            U = (P.T @ E).toarray()
+        else:
+            U = np.zeros((self.ndof, 0))
+        for attempt in range(2):
+            lr = self._lowrank
+            if lr is None:
+                Kel = self._K_el
+                self.n_factor += 1
+                self._excess = 0.0
+                if _DEBUG:
+                    print("    factorise (contact-free tangent)", flush=True)
+                try:
+                    sym = self._chol_symbolic
+                    Kc = sp.csc_matrix((Kel.data, Kel.indices, Kel.indptr), shape=Kel.shape)
+                    if sym is None or not (len(sym[1]) == len(Kel.indices) and np.array_equal(sym[1], Kel.indices)
+                                           and np.array_equal(sym[2], Kel.indptr)):
+                        F = _cholmod.analyze(Kc, mode="supernodal")
+                        self._chol_symbolic = sym = (F, Kel.indices.copy(), Kel.indptr.copy())
+                    F = sym[0]
+                    F.cholesky_inplace(Kc)
+                except _cholmod.CholmodError:
+                    self._chol_symbolic = None
+                    return None
+                self._fac = None
+                self._lowrank = lr = _LowRank(F, self.lowrank_reuse)
+            prec = lr.preconditioner(keys, U, c)
+            x, its = self._gmres(K, r, rtol, prec, drop=False, with_count=True)
+            if x is not None:
+                if self._stale(its):
+                    self._lowrank = None             # slow convergence: refactorise next time
+                return x
+            self._lowrank = None                     # no convergence in one cycle: refactorise now
+        return None
+
+    def _gmres(self, K: sp.csr_matrix, r: np.ndarray, rtol: float, fac, drop: bool = True,
+               with_count: bool = False):
         """One restart cycle of GMRES on K x = r right-preconditioned by the factor ``fac``
         (K·F⁻¹ y = r, x = F⁻¹ y: GMRES then minimises the true residual; left preconditioning
         stopped on a tiny preconditioned residual whose true residual was 1e-7). None when the
@@ -408,10 +519,21 @@ class FESolver:
             print(f"    gmres {it[0]} its rtol {rtol:.1e} -> {np.linalg.norm(K @ x - r) / max(rn, 1e-300):.1e}", flush=True)
         if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= rtol * rn:
             self.n_iterative += 1
-            if it[0] > self.refactor_after:
+            if drop and self._stale(it[0]):
                 self._fac = None                     # slow convergence: refactorise next time
-            return x
-        return None
+            return (x, it[0]) if with_count else x
+        return (None, it[0]) if with_count else None
+
+    def _stale(self, its: int) -> bool:
+        """Whether the factor should be renewed after a solve that took ``its`` GMRES iterations:
+        more than ``refactor_after`` in this solve, or more than ``refactor_budget`` iterations
+        beyond two a solve summed since the factor was made (then the iterations a fresher factor
+        would have saved have paid for a factorisation; session 9)."""
+        self._excess += max(its - 2, 0)
+        if its > self.refactor_after or self._excess > self.refactor_budget:
+            self._excess = 0.0
+            return True
+        return False
 
     def _factorise(self, K: sp.csr_matrix, r: np.ndarray, rtol: float) -> np.ndarray:
         """Factorise K (kept as the preconditioner of later solves) and solve K x = r.
@@ -423,6 +545,7 @@ class FESolver:
         shift works) SuperLU in symmetric mode (diagonal pivots, minimum degree on K + Kᵀ),
         then SuperLU with partial pivoting."""
         self.n_factor += 1
+        self._excess = 0.0
         if _DEBUG:
             print("    factorise", flush=True)
         if _cholmod is not None:
@@ -524,18 +647,30 @@ class FESolver:
         k·∂g⊗∂g and the force k·g·∂g. Re-solved until the set is stable (≤ 8 passes; the
         intermediate passes only decide the set, so they are solved to 1e-3). With
         ``predictive_contact`` off, the plain Newton step."""
-        if self.contact is None or not self.predictive_contact:
+        if self.contact is None:
             return self._solve(K, -r, rtol)
         dofs_n, dg_n, g_n, k_n = self.contact.candidates
         dofs_a, dg_a, g_a, Ke_a, f_a = self.contact.active_terms
-        if len(g_n) + len(g_a) == 0:
-            return self._solve(K, -r, rtol)
-        P = self._P_last
+        low = self.lowrank_contact and not self.contact.curvature
+        keys_a, c_a = self.contact.active_keys, self.contact.active_coef
+        keys_n = self.contact.candidate_keys
+
+        def lowrank(in_a, in_n):
+            # the contact part of the model tangent as Σ c·(Pᵀ∂g)(Pᵀ∂g)ᵀ (see :class:`_LowRank`)
+            if not low:
+                return None
+            return (np.concatenate([keys_a[in_a], keys_n[in_n]]),
+                    np.concatenate([dofs_a[in_a], dofs_n[in_n]]),
+                    np.concatenate([dg_a[in_a], dg_n[in_n]]),
+                    np.concatenate([c_a[in_a], k_n[in_n]]))
         in_a = np.ones(len(g_a), bool)                    # model set among the active pairs
         in_n = np.zeros(len(g_n), bool)                   # model set among the near candidates
+        if not self.predictive_contact or len(g_n) + len(g_a) == 0:
+            return self._solve(K, -r, rtol, lowrank(in_a, in_n))
+        P = self._P_last
         Km, rm = K, r
         loose = max(rtol, 1e-3)
-        dq = self._solve(Km, -rm, loose)
+        dq = self._solve(Km, -rm, loose, lowrank(in_a, in_n))
         rn = float(np.linalg.norm(rm))
         for _ in range(8):
             du = P @ dq
@@ -553,19 +688,20 @@ class FESolver:
             fc = np.bincount(dofs.ravel(), df.ravel(), minlength=3 * self.nn)
             Km, rm = (K + P.T @ C @ P).tocsr(), r + P.T @ fc
             rn = float(np.linalg.norm(rm))
-            dq = self._solve_from(Km, -rm, dq, loose * rn)
+            dq = self._solve_from(Km, -rm, dq, loose * rn, lowrank(in_a, in_n))
         if loose > rtol:
-            dq = self._solve_from(Km, -rm, dq, rtol * rn)
+            dq = self._solve_from(Km, -rm, dq, rtol * rn, lowrank(in_a, in_n))
         return dq
 
-    def _solve_from(self, K: sp.csr_matrix, b: np.ndarray, x0: np.ndarray, atol: float) -> np.ndarray:
+    def _solve_from(self, K: sp.csr_matrix, b: np.ndarray, x0: np.ndarray, atol: float,
+                    lowrank=None) -> np.ndarray:
         """Solve K x = b to ‖Kx − b‖ ≤ atol starting from x0 (a correction K e = b − K x0; the
         set passes of :meth:`_contact_step` change K by a few contact terms, so x0 is close)."""
         res = b - K @ x0
         rr = float(np.linalg.norm(res))
         if rr <= atol or self._last_shifted:        # a shifted (descent) step is not refined
             return x0
-        return x0 + self._solve(K, res, min(0.5, atol / rr))
+        return x0 + self._solve(K, res, min(0.5, atol / rr), lowrank)
 
     def _rigid_modes(self) -> np.ndarray:
         Xf = self.X[self.free_nodes] - self.X0
