@@ -20,7 +20,10 @@ differences along the Newton step for the edge nodes of BTSCM456A, which all pro
 outside by 0.1–0.25: Newton converged linearly). Tangent: k·s'·∂g⊗∂g, plus with
 ``curvature`` the exact −k·s·∂²g (∂²g by central differences of the exact gradient).
 :meth:`step_limit` (not used by the solver) bounds a step so that no separated slave
-node passes the master. Pairing is refreshed every evaluation.
+node passes the master. Pairing is refreshed every evaluation, with hysteresis: a slave node
+keeps the master triangle it met last while that one is within ``pair_margin`` (barycentric)
+of the best (without it a node at a kink or the border of the faceted master flipped between
+two triangles every Newton iteration and the FSCM474A upstroke 2-cycled; session 9).
 """
 from __future__ import annotations
 
@@ -115,6 +118,7 @@ class PenaltyContact:
         #: last evaluation (−1: none), None = off; :meth:`reset_pairing` clears it
         self.pair_memory = np.full(len(self.slave), -1, dtype=np.int64)
         self.pair_margin = 0.05
+        self.exact_candidates = True
         # outward sense: the master normal must point from master toward the slave side
         xs, xm = X[self.slave].mean(axis=0), X[self.master].mean(axis=(0, 1))
         n = self._normals(X)
@@ -169,13 +173,14 @@ class PenaltyContact:
         gb, lb, tb = g[r, best], lam[r, best], cand[r, best]
         d = self.delta
         ok = (outside[r, best] < self.edge_tol) & (gb < d) & (gb > -1.0 * self.h)
+        lu = lb.copy()                                # unclipped: the extended plane's ∂g
         lb = np.clip(lb, 0, 1)
         lb /= lb.sum(axis=1, keepdims=True)
         self.last_pairing = (gb, lb, tb, outside[r, best] < self.edge_tol)
         if self.pair_memory is not None:
             self.pair_memory = np.where(outside[r, best] < self.edge_tol, tb, -1)
         near = np.where((outside[r, best] < self.edge_tol) & (gb >= d) & (gb < self.h))[0]
-        self.candidates = self._linear_terms(near, gb, lb, tb, n)
+        self.candidates = self._linear_terms(near, gb, lu if self.exact_candidates else lb, tb, n)
         nt = len(self.master)
         #: pair keys (slave index · n_master_triangles + triangle) of the near candidates
         self.candidate_keys = near * nt + tb[near]

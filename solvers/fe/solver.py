@@ -728,7 +728,8 @@ class FESolver:
             # tolerance in absolute terms (it then cannot decide convergence), and at
             # most half of ‖r‖ (a descent step). Eisenstat–Walker forcing, looser on early
             # iterations, was tried: the inexact first step cost an extra Newton
-            # iteration more often than it saved.
+            # iteration more often than it saved (again in session 9 on the Woodbury path:
+            # same Newton counts on BTSCM456A, 247 instead of 223 GMRES iterations).
             rn = float(np.linalg.norm(r))
             eta = float(np.clip(0.1 * self.tol * ref / max(rn, 1e-300), 1e-9, 0.5))
             dq = self._contact_step(K, r, eta)
