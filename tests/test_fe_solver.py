@@ -318,3 +318,111 @@ def test_material_tangent_matches_finite_differences_inside_the_volume_barrier()
         Sp, _ = mat.stress_tangent((Eg + dE)[None])
         Sm, _ = mat.stress_tangent((Eg - dE)[None])
         assert np.allclose((Sp - Sm)[0] / (2 * h), D[0][:, col], rtol=1e-6, atol=1e-6 * np.abs(D[0]).max())
+
+
+def test_woodbury_preconditioner_inverts_the_contact_updated_tangent(bar):
+    """(F + U C Uᵀ)⁻¹ by the Woodbury identity (the contact terms of the low-rank path, session 9)
+    is the exact inverse of the updated matrix, and a pair's cached F⁻¹u is reused only while its u
+    moved by less than the reuse tolerance (the preconditioner is then exact for the cached u)."""
+    import scipy.sparse.linalg as spla
+    from solvers.fe.solver import _LowRank
+    s = FESolver(bar, LinearElastic(E, NU))
+    _, K, _ = s._system(np.zeros(s.ndof), np.zeros(3))
+    lu = spla.splu(K.tocsc())
+    solved = [0]
+
+    def fac(b):
+        solved[0] += 1 if b.ndim == 1 else b.shape[1]
+        return lu.solve(b)
+    rng = np.random.default_rng(3)
+    m = 4
+    U = np.zeros((s.ndof, m))
+    for j in range(m):                           # 12-DOF-like sparse columns, as Pᵀ∂g
+        U[rng.choice(s.nfree, 12, replace=False), j] = rng.normal(size=12)
+    # penalty stiffnesses at the model's scale (k_N = 10·E·A/h is of the order of diag K). Woodbury's
+    # cancellation error grows with c/λmin(F) (the slender bar's bending modes make λmin small): the
+    # residual is ~1e-6 here, 5e-5 at 100× diag K, enough for a preconditioner (GMRES accepts on the
+    # true residual); a wrong update or a stale column leaves an O(1e-2..1) residual
+    c = K.diagonal().max() * np.array([1.0, 0.1, 0.01, 10.0])
+    keys = np.arange(m) * 7 + 1
+    lr = _LowRank(fac, 1e-2)
+    prec = lr.preconditioner(keys, U, c)
+    assert solved[0] == m
+    b = rng.normal(size=s.ndof) * np.abs(K.diagonal())
+    Kt = lambda v, W: K @ v + W @ (c * (W.T @ v))          # noqa: E731
+    res = lambda p, W: np.linalg.norm(Kt(p(b), W) - b) / np.linalg.norm(b)   # noqa: E731
+    assert res(prec, U) <= 1e-4
+    # a 0.1 % move of every column: all reused (only the one solve of the apply below)
+    U2 = U * (1 + 1e-3 * rng.normal(size=U.shape))
+    solved[0] = 0
+    prec2 = lr.preconditioner(keys, U2, c)
+    assert solved[0] == 0
+    assert res(prec2, U) <= 1e-4
+    # a 5 % move of one column: that one is solved again and used as it is now
+    U3 = U.copy()
+    U3[:, 2] = U[:, 2] + 0.05 * np.linalg.norm(U[:, 2]) * np.eye(s.ndof)[:, 5]
+    solved[0] = 0
+    prec3 = lr.preconditioner(keys, U3, c)
+    assert solved[0] == 1
+    assert res(prec3, U3) <= 1e-4
+    assert res(prec3, U) > 1e-2
+
+
+def test_low_rank_contact_path_reproduces_the_refactorising_one(hinge_response):
+    """The notch hinge closing its slot: contact by a Woodbury update of the contact-free factor
+    gives the tip rotation of the path that refactorises the tangent with the contact terms
+    (the same Newton iterates to the linear tolerance), with fewer factorisations."""
+    m, r = hinge_response
+    case = LoadCase("neg", (-0.3, 0, 0), n_steps=6)
+    out = {}
+    for low in (True, False):
+        s = FESolver(m, LinearElastic(E, NU))
+        s.lowrank_contact = low
+        c = s.run_case(case)
+        assert c.converged and c.contact_nodes > 0, c.status
+        out[low] = (c.tip_rad, s.n_factor, sum(st.iterations for st in c.steps))
+    # both converge to the Newton tolerance (1e-6 of the reference force): equal to ~1e-6 of |tip|
+    tip = np.linalg.norm(out[False][0])
+    assert np.linalg.norm(out[True][0] - out[False][0]) <= 1e-5 * tip
+    assert out[True][2] == out[False][2]
+    assert out[True][1] < out[False][1]
+    assert np.linalg.norm(out[True][0] - r.cases["neg"].tip_rad) <= 1e-5 * tip
+
+
+def test_contact_pairing_keeps_its_master_triangle_within_the_margin():
+    """Pairing hysteresis: a slave node moved by a small fraction of the face size keeps the
+    master triangle it met (where the memoryless pairing flips at facet edges), and one moved
+    far takes the best triangle again."""
+    m = hinge_mesh(size_m=0.002)
+    c = FESolver(m, LinearElastic(E, NU)).contact
+    rng = np.random.default_rng(11)
+    x = m.points_m.copy()
+    x[c.slave] += rng.normal(size=(len(c.slave), 3)) * 2e-5
+    c.reset_pairing()
+    c.evaluate(x)
+    tri0 = c.last_pairing[2].copy()
+    ok0 = c.last_pairing[3].copy()
+    mem = c.pair_memory.copy()
+    x1 = x.copy()
+    x1[c.slave] += rng.normal(size=(len(c.slave), 3)) * 1e-5            # 0.005 of h = 2 mm
+    c.pair_memory = None                                                # memoryless
+    c.evaluate(x1)
+    tri_free = c.last_pairing[2].copy()
+    flipped = ok0 & (tri_free != tri0)
+    assert flipped.sum() >= 3                                           # the premise: flips exist
+    c.pair_memory = mem.copy()
+    c.evaluate(x1)
+    assert np.array_equal(c.last_pairing[2][flipped], tri0[flipped])
+    # moved by half a face size along the gap: the remembered triangle is left for the best one
+    t = np.cross(c._cur_normals[tri0[0]], [1.0, 0, 0])
+    t /= np.linalg.norm(t)
+    x2 = x.copy()
+    x2[c.slave] += 1e-3 * t
+    c.pair_memory = None
+    c.evaluate(x2)
+    best = c.last_pairing[2].copy()
+    c.pair_memory = mem.copy()
+    c.evaluate(x2)
+    ok = c.last_pairing[3]
+    assert (c.last_pairing[2][ok] != tri0[ok]).mean() > 0.5
+    assert np.array_equal(c.last_pairing[2][ok], best[ok])
