@@ -431,6 +431,12 @@ class FESolver:
             x = self._solve_lowrank(K, r, rtol, lowrank)
             if x is not None:
                 return x
+            if len(lowrank[0]) == 0 and K is self._K_el:
+                # the contact-free tangent is K itself and CHOLMOD just refused it: the shifted
+                # descent step directly (the full path would try the same factorisation again)
+                x = self._shifted_step(K, r)
+                if x is not None:
+                    return x
         # "auto" takes AMG only without CHOLMOD: smoothed-aggregation CG never converged on these
         # tangents (the 6 tip unknowns; indefinite ones abort CG), and in the 40 x 10 study it
         # cost the > 60 000-DOF thin-hinge designs ~2 min each before falling back (session 8)
