@@ -20,7 +20,10 @@ differences along the Newton step for the edge nodes of BTSCM456A, which all pro
 outside by 0.1–0.25: Newton converged linearly). Tangent: k·s'·∂g⊗∂g, plus with
 ``curvature`` the exact −k·s·∂²g (∂²g by central differences of the exact gradient).
 :meth:`step_limit` (not used by the solver) bounds a step so that no separated slave
-node passes the master. Pairing is refreshed every evaluation.
+node passes the master. Pairing is refreshed every evaluation, with hysteresis: a slave node
+keeps the master triangle it met last while that one is within ``pair_margin`` (barycentric)
+of the best (without it a node at a kink or the border of the faceted master flipped between
+two triangles every Newton iteration and the FSCM474A upstroke 2-cycled; session 9).
 """
 from __future__ import annotations
 
@@ -111,6 +114,11 @@ class PenaltyContact:
         self.edge_tol = 0.25
         #: curvature part −k·s·∂²g of the contact tangent (the exact second derivative)
         self.curvature = False
+        #: pairing hysteresis (see :meth:`evaluate`): the master triangle each slave node met at the
+        #: last evaluation (−1: none), None = off; :meth:`reset_pairing` clears it
+        self.pair_memory = np.full(len(self.slave), -1, dtype=np.int64)
+        self.pair_margin = 0.05
+        self.exact_candidates = True
         # outward sense: the master normal must point from master toward the slave side
         xs, xm = X[self.slave].mean(axis=0), X[self.master].mean(axis=(0, 1))
         n = self._normals(X)
@@ -120,6 +128,11 @@ class PenaltyContact:
         t = x[self.master]
         n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
         return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    def reset_pairing(self) -> None:
+        """Forget the pairing of the last evaluation (a new load case starts from scratch)."""
+        if self.pair_memory is not None:
+            self.pair_memory[:] = -1
 
     def evaluate(self, x: np.ndarray, n_near: int = 8):
         """Current positions x (n,3) -> (f_idx, f_val, K_rows, K_cols, K_vals, state).
@@ -147,14 +160,30 @@ class PenaltyContact:
         score = outside * 1e3 + np.abs(g) / max(self.h, 1e-30) * 1e-3
         best = np.argmin(score, axis=1)
         r = np.arange(len(xs))
+        if self.pair_memory is not None:
+            # pairing hysteresis: keep the master triangle of the last evaluation while it is still
+            # acceptable and not worse than the best by more than ``pair_margin`` (barycentric);
+            # a node at the kink or the border of the faceted master otherwise flips between two
+            # triangles every Newton iteration, and Newton 2-cycles (FSCM474A upstroke, session 9)
+            hit = cand == self.pair_memory[:, None]
+            has = hit.any(axis=1)
+            jp = np.argmax(hit, axis=1)
+            keep = has & (outside[r, jp] < self.edge_tol) & (score[r, jp] <= score[r, best] + self.pair_margin * 1e3)
+            best = np.where(keep, jp, best)
         gb, lb, tb = g[r, best], lam[r, best], cand[r, best]
         d = self.delta
         ok = (outside[r, best] < self.edge_tol) & (gb < d) & (gb > -1.0 * self.h)
+        lu = lb.copy()                                # unclipped: the extended plane's ∂g
         lb = np.clip(lb, 0, 1)
         lb /= lb.sum(axis=1, keepdims=True)
         self.last_pairing = (gb, lb, tb, outside[r, best] < self.edge_tol)
+        if self.pair_memory is not None:
+            self.pair_memory = np.where(outside[r, best] < self.edge_tol, tb, -1)
         near = np.where((outside[r, best] < self.edge_tol) & (gb >= d) & (gb < self.h))[0]
-        self.candidates = self._linear_terms(near, gb, lb, tb, n)
+        self.candidates = self._linear_terms(near, gb, lu if self.exact_candidates else lb, tb, n)
+        nt = len(self.master)
+        #: pair keys (slave index · n_master_triangles + triangle) of the near candidates
+        self.candidate_keys = near * nt + tb[near]
         act = np.where(ok)[0]
         ga, ka = gb[act], self.k[act]
         nodes = np.column_stack([self.slave[act], self.master[tb[act]]])          # (na,4)
@@ -177,6 +206,10 @@ class PenaltyContact:
             self.last_curvature = Kk.ravel()
         #: per active pair: (dofs (m,12), ∂g (m,12), g (m,), tangent (m,12,12), force (m,12))
         self.active_terms = (dofs, dgv, ga, Ke, fval)
+        #: per active pair: its key (as candidate_keys) and the Gauss–Newton stiffness k·s'(−g) (N/m):
+        #: without the curvature term its tangent block is k·s'·∂g⊗∂g (rank one)
+        self.active_keys = act * nt + tb[act]
+        self.active_coef = ka * sp_
         rows = np.repeat(dofs, 12, axis=1).ravel()
         cols = np.tile(dofs, (1, 12)).ravel()
         st = ContactState(len(act), float(max(0.0, -ga.min())) if len(act) else 0.0,
