@@ -4,7 +4,10 @@ Meshes a reference design at a series of element sizes, runs the upstroke and
 downstroke cases and prints DOF, tip bending angle and peak von Mises stress
 (the two quantities of Fig. 2.9) and their change relative to the finest mesh,
 plus the wall and CPU time of each run (the cost side of Fig. 2.9). Level
-"default" is geometry.mesh's default sizing (2.4 mm global, Rt/3 hinge, 1 mm gap).
+"default" is geometry.mesh's default sizing (graded since session 9: 5 mm cap far from the
+ring and gap, Rt/3.25 hinge, 1 mm gap); the other levels are uniform caps. ``--reference``
+adds the 0.6 mm ring and gap mesh (≈ 100 k DOF, ≈ 200 s CPU) that the graded default was
+chosen against (docs/decisions.md, issue 17 session 9).
 Run: ``python benchmarks/mesh_convergence.py [--preset btscm456a] [--steps 6]``.
 """
 from __future__ import annotations
@@ -25,6 +28,8 @@ from solvers.fe.solver import FESolver, standard_cases  # noqa: E402
 
 #: (global, hinge, gap) element sizes in mm, coarse to fine; None = the default sizing
 LEVELS = ((5.0, 2.5, 2.5), (4.0, 2.0, 2.0), (3.0, 1.5, 1.5), None, (2.0, 1.2, 1.0), (1.6, 1.0, 0.8))
+#: the converged reference of the graded default (issue 17, session 9): 0.6 mm ring and gap faces
+REFERENCE = (2.4, 0.6, 0.6)
 
 
 def main() -> None:
@@ -32,9 +37,10 @@ def main() -> None:
     ap.add_argument("--preset", default="btscm456a")
     ap.add_argument("--steps", type=int, default=6)
     ap.add_argument("--levels", type=int, default=len(LEVELS))
+    ap.add_argument("--reference", action="store_true", help="add the 0.6 mm ring and gap level (2.4 mm cap)")
     a = ap.parse_args()
     rows = []
-    for lev in LEVELS[:a.levels]:
+    for lev in LEVELS[:a.levels] + ((REFERENCE,) if a.reference else ()):
         sizes = {} if lev is None else dict(zip(("size_m", "hinge_size_m", "gap_size_m"), (v * 1e-3 for v in lev)))
         label = "default" if lev is None else f"{lev[0]:.1f}/{lev[1]:.1f}/{lev[2]:.1f}"
         mesh = mesh_ccm(design_preset(a.preset), **sizes)

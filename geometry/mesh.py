@@ -361,12 +361,16 @@ def mesh_box(lx: float, ly: float, lz: float, order: int = 2, size_m: Optional[f
 
 
 #: default sizes for a CCM mesh (metres): global, in the hinge, on the gap faces
-DEFAULT_SIZE_M = 2.4e-3
+DEFAULT_SIZE_M = 5.0e-3
 DEFAULT_GAP_SIZE_M = 1.0e-3
+#: the default hinge size is Rt / DEFAULT_HINGE_DIVISIONS (≈ 3 quadratic elements through the ring)
+DEFAULT_HINGE_DIVISIONS = 3.25
 SIZE_GRADING = 0.5  # element size grows by this much per unit distance from a refined zone
 #: named mesh densities: (global, hinge, gap) sizes in metres, None = the default rule of
-#: :func:`mesh_ccm`. "coarse" is CI's (≈4 % stiff in rotation, Fig. 2.9 study in
-#: docs/decisions.md), "default" is converged to ≈0.1 %, "fine" is the study's check.
+#: :func:`mesh_ccm`. "coarse" is CI's (4 mm uniform, ≈9 % stiff in upstroke rotation against a
+#: 0.6 mm ring mesh), "default" is graded (5 mm cap, Rt/3.25 ring, 1 mm gap; ≈4 % stiff, 2.4 mm
+#: uniform before session 9), "fine" is the study's check (docs/decisions.md, Fig. 2.9 study and
+#: "Graded CCM mesh (issue 17, session 9, mesh19)").
 MESH_DENSITIES_M = {"coarse": (4.0e-3, 2.0e-3, 2.0e-3), "default": (None, None, None),
                     "fine": (1.2e-3, 0.8e-3, 0.5e-3)}
 
@@ -384,9 +388,11 @@ def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_
 
     Groups: faces "root" (y = 0), "tip" (y = L), "gap_root_side", "gap_tip_side"
     (picked on the planes of :func:`geometry.ccm.gap_faces` with outward normals);
-    elements "hinge" (centroid inside the half ring). Sizes (m): ``size_m`` global
-    (default 2.4 mm), ``hinge_size_m`` in the half ring (default Rt/3, ≤ size_m),
-    ``gap_size_m`` on the gap faces (default 1.0 mm); the size grows by
+    elements "hinge" (centroid inside the half ring). Sizes (m): ``size_m`` global, the cap
+    reached far from the refined zones (default 5 mm: the end blocks are ~15× stiffer than
+    the ring and need no 2.4 mm elements, docs/decisions.md "Graded CCM mesh (issue 17,
+    session 9, mesh19)"), ``hinge_size_m`` in the half ring (default Rt/DEFAULT_HINGE_DIVISIONS
+    = Rt/3.25, ≤ size_m), ``gap_size_m`` on the gap faces (default 1.0 mm); the size grows by
     SIZE_GRADING per unit distance away from the refined zones. ``progress(frac, msg)``
     is called a few times. Straight-sided quadratic tets (order 2) by default.
     ``rigid_bores`` (as-made designs only): the bonded spar makes each spar bore's wall and
@@ -399,7 +405,7 @@ def mesh_ccm(design, order: int = 2, size_m: Optional[float] = None, hinge_size_
         raise ValueError(f"design must be a CCMDesign, got {type(design).__name__}")
     check_choice("order", order, (1, 2))
     h = DEFAULT_SIZE_M if size_m is None else check_positive("size_m", size_m, "m")
-    hh = min(h, design.rt_m / 3.0) if hinge_size_m is None else check_positive("hinge_size_m", hinge_size_m, "m")
+    hh = min(h, design.rt_m / DEFAULT_HINGE_DIVISIONS) if hinge_size_m is None else check_positive("hinge_size_m", hinge_size_m, "m")
     hg = min(h, DEFAULT_GAP_SIZE_M) if gap_size_m is None else check_positive("gap_size_m", gap_size_m, "m")
     for name, v in (("size_m", h), ("hinge_size_m", hh), ("gap_size_m", hg)):
         if not 0.1e-3 <= v <= 10e-3:
