@@ -1,7 +1,7 @@
 """Benchmark: native CCM FE vs CalculiX on the same mesh and loads (issue 3).
 
 FSCM474A, upstroke and downstroke cases (SPEC §4), ≥ 8 increments each, the
-default mesh (or --mesh coarse|fine). Prints the DOF count, both wall times,
+default mesh (or --mesh coarse|uniform|fine; uniform = the 2.4 mm default before issue 17 session 9). Prints the DOF count, both wall times,
 their ratio (native / CalculiX, measured in this run) and the tip rotations
 of both engines. Wall times on a shared machine are inflated by its load, so
 the CPU seconds of each engine are printed too (native: this process; CalculiX:
@@ -32,7 +32,9 @@ from solvers.fe.material import delrin_linear, delrin  # noqa: E402
 from solvers.fe import solver as fe_solver  # noqa: E402
 from solvers.fe.solver import FESolver, standard_cases  # noqa: E402
 
+#: "uniform" is the default mesh before issue 17 session 9 (2.4 mm cap, Rt/3 ring), for the ratio
 SIZES = {"coarse": dict(size_m=4e-3, hinge_size_m=2e-3, gap_size_m=2e-3), "default": {},
+         "uniform": dict(size_m=2.4e-3, hinge_size_m=None),
          "fine": dict(size_m=1.2e-3, hinge_size_m=0.8e-3, gap_size_m=0.5e-3)}
 
 
@@ -45,7 +47,11 @@ def main() -> None:
                     help="delrin_linear (default) is the one law both engines share exactly")
     ap.add_argument("--no-ccx", action="store_true", help="native only (no ratio)")
     a = ap.parse_args()
-    mesh = mesh_ccm(design_preset(a.preset), **SIZES[a.mesh])
+    design = design_preset(a.preset)
+    sizes = dict(SIZES[a.mesh])
+    if "hinge_size_m" in sizes and sizes["hinge_size_m"] is None:
+        sizes["hinge_size_m"] = design.rt_m / 3.0
+    mesh = mesh_ccm(design, **sizes)
     mat = delrin_linear() if a.material == "delrin_linear" else delrin()
     cases = standard_cases(n_steps=max(8, a.steps))
     t0, c0 = time.perf_counter(), time.process_time()

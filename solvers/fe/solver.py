@@ -89,7 +89,7 @@ class FESolver:
     """
 
     #: changes whenever a change of the solver can change its results (evaluation caches key on it)
-    VERSION = "4"
+    VERSION = "5"  # 5: the graded default mesh (issue 17, session 9, mesh19)
 
     def __init__(self, mesh, material: LinearElastic | MultilinearElastic | None = None,
                  contact: bool | None = None, contact_penalty: float = 10.0,
