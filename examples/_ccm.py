@@ -3,7 +3,8 @@
 Each FE run is cached per process, so examples that read the same strokes or the
 same CJ (ζUD, gap closure and stresses of one design) solve it once. ``quick``
 selects the coarse mesh (CI) and fewer increments; the full variant uses the
-default mesh (converged to ≈0.1 % in rotation, Fig. 2.9 study).
+default mesh (graded since issue 17 session 9; 1–3.5 % stiff in φ against a 0.6 mm ring mesh,
+docs/decisions.md "Graded CCM mesh").
 """
 from __future__ import annotations
 
