@@ -39,12 +39,17 @@ def test_free_flight_mode_draws_body_and_wings_and_plots_c34(tmp_path):
         with r._lock:
             i, seg = r.flight.frame, np.array(r.flight.segments)
         ix = {lab: k for k, lab in enumerate(rec.labels)}
-        raw = rec.positions_m[i] - v["cm_m"][i]
         a, b = v["labels"].index("HEAD"), v["labels"].index("NOSE")
         e = [tuple(x) for x in v["edges"]].index((a, b))
         for got, lab in ((seg[e, 0], "HEAD"), (seg[e, 1], "NOSE")):
-            if np.isfinite(raw[ix[lab]]).all():
-                assert np.linalg.norm(got - raw[ix[lab]]) < 3e-3          # smoothed vs raw: ≤ noise
+            assert np.allclose(got, v["rel_m"][i, v["labels"].index(lab)], atol=1e-6)   # the analysis' frame i
+            # and those positions are the recording's: smoothed minus raw over every frame is the camera
+            # noise (0.9 mm per axis in the example), not a lag or an offset (one frame's 3-D difference
+            # exceeds 3 mm in ~2 % of frames by chance, so no single frame is compared with the raw data)
+            d = v["rel_m"][:, v["labels"].index(lab)] - (rec.positions_m[:, ix[lab]] - v["cm_m"])
+            d = d[np.isfinite(d).all(axis=1)]
+            assert len(d) > 0.9 * len(rec.positions_m)
+            assert np.all(np.sqrt(np.mean(d ** 2, axis=0)) < 1.5e-3) and np.all(np.abs(d.mean(axis=0)) < 0.3e-3)
         assert len(v["edges"]) == 6 + 2 * 8 + 4                # body outline, two spars of 8 markers, 4 chords
         # the per-cycle plot shows the analysis' C3 + C4 range of the chosen marker
         fig = r.flight.cycles_fig
