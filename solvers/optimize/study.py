@@ -504,8 +504,10 @@ class Study:
                 n_conf, n_front = self._confirm(gen + 1, ex, writer)
                 budget = self.spec.confirm.get("budget")
                 confirmed, unconfirmed = n_conf, n_front - n_conf
+                at = ", ".join(f"{k} = {'family default' if v is None else v}"
+                               for k, v in self.spec.confirm["family_params"].items())
                 messages.append(f"{n_conf} of {n_front} screened APOF designs confirmed at "
-                                f"{self.spec.confirm['family_params']} (generation {gen + 1}"
+                                f"{at or 'the family defaults'} (generation {gen + 1}"
                                 + ("" if budget is None else f"; budget {budget}, in crowding-distance order")
                                 + f"); {unconfirmed} unconfirmed, not reported as Pareto-optimal")
             self._save_checkpoint(gen, pop, hist, ext, stop)
