@@ -21,6 +21,7 @@ import time
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg import solve_triangular as _solve_triangular
 
 from geometry.validate import check_positive, check_range
 from solvers.progress import Progress, report
@@ -187,6 +188,10 @@ class FESolver:
         self._preload_done = {}           # (preload, steps) -> converged preload states
         self._fac = None                  # solve callable of the last factorised tangent
         self._chol_symbolic = None        # (CHOLMOD symbolic factor, indices, indptr)
+        #: CHOLMOD fill-reducing ordering: its nested dissection (METIS bisection + constrained
+        #: minimum degree) gives a factor 2.5–5 % smaller than its default (METIS here) on the four
+        #: reference CCMs' default meshes, AMD one 12–23 % larger (decisions.md, session 10)
+        self.chol_ordering = "nesdis"
         self.gmres_restart = 40
         self.refactor_after = 12
         #: contact terms by a low-rank (Woodbury) update of the contact-free factor instead of a
@@ -486,7 +491,7 @@ class FESolver:
                     Kc = sp.csc_matrix((Kel.data, Kel.indices, Kel.indptr), shape=Kel.shape)
                     if sym is None or not (len(sym[1]) == len(Kel.indices) and np.array_equal(sym[1], Kel.indices)
                                            and np.array_equal(sym[2], Kel.indptr)):
-                        F = _cholmod.analyze(Kc, mode="supernodal")
+                        F = _cholmod.analyze(Kc, mode="supernodal", ordering_method=self.chol_ordering)
                         self._chol_symbolic = sym = (F, Kel.indices.copy(), Kel.indptr.copy())
                     F = sym[0]
                     F.cholesky_inplace(Kc)
@@ -506,29 +511,64 @@ class FESolver:
 
     def _gmres(self, K: sp.csr_matrix, r: np.ndarray, rtol: float, fac, drop: bool = True,
                with_count: bool = False):
-        """One restart cycle of GMRES on K x = r right-preconditioned by the factor ``fac``
-        (K·F⁻¹ y = r, x = F⁻¹ y: GMRES then minimises the true residual; left preconditioning
-        stopped on a tiny preconditioned residual whose true residual was 1e-7). None when the
-        true residual does not reach rtol·‖r‖; more than ``refactor_after`` iterations drop the
-        factor (refactorised at the next solve)."""
-        op = spla.LinearOperator(K.shape, matvec=lambda y: K @ fac(y), dtype=float)
-        rn = float(np.linalg.norm(r))
-        it = [0]
+        """One restart cycle (≤ ``gmres_restart`` iterations) of GMRES on K x = r, right-
+        preconditioned by the factor ``fac`` (K·F⁻¹ y = r, x = F⁻¹ y: GMRES then minimises the
+        true residual; left preconditioning stopped on a tiny preconditioned residual whose true
+        residual was 1e-7). None when the true residual does not reach rtol·‖r‖; more than
+        ``refactor_after`` iterations drop the factor (refactorised at the next solve).
 
-        def count(_):
-            it[0] += 1
-        y, info = spla.gmres(op, r, rtol=rtol, atol=0.0, restart=self.gmres_restart, maxiter=1,
-                             callback=count, callback_type="pr_norm")
-        self.n_gmres_iter += it[0]
-        x = fac(y)
+        Flexible form (Saad 1993): the preconditioned basis z_j = F⁻¹v_j is kept and
+        x = Σ y_j z_j, so a solve of k iterations applies F⁻¹ k times (scipy's gmres applied it
+        k + 2 times: once more for its closing residual and once for x = F⁻¹y; session 10).
+        Arnoldi by classical Gram–Schmidt with one reorthogonalisation (CGS2), Givens rotations
+        for the least-squares problem min ‖β e₁ − H̄ y‖."""
+        rn = float(np.linalg.norm(r))
+        n, mx = len(r), max(int(self.gmres_restart), 1)
+        if rn == 0.0:
+            x = np.zeros(n)
+            return (x, 0) if with_count else x
+        V = np.empty((mx + 1, n))
+        Z = np.empty((mx, n))
+        H = np.zeros((mx + 1, mx))
+        cs, sn = np.zeros(mx), np.zeros(mx)
+        g = np.zeros(mx + 1)
+        g[0] = rn
+        V[0] = r / rn
+        k = 0
+        for j in range(mx):
+            Z[j] = fac(V[j])
+            w = K @ Z[j]
+            h = V[:j + 1] @ w
+            w -= h @ V[:j + 1]
+            h2 = V[:j + 1] @ w                        # CGS2: the second pass
+            w -= h2 @ V[:j + 1]
+            h += h2
+            hn = float(np.linalg.norm(w))
+            for i in range(j):                        # the earlier rotations on the new column
+                h[i], h[i + 1] = cs[i] * h[i] + sn[i] * h[i + 1], -sn[i] * h[i] + cs[i] * h[i + 1]
+            d = math.hypot(float(h[j]), hn)
+            cs[j], sn[j] = (h[j] / d, hn / d) if d > 0 else (1.0, 0.0)
+            H[:j, j] = h[:j]
+            H[j, j] = d
+            g[j + 1] = -sn[j] * g[j]
+            g[j] = cs[j] * g[j]
+            k = j + 1
+            if abs(g[j + 1]) <= rtol * rn or hn <= 1e-14 * d or not np.isfinite(hn):
+                break
+            V[j + 1] = w / hn
+        self.n_gmres_iter += k
+        y = np.zeros(k)
+        if np.all(np.isfinite(H[:k, :k])) and np.all(np.diag(H[:k, :k]) != 0):
+            y = _solve_triangular(H[:k, :k], g[:k])
+        x = y @ Z[:k]
         if _DEBUG:
-            print(f"    gmres {it[0]} its rtol {rtol:.1e} -> {np.linalg.norm(K @ x - r) / max(rn, 1e-300):.1e}", flush=True)
+            print(f"    gmres {k} its rtol {rtol:.1e} -> {np.linalg.norm(K @ x - r) / max(rn, 1e-300):.1e}", flush=True)
         if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= rtol * rn:
             self.n_iterative += 1
-            if drop and self._stale(it[0]):
+            if drop and self._stale(k):
                 self._fac = None                     # slow convergence: refactorise next time
-            return (x, it[0]) if with_count else x
-        return (None, it[0]) if with_count else None
+            return (x, k) if with_count else x
+        return (None, k) if with_count else None
 
     def _stale(self, its: int) -> bool:
         """Whether the factor should be renewed after a solve that took ``its`` GMRES iterations:
@@ -562,7 +602,7 @@ class FESolver:
                 sym = self._chol_symbolic
                 if sym is None or not (len(sym[1]) == len(K.indices) and np.array_equal(sym[1], K.indices)
                                        and np.array_equal(sym[2], K.indptr)):
-                    F = _cholmod.analyze(Kc, mode="supernodal")
+                    F = _cholmod.analyze(Kc, mode="supernodal", ordering_method=self.chol_ordering)
                     self._chol_symbolic = sym = (F, K.indices.copy(), K.indptr.copy())
                 F = sym[0]
                 F.cholesky_inplace(Kc)
@@ -580,7 +620,7 @@ class FESolver:
                 Kp = pd[1]()
                 try:
                     Kpc = sp.csc_matrix((Kp.data, Kp.indices, Kp.indptr), shape=Kp.shape)
-                    F = _cholmod.analyze(Kpc, mode="supernodal")
+                    F = _cholmod.analyze(Kpc, mode="supernodal", ordering_method=self.chol_ordering)
                     F.cholesky_inplace(Kpc)
                     self._chol_symbolic = (F, Kp.indices.copy(), Kp.indptr.copy())
                     self._fac = F
@@ -625,7 +665,7 @@ class FESolver:
         for _ in range(7):
             Ks = (K + sp.diags(tau * d)).tocsc()
             try:
-                F = _cholmod.analyze(Ks, mode="supernodal")
+                F = _cholmod.analyze(Ks, mode="supernodal", ordering_method=self.chol_ordering)
                 F.cholesky_inplace(Ks)
                 x = F(r)
             except _cholmod.CholmodError:
