@@ -153,16 +153,25 @@ class FESolver:
         X, T = m.points_m, m.tets
         self.X = X
         self.nn = len(X)
-        self.dN, self.wdet, _ = geometry_at_qp(X, T)
-        self.edofs = (3 * T[:, :, None] + np.arange(3)).reshape(len(T), 30)
-        # CSR pattern for element matrices (scatter index into the data array)
-        indptr, indices, scatter = csr_pattern(np.ascontiguousarray(T, dtype=np.int64), self.nn)
-        A = sp.csr_matrix((np.ones(len(indices)), indices, indptr), shape=(3 * self.nn,) * 2)
-        self._pattern = A
-        self._scatter = scatter
-        self._tets64 = np.ascontiguousarray(T, dtype=np.int64)
+        self.dN, self.wdet, _ = geometry_at_qp(X, T)             # mesh element order
         self.dN = np.ascontiguousarray(self.dN)
         self.wdet = np.ascontiguousarray(self.wdet)
+        self.edofs = (3 * T[:, :, None] + np.arange(3)).reshape(len(T), 30)
+        # the assembly loops visit the elements sorted by their lowest node number: gmsh numbers the
+        # mid-edge nodes far from the vertices (median node-number span of an element 2/3 of the
+        # node count on BTSCM456A), so in mesh order consecutive elements write rows all over the
+        # 18 MB CSR data; sorted, with an int32 scatter index, the scatter is 2–3× faster (session 10)
+        order = np.argsort(T.min(axis=1), kind="stable")
+        Ta = np.ascontiguousarray(T[order], dtype=np.int64)
+        self._tets64 = Ta
+        self._dN_a = np.ascontiguousarray(self.dN[order])
+        self._wdet_a = np.ascontiguousarray(self.wdet[order])
+        self._edofs_a = self.edofs[order]
+        # CSR pattern for element matrices (scatter index into the data array, assembly order)
+        indptr, indices, scatter = csr_pattern(Ta, self.nn)
+        A = sp.csr_matrix((np.ones(len(indices)), indices, indptr), shape=(3 * self.nn,) * 2)
+        self._pattern = A
+        self._scatter = scatter.astype(np.int32) if A.nnz < 2 ** 31 else scatter
         self._ndata = A.nnz
         # mass properties (eq. 2.3)
         mp = mass_properties(X, T, self.material.rho_kg_m3)
@@ -249,7 +258,7 @@ class FESolver:
     def _internal(self, u: np.ndarray, want_K: bool = True):
         """Internal nodal forces f (3N,) N and tangent K (3N×3N CSR) N/m at displacement
         u (N,3) m, by the compiled element loops of :mod:`solvers.fe._assemble`."""
-        F = deformation_gradient(u, self._tets64, self.dN)
+        F = deformation_gradient(u, self._tets64, self._dN_a)
         Eg, detmin = green_lagrange(F)
         if not detmin > 0:
             raise _Diverged("an element inverted (det F <= 0)")
@@ -258,8 +267,8 @@ class FESolver:
         S6 = np.ascontiguousarray(S6.reshape(ne, nq, 6))
         D = np.ascontiguousarray(np.broadcast_to(D, (ne * nq, 6, 6)).reshape(ne, nq, 6, 6)) if want_K \
             else np.zeros((1, 1, 6, 6))
-        fe, data = element_forces_tangent(F, S6, D, self.dN, self.wdet, self._scatter, self._ndata, want_K)
-        f = np.bincount(self.edofs.ravel(), fe.ravel(), minlength=3 * self.nn)
+        fe, data = element_forces_tangent(F, S6, D, self._dN_a, self._wdet_a, self._scatter, self._ndata, want_K)
+        f = np.bincount(self._edofs_a.ravel(), fe.ravel(), minlength=3 * self.nn)
         K = None
         if want_K:
             K = sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr), shape=self._pattern.shape)
@@ -267,9 +276,9 @@ class FESolver:
 
     def _internal_numpy(self, u: np.ndarray, want_K: bool = True):
         """Vectorised numpy reference of :meth:`_internal` (same f and K; kept for the test
-        that checks the compiled loops against it)."""
-        ue = u[self.mesh.tets]                                                 # (ne,10,3)
-        H = np.einsum("eai,eqaj->eqij", ue, self.dN)                           # du_i/dX_j
+        that checks the compiled loops against it; the elements in assembly order)."""
+        ue = u[self._tets64]                                                 # (ne,10,3)
+        H = np.einsum("eai,eqaj->eqij", ue, self._dN_a)                           # du_i/dX_j
         F = H + np.eye(3)
         detF = np.linalg.det(F)
         if not np.all(detF > 0):
@@ -279,7 +288,7 @@ class FESolver:
         S6, D = self.material.stress_tangent(Eg.reshape(-1, 3, 3))
         S6 = S6.reshape(ne, nq, 6)
         # B (ne,nq,6,10,3): B[...,I, a, i]
-        dN = self.dN
+        dN = self._dN_a
         B = np.empty((ne, nq, 6, 10, 3))
         for r_, (I, J) in enumerate(((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))):
             if I == J:
@@ -287,10 +296,10 @@ class FESolver:
             else:
                 B[:, :, r_] = dN[..., I, None] * F[:, :, None, :, J] + dN[..., J, None] * F[:, :, None, :, I]
         B = B.reshape(ne, nq, 6, 30)
-        w = self.wdet
+        w = self._wdet_a
         Bw = (B * w[:, :, None, None]).reshape(ne, nq * 6, 30).transpose(0, 2, 1)   # (ne,30,nq·6)
         fe = np.matmul(Bw, S6.reshape(ne, nq * 6, 1))[..., 0]
-        f = np.bincount(self.edofs.ravel(), fe.ravel(), minlength=3 * self.nn)
+        f = np.bincount(self._edofs_a.ravel(), fe.ravel(), minlength=3 * self.nn)
         K = None
         if want_K:
             D = D.reshape(ne, nq, 6, 6)
