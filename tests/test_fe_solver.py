@@ -426,3 +426,36 @@ def test_contact_pairing_keeps_its_master_triangle_within_the_margin():
     ok = c.last_pairing[3]
     assert (c.last_pairing[2][ok] != tri0[ok]).mean() > 0.5
     assert np.array_equal(c.last_pairing[2][ok], best[ok])
+
+
+def test_flexible_gmres_reaches_the_true_residual_applying_the_factor_once_an_iteration(bar):
+    """`FESolver._gmres` (flexible GMRES, session 10) preconditioned by a stale factor (the undeformed
+    tangent, for the tangent at 0.033 rad of bending) solves K x = r to ‖Kx − r‖ ≤ rtol·‖r‖, applies the
+    factor exactly once per counted iteration (scipy's gmres applied it k + 2 times), needs more
+    iterations for a tighter tolerance, and returns None when the restart cycle is too short for the
+    tolerance; with the exact factor one iteration suffices."""
+    import scipy.sparse.linalg as spla
+    s = FESolver(bar, LinearElastic(E, NU))
+    _, K0, _ = s._system(np.zeros(s.ndof), np.zeros(3))
+    lu0 = spla.splu(K0.tocsc())
+    dq = lu0.solve(np.r_[np.zeros(s.nfree + 3), 0.02, 0.0, 0.0])          # a linear step of 0.02 N·m
+    _, K, _ = s._system(dq, np.zeros(3))
+    r = np.random.default_rng(5).normal(size=s.ndof) * np.abs(K.diagonal())
+    for lu, its_max in ((spla.splu(K.tocsc()), 1), (lu0, 40)):
+        applied = [0]
+
+        def fac(b, lu=lu):
+            applied[0] += 1
+            return lu.solve(b)
+        prev = 0
+        for rtol in (1e-3, 1e-9):
+            applied[0] = 0
+            x, its = s._gmres(K, r, rtol, fac, drop=False, with_count=True)
+            assert x is not None and np.linalg.norm(K @ x - r) <= rtol * np.linalg.norm(r)
+            assert applied[0] == its <= its_max
+            assert its >= prev
+            prev = its
+    assert prev > 3                  # the stale factor's 1e-9 solve took several iterations (14 measured)
+    s.gmres_restart = 2
+    x, its = s._gmres(K, r, 1e-9, fac, drop=False, with_count=True)
+    assert x is None and its == 2
