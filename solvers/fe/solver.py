@@ -21,6 +21,7 @@ import time
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg import solve_triangular as _solve_triangular
 
 from geometry.validate import check_positive, check_range
 from solvers.progress import Progress, report
@@ -131,7 +132,7 @@ class FESolver:
     """
 
     #: changes whenever a change of the solver can change its results (evaluation caches key on it)
-    VERSION = "5"  # 5 (session 9): the Woodbury contact path and pairing hysteresis (fe19); the graded default mesh (mesh19)
+    VERSION = "5"  # 5 (session 9): the Woodbury contact path and pairing hysteresis (fe19); the graded default mesh (mesh19); fe20 (session 10) changes the tips by ≤ 1e-11 relative only (rounding): not bumped
 
     def __init__(self, mesh, material: LinearElastic | MultilinearElastic | None = None,
                  contact: bool | None = None, contact_penalty: float = 10.0,
@@ -152,16 +153,25 @@ class FESolver:
         X, T = m.points_m, m.tets
         self.X = X
         self.nn = len(X)
-        self.dN, self.wdet, _ = geometry_at_qp(X, T)
-        self.edofs = (3 * T[:, :, None] + np.arange(3)).reshape(len(T), 30)
-        # CSR pattern for element matrices (scatter index into the data array)
-        indptr, indices, scatter = csr_pattern(np.ascontiguousarray(T, dtype=np.int64), self.nn)
-        A = sp.csr_matrix((np.ones(len(indices)), indices, indptr), shape=(3 * self.nn,) * 2)
-        self._pattern = A
-        self._scatter = scatter
-        self._tets64 = np.ascontiguousarray(T, dtype=np.int64)
+        self.dN, self.wdet, _ = geometry_at_qp(X, T)             # mesh element order
         self.dN = np.ascontiguousarray(self.dN)
         self.wdet = np.ascontiguousarray(self.wdet)
+        self.edofs = (3 * T[:, :, None] + np.arange(3)).reshape(len(T), 30)
+        # the assembly loops visit the elements sorted by their lowest node number: gmsh numbers the
+        # mid-edge nodes far from the vertices (median node-number span of an element 2/3 of the
+        # node count on BTSCM456A), so in mesh order consecutive elements write rows all over the
+        # 18 MB CSR data; sorted, with an int32 scatter index, the scatter is 2–3× faster (session 10)
+        order = np.argsort(T.min(axis=1), kind="stable")
+        Ta = np.ascontiguousarray(T[order], dtype=np.int64)
+        self._tets64 = Ta
+        self._dN_a = np.ascontiguousarray(self.dN[order])
+        self._wdet_a = np.ascontiguousarray(self.wdet[order])
+        self._edofs_a = self.edofs[order]
+        # CSR pattern for element matrices (scatter index into the data array, assembly order)
+        indptr, indices, scatter = csr_pattern(Ta, self.nn)
+        A = sp.csr_matrix((np.ones(len(indices)), indices, indptr), shape=(3 * self.nn,) * 2)
+        self._pattern = A
+        self._scatter = scatter.astype(np.int32) if A.nnz < 2 ** 31 else scatter
         self._ndata = A.nnz
         # mass properties (eq. 2.3)
         mp = mass_properties(X, T, self.material.rho_kg_m3)
@@ -187,6 +197,10 @@ class FESolver:
         self._preload_done = {}           # (preload, steps) -> converged preload states
         self._fac = None                  # solve callable of the last factorised tangent
         self._chol_symbolic = None        # (CHOLMOD symbolic factor, indices, indptr)
+        #: CHOLMOD fill-reducing ordering: its nested dissection (METIS bisection + constrained
+        #: minimum degree) gives a factor 2.5–5 % smaller than its default (METIS here) on the four
+        #: reference CCMs' default meshes, AMD one 12–23 % larger (decisions.md, session 10)
+        self.chol_ordering = "nesdis"
         self.gmres_restart = 40
         self.refactor_after = 12
         #: contact terms by a low-rank (Woodbury) update of the contact-free factor instead of a
@@ -244,7 +258,7 @@ class FESolver:
     def _internal(self, u: np.ndarray, want_K: bool = True):
         """Internal nodal forces f (3N,) N and tangent K (3N×3N CSR) N/m at displacement
         u (N,3) m, by the compiled element loops of :mod:`solvers.fe._assemble`."""
-        F = deformation_gradient(u, self._tets64, self.dN)
+        F = deformation_gradient(u, self._tets64, self._dN_a)
         Eg, detmin = green_lagrange(F)
         if not detmin > 0:
             raise _Diverged("an element inverted (det F <= 0)")
@@ -253,8 +267,8 @@ class FESolver:
         S6 = np.ascontiguousarray(S6.reshape(ne, nq, 6))
         D = np.ascontiguousarray(np.broadcast_to(D, (ne * nq, 6, 6)).reshape(ne, nq, 6, 6)) if want_K \
             else np.zeros((1, 1, 6, 6))
-        fe, data = element_forces_tangent(F, S6, D, self.dN, self.wdet, self._scatter, self._ndata, want_K)
-        f = np.bincount(self.edofs.ravel(), fe.ravel(), minlength=3 * self.nn)
+        fe, data = element_forces_tangent(F, S6, D, self._dN_a, self._wdet_a, self._scatter, self._ndata, want_K)
+        f = np.bincount(self._edofs_a.ravel(), fe.ravel(), minlength=3 * self.nn)
         K = None
         if want_K:
             K = sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr), shape=self._pattern.shape)
@@ -262,9 +276,9 @@ class FESolver:
 
     def _internal_numpy(self, u: np.ndarray, want_K: bool = True):
         """Vectorised numpy reference of :meth:`_internal` (same f and K; kept for the test
-        that checks the compiled loops against it)."""
-        ue = u[self.mesh.tets]                                                 # (ne,10,3)
-        H = np.einsum("eai,eqaj->eqij", ue, self.dN)                           # du_i/dX_j
+        that checks the compiled loops against it; the elements in assembly order)."""
+        ue = u[self._tets64]                                                 # (ne,10,3)
+        H = np.einsum("eai,eqaj->eqij", ue, self._dN_a)                           # du_i/dX_j
         F = H + np.eye(3)
         detF = np.linalg.det(F)
         if not np.all(detF > 0):
@@ -274,7 +288,7 @@ class FESolver:
         S6, D = self.material.stress_tangent(Eg.reshape(-1, 3, 3))
         S6 = S6.reshape(ne, nq, 6)
         # B (ne,nq,6,10,3): B[...,I, a, i]
-        dN = self.dN
+        dN = self._dN_a
         B = np.empty((ne, nq, 6, 10, 3))
         for r_, (I, J) in enumerate(((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))):
             if I == J:
@@ -282,10 +296,10 @@ class FESolver:
             else:
                 B[:, :, r_] = dN[..., I, None] * F[:, :, None, :, J] + dN[..., J, None] * F[:, :, None, :, I]
         B = B.reshape(ne, nq, 6, 30)
-        w = self.wdet
+        w = self._wdet_a
         Bw = (B * w[:, :, None, None]).reshape(ne, nq * 6, 30).transpose(0, 2, 1)   # (ne,30,nq·6)
         fe = np.matmul(Bw, S6.reshape(ne, nq * 6, 1))[..., 0]
-        f = np.bincount(self.edofs.ravel(), fe.ravel(), minlength=3 * self.nn)
+        f = np.bincount(self._edofs_a.ravel(), fe.ravel(), minlength=3 * self.nn)
         K = None
         if want_K:
             D = D.reshape(ne, nq, 6, 6)
@@ -486,7 +500,7 @@ class FESolver:
                     Kc = sp.csc_matrix((Kel.data, Kel.indices, Kel.indptr), shape=Kel.shape)
                     if sym is None or not (len(sym[1]) == len(Kel.indices) and np.array_equal(sym[1], Kel.indices)
                                            and np.array_equal(sym[2], Kel.indptr)):
-                        F = _cholmod.analyze(Kc, mode="supernodal")
+                        F = _cholmod.analyze(Kc, mode="supernodal", ordering_method=self.chol_ordering)
                         self._chol_symbolic = sym = (F, Kel.indices.copy(), Kel.indptr.copy())
                     F = sym[0]
                     F.cholesky_inplace(Kc)
@@ -506,29 +520,64 @@ class FESolver:
 
     def _gmres(self, K: sp.csr_matrix, r: np.ndarray, rtol: float, fac, drop: bool = True,
                with_count: bool = False):
-        """One restart cycle of GMRES on K x = r right-preconditioned by the factor ``fac``
-        (K·F⁻¹ y = r, x = F⁻¹ y: GMRES then minimises the true residual; left preconditioning
-        stopped on a tiny preconditioned residual whose true residual was 1e-7). None when the
-        true residual does not reach rtol·‖r‖; more than ``refactor_after`` iterations drop the
-        factor (refactorised at the next solve)."""
-        op = spla.LinearOperator(K.shape, matvec=lambda y: K @ fac(y), dtype=float)
-        rn = float(np.linalg.norm(r))
-        it = [0]
+        """One restart cycle (≤ ``gmres_restart`` iterations) of GMRES on K x = r, right-
+        preconditioned by the factor ``fac`` (K·F⁻¹ y = r, x = F⁻¹ y: GMRES then minimises the
+        true residual; left preconditioning stopped on a tiny preconditioned residual whose true
+        residual was 1e-7). None when the true residual does not reach rtol·‖r‖; more than
+        ``refactor_after`` iterations drop the factor (refactorised at the next solve).
 
-        def count(_):
-            it[0] += 1
-        y, info = spla.gmres(op, r, rtol=rtol, atol=0.0, restart=self.gmres_restart, maxiter=1,
-                             callback=count, callback_type="pr_norm")
-        self.n_gmres_iter += it[0]
-        x = fac(y)
+        Flexible form (Saad 1993): the preconditioned basis z_j = F⁻¹v_j is kept and
+        x = Σ y_j z_j, so a solve of k iterations applies F⁻¹ k times (scipy's gmres applied it
+        k + 2 times: once more for its closing residual and once for x = F⁻¹y; session 10).
+        Arnoldi by classical Gram–Schmidt with one reorthogonalisation (CGS2), Givens rotations
+        for the least-squares problem min ‖β e₁ − H̄ y‖."""
+        rn = float(np.linalg.norm(r))
+        n, mx = len(r), max(int(self.gmres_restart), 1)
+        if rn == 0.0:
+            x = np.zeros(n)
+            return (x, 0) if with_count else x
+        V = np.empty((mx + 1, n))
+        Z = np.empty((mx, n))
+        H = np.zeros((mx + 1, mx))
+        cs, sn = np.zeros(mx), np.zeros(mx)
+        g = np.zeros(mx + 1)
+        g[0] = rn
+        V[0] = r / rn
+        k = 0
+        for j in range(mx):
+            Z[j] = fac(V[j])
+            w = K @ Z[j]
+            h = V[:j + 1] @ w
+            w -= h @ V[:j + 1]
+            h2 = V[:j + 1] @ w                        # CGS2: the second pass
+            w -= h2 @ V[:j + 1]
+            h += h2
+            hn = float(np.linalg.norm(w))
+            for i in range(j):                        # the earlier rotations on the new column
+                h[i], h[i + 1] = cs[i] * h[i] + sn[i] * h[i + 1], -sn[i] * h[i] + cs[i] * h[i + 1]
+            d = math.hypot(float(h[j]), hn)
+            cs[j], sn[j] = (h[j] / d, hn / d) if d > 0 else (1.0, 0.0)
+            H[:j, j] = h[:j]
+            H[j, j] = d
+            g[j + 1] = -sn[j] * g[j]
+            g[j] = cs[j] * g[j]
+            k = j + 1
+            if abs(g[j + 1]) <= rtol * rn or hn <= 1e-14 * d or not np.isfinite(hn):
+                break
+            V[j + 1] = w / hn
+        self.n_gmres_iter += k
+        y = np.zeros(k)
+        if np.all(np.isfinite(H[:k, :k])) and np.all(np.diag(H[:k, :k]) != 0):
+            y = _solve_triangular(H[:k, :k], g[:k])
+        x = y @ Z[:k]
         if _DEBUG:
-            print(f"    gmres {it[0]} its rtol {rtol:.1e} -> {np.linalg.norm(K @ x - r) / max(rn, 1e-300):.1e}", flush=True)
+            print(f"    gmres {k} its rtol {rtol:.1e} -> {np.linalg.norm(K @ x - r) / max(rn, 1e-300):.1e}", flush=True)
         if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= rtol * rn:
             self.n_iterative += 1
-            if drop and self._stale(it[0]):
+            if drop and self._stale(k):
                 self._fac = None                     # slow convergence: refactorise next time
-            return (x, it[0]) if with_count else x
-        return (None, it[0]) if with_count else None
+            return (x, k) if with_count else x
+        return (None, k) if with_count else None
 
     def _stale(self, its: int) -> bool:
         """Whether the factor should be renewed after a solve that took ``its`` GMRES iterations:
@@ -562,7 +611,7 @@ class FESolver:
                 sym = self._chol_symbolic
                 if sym is None or not (len(sym[1]) == len(K.indices) and np.array_equal(sym[1], K.indices)
                                        and np.array_equal(sym[2], K.indptr)):
-                    F = _cholmod.analyze(Kc, mode="supernodal")
+                    F = _cholmod.analyze(Kc, mode="supernodal", ordering_method=self.chol_ordering)
                     self._chol_symbolic = sym = (F, K.indices.copy(), K.indptr.copy())
                 F = sym[0]
                 F.cholesky_inplace(Kc)
@@ -580,7 +629,7 @@ class FESolver:
                 Kp = pd[1]()
                 try:
                     Kpc = sp.csc_matrix((Kp.data, Kp.indices, Kp.indptr), shape=Kp.shape)
-                    F = _cholmod.analyze(Kpc, mode="supernodal")
+                    F = _cholmod.analyze(Kpc, mode="supernodal", ordering_method=self.chol_ordering)
                     F.cholesky_inplace(Kpc)
                     self._chol_symbolic = (F, Kp.indices.copy(), Kp.indptr.copy())
                     self._fac = F
@@ -625,7 +674,7 @@ class FESolver:
         for _ in range(7):
             Ks = (K + sp.diags(tau * d)).tocsc()
             try:
-                F = _cholmod.analyze(Ks, mode="supernodal")
+                F = _cholmod.analyze(Ks, mode="supernodal", ordering_method=self.chol_ordering)
                 F.cholesky_inplace(Ks)
                 x = F(r)
             except _cholmod.CholmodError:
