@@ -312,7 +312,8 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
              max_cycles: int = 41, wall_time_s: float | None = None,
              initial_state: np.ndarray | None = None, progress: Progress | None = None,
              max_steps_per_cycle: int | None = DEFAULT_MAX_STEPS_PER_CYCLE, min_step_s: float | None = None,
-             cpu_time_s: float | None = None) -> Trajectory:
+             cpu_time_s: float | None = None, steady_ref_m: np.ndarray | None = None,
+             steady_rel: float = 0.0) -> Trajectory:
     """Simulate a wing layout (or a prebuilt :class:`Model`) and return a :class:`Trajectory`.
 
     cycles: a fixed number of flapping cycles; None = steady-state rule (eq. 3.31:
@@ -337,6 +338,13 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
     rest state, e.g. :meth:`Trajectory.final_state` of a run of a nearby model (a warm start:
     the driver is T-periodic, so the state at t = k·T is a valid start at t = 0; Baumgarte
     stabilisation absorbs the small constraint violation of a changed model).
+    steady_ref_m, steady_rel: a steady-state test relative to a reference cycle (for a run that is one
+    side of a finite difference, started from the other side's end state): ``steady_ref_m`` the link
+    centres (samples_per_cycle + 1, nb, 3) [m] of the reference's last cycle, and the run is steady once
+    ε_ss < max(steady_tol_m, steady_rel · d), d the eq. 3.31 distance between the reference cycle and this
+    run's last cycle. With geometric decay of the transient by ρ a cycle, the last cycle's distance from
+    the steady one is ≈ ε_ss·ρ/(1 − ρ), so the difference of the two cycles is then exact to a relative
+    ≈ steady_rel·ρ/(1 − ρ) of itself (ρ ≈ 0.1–0.2 measured on the 3R CCM benchtop).
     """
     t_start = time.perf_counter()
     if isinstance(layout_or_model, Model):
@@ -364,6 +372,14 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         raise ValueError(f"min_step_s = {min_step_s!r} must be a finite step size ≥ 0 s or None")
     if cpu_time_s is not None and not cpu_time_s > 0:
         raise ValueError(f"cpu_time_s = {cpu_time_s!r} must be > 0 s or None")
+    if not (math.isfinite(steady_rel) and 0.0 <= steady_rel <= 1.0):
+        raise ValueError(f"steady_rel = {steady_rel!r} must be a number in [0, 1]")
+    if steady_ref_m is not None:
+        steady_ref_m = np.asarray(steady_ref_m, dtype=float)
+        if steady_ref_m.shape != (samples_per_cycle + 1, model.nb, 3) or not np.all(np.isfinite(steady_ref_m)):
+            raise ValueError(f"steady_ref_m must be a finite array of shape {(samples_per_cycle + 1, model.nb, 3)} "
+                             f"(one cycle of link centres at samples_per_cycle = {samples_per_cycle}), got "
+                             f"shape {steady_ref_m.shape}")
     if initial_state is None:
         y_init = model.y0
     else:
@@ -453,10 +469,14 @@ def simulate(layout_or_model: WingLayout | Model, *, cycles: int | None = None,
         R = Y[:, :3 * nb].reshape(-1, nb, 3)
         eps = [steady_state_error(R[(k - 1) * n:k * n + 1], R[k * n:(k + 1) * n + 1], np.linspace(0, T, n + 1))
                for k in range(1, done)]
+        tol = steady_tol_m
+        if steady_ref_m is not None and steady_rel > 0 and done >= 1:
+            d_ref = steady_state_error(steady_ref_m, R[(done - 1) * n:done * n + 1], np.linspace(0, T, n + 1))
+            tol = max(steady_tol_m, steady_rel * d_ref)
         if cycles is not None:
-            steady = bool(eps and eps[-1] < steady_tol_m)
+            steady = bool(eps and eps[-1] < tol)
             break
-        if eps and eps[-1] < steady_tol_m:
+        if eps and eps[-1] < tol:
             steady = True
             break
         if done + 2 > max_cycles:

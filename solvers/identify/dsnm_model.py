@@ -54,7 +54,8 @@ def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Ma
     layout's markers. ``model_edits``: functions ``f(model)`` applied to the built model first.
     ``simulate_kw`` override :data:`CALIBRATION_SIM` (``initial_state``: a warm
     start, see :func:`solvers.dsnm.simulate`). ``info["final_state"]`` is the state at the end
-    (a warm start for the next run of the same model structure).
+    (a warm start for the next run of the same model structure), ``info["cycle_links_m"]`` the link
+    centres of the last cycle.
     """
     simulate_kw = {**CALIBRATION_SIM, **simulate_kw}
     from solvers.dsnm import build_model, simulate
@@ -85,6 +86,9 @@ def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Ma
     info = {"cycles_run": int(traj.cycles_run), "steady": bool(traj.steady), "seconds": float(traj.seconds),
             "dof": int(traj.dof), "links": int(traj.n_links), "max_constraint_error": float(traj.max_constraint_error),
             "final_state": traj.final_state(),
+            # the link centres of the last cycle (n + 1, nb, 3) [m]: the reference of a relative
+            # steady-state test (solvers.dsnm.simulate ``steady_ref_m``) for a run started from this one
+            "cycle_links_m": traj.r_m[sl],
             # the spring joints' angle and rate ranges over the last cycle (ns, 3): where a joint-law
             # correction has to be defined (the nonparametric term's knots)
             "spring_names": tuple(s.name for s in model.springs),

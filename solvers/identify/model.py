@@ -84,6 +84,7 @@ class DSNMSetup:
     edits: list = field(default_factory=list)
     beta_s: float = 0.0014
     final_state: np.ndarray | None = field(default=None, repr=False)   # set by simulate()
+    cycle_links: np.ndarray | None = field(default=None, repr=False)   # set by simulate(): last cycle's link centres
     info: dict = field(default_factory=dict, repr=False)               # set by simulate()
 
     def add_term(self, fn: Callable) -> None:
@@ -119,6 +120,7 @@ class DSNMSetup:
                                          spar_flex=self.spar_flex, extra_terms=self.terms,
                                          model_edits=self.edits, labels=(root, *labels), **kw)
         self.final_state = info.pop("final_state")
+        self.cycle_links = info.pop("cycle_links_m")
         self.info = info
         return pos[:, 1:] - pos[:, :1]
 

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
@@ -48,7 +49,7 @@ from .recording import CycleSamples
 
 __all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
            "at_noise_floor", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES", "origin_specs",
-           "Jacobian", "REFIT_JACOBIAN"]
+           "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL"]
 
 
 class BudgetExhausted(RuntimeError):
@@ -235,7 +236,7 @@ class Problem:
     def __init__(self, samples: CycleSamples, layout, nominal: Mapping[str, float], *, beta_s: float = 0.0014,
                  sim_samples: int = 128, nominal_specs: Sequence[Parameter] = NOMINAL_SPECS,
                  sim_kw: Mapping | None = None, warm_start: bool = True, spar_flex: bool = True,
-                 fit_origin: bool = True):
+                 fit_origin: bool = True, column_runs: bool = True):
         self.samples = samples
         self.layout = layout
         self.nominal = dict(nominal)
@@ -273,6 +274,13 @@ class Problem:
         self._cache: dict = {}
         self._warm: dict = {}
         self.warm_start = bool(warm_start)
+        #: finite-difference runs start from their anchor's state with the relative steady test
+        #: (:meth:`differencing`); False: every run is a full one (the behaviour before session 10)
+        self.column_runs = bool(column_runs) and self.warm_start
+        self._anchors: dict = {}        # run key → (key, structure, end state, last cycle's link centres)
+        self._fd_anchor = None
+        self.n_column_runs = 0
+        self.run_cycles = 0
         self.n_evaluations = 0
         self.sim_cpu_s = 0.0
         #: the candidate effects of this model: the named ones that apply to its kind (+ generated ones)
@@ -319,13 +327,41 @@ class Problem:
         return type(d)(d.frequency_hz, a, b, d.t0_s)
 
     # -- prediction ----------------------------------------------------------------------
-    def _cycle(self, values: Mapping[str, float], effects: Sequence[str]):
-        """(spline of the steady cycle's markers in τ, its values at the samples, output effects)."""
+    def _run_key(self, values: Mapping[str, float], effects: Sequence[str]) -> tuple:
+        """What one DSNM run depends on: the dynamic values and the effects with a DSNM hook."""
         effs = [self.effects[e] for e in effects]
         out_only = {p.name for e in effs if e.dsnm is None for p in e.params} | set(ORIGIN_NAMES)
         dyn = {k: float(v) for k, v in values.items() if k not in out_only}
-        key = (tuple(sorted(dyn.items())), tuple(sorted(e.name for e in effs if e.dsnm is not None)))
+        return (tuple(sorted(dyn.items())), tuple(sorted(e.name for e in effs if e.dsnm is not None)))
+
+    @contextmanager
+    def differencing(self, values: Mapping[str, float], effects: Sequence[str]):
+        """Inside: every new run is one side of a finite difference about the run at ``values`` /
+        ``effects`` (the anchor, a run to the full steady-state rule already made): it starts from the
+        anchor's end state, runs at least ``COLUMN_CYCLES[0]`` cycles and is steady when its
+        last two cycles differ by less than :data:`COLUMN_STEADY_REL` of its distance from the anchor's
+        cycle (or the absolute tolerance) — the transient left is then a small fraction of the
+        *difference*, which is all a Jacobian column or a screen direction uses. Such runs are cached
+        apart (a residual at the same values is run to the full rule). Without a stored anchor of the
+        same model structure, runs are full ones."""
+        prev = self._fd_anchor
+        self._fd_anchor = self._run_key(values, effects) if self.column_runs else None
+        try:
+            yield
+        finally:
+            self._fd_anchor = prev
+
+    def _cycle(self, values: Mapping[str, float], effects: Sequence[str]):
+        """(spline of the steady cycle's markers in τ, its values at the samples, output effects)."""
+        effs = [self.effects[e] for e in effects]
+        key = self._run_key(values, effects)
+        dyn = dict(key[0])
         out_effects = [e for e in effs if e.output is not None]
+        anchor = self._anchors.get(self._fd_anchor) if self._fd_anchor is not None else None
+        if anchor is not None and anchor[0] == key:
+            anchor = None                       # the anchor itself: its own (full) run
+        if anchor is not None:
+            key = key + (("column", self._fd_anchor),)
         hit = self._cache.get(key)
         if hit is None:
             left = self.remaining_cpu_s()
@@ -338,15 +374,29 @@ class Problem:
                 # a combination the DSNM cannot build (two joints at one place) fails like a stalled run
                 st = setup_for(self.layout, drv, {**self.nominal, **dyn}, [e for e in effs if e.dsnm is not None],
                                beta_s=self.beta_s, spar_flex=self.spar_flex)
-                warm = self._warm.get(st.structure()) if self.warm_start else None
                 kw = dict(self.sim_kw)
+                column = anchor is not None and anchor[1] == st.structure()
+                if column:
+                    warm = anchor[2]
+                    kw.update(min_cycles=COLUMN_CYCLES[0], max_cycles=COLUMN_CYCLES[1], steady_ref_m=anchor[3],
+                              steady_rel=COLUMN_STEADY_REL)
+                else:
+                    warm = self._warm.get(st.structure()) if self.warm_start else None
                 if math.isfinite(left):      # no single run may outlast the budget
                     cap = kw.get("cpu_time_s", DSNM_SIM["cpu_time_s"])
                     kw["cpu_time_s"] = max(1.0, left if cap is None else min(cap, left))
                 m = st.simulate(grid, self.samples.labels, initial_state=warm, **kw)
                 if not np.all(np.isfinite(m)):
                     raise FloatingPointError("non-finite markers")
-                self._warm[st.structure()] = st.final_state
+                self.n_column_runs += int(column)
+                self.run_cycles += int(st.info.get("cycles_run", 0))
+                if not column:
+                    # the next full run starts from this one; a difference run starts from it too
+                    self._warm[st.structure()] = st.final_state
+                    if self.column_runs:
+                        if len(self._anchors) > 256:
+                            self._anchors.clear()
+                        self._anchors[key] = (key, st.structure(), st.final_state, st.cycle_links)
             except Exception as exc:  # noqa: BLE001 — DivergenceError, a stall, a corner the DSNM refuses
                 if self.remaining_cpu_s() <= 0:     # cut short by the search's budget, not the candidate's fault
                     raise BudgetExhausted(f"the CPU budget of the diagnosis ran out during a DSNM run ({exc})") from None
@@ -456,6 +506,14 @@ class Problem:
 FD_STEP = 0.02
 
 
+#: a finite-difference run (:meth:`Problem.differencing`): at least / at most this many cycles from the
+#: anchor's end state (a full warm run: 4 / 6)
+COLUMN_CYCLES = (3, 6)
+#: … and steady once its last two cycles differ by less than this fraction of its distance from the
+#: anchor's cycle (eq. 3.31 measure): the transient left is then ≈ COLUMN_STEADY_REL·ρ/(1 − ρ) of the
+#: difference, ρ the transient's decay a cycle (docs/decisions.md, session 10)
+COLUMN_STEADY_REL = 0.2
+
 #: the Jacobian of every least-squares fit of the search (:class:`Jacobian` mode)
 REFIT_JACOBIAN = "nuisance"
 
@@ -485,10 +543,13 @@ class Jacobian:
     widths. ``n_fd``/``n_update``: how many full / partial Jacobians were taken."""
 
     def __init__(self, fun, lo: np.ndarray, hi: np.ndarray, mode: str = "fd", step: float = FD_STEP,
-                 frozen: Sequence[int] = (), monitor=None):
+                 frozen: Sequence[int] = (), monitor=None, around=None):
         if mode not in ("fd", "nuisance"):
             raise ValueError(f"jacobian = {mode!r}: allowed 'fd' or 'nuisance'")
         self.fun, self.lo, self.hi, self.mode, self.step = fun, lo, hi, mode, float(step)
+        #: ``around(z)``: a context manager the column runs about ``z`` are made in (the difference
+        #: runs of :meth:`Problem.differencing`); None: plain calls
+        self.around = around
         self.frozen = tuple(int(i) for i in frozen) if mode == "nuisance" else ()
         self.n_fd = 0
         self.n_update = 0
@@ -501,11 +562,12 @@ class Jacobian:
             self.n_fd += 1
             cols = range(z.size)
         J = np.empty((f0.size, z.size)) if J is None else J
-        for i in cols:
-            h = self.step if z[i] + self.step <= self.hi[i] else -self.step
-            zz = z.copy()
-            zz[i] += h
-            J[:, i] = (self.fun(zz) - f0) / h
+        with (self.around(z) if self.around is not None else nullcontext()):
+            for i in cols:
+                h = self.step if z[i] + self.step <= self.hi[i] else -self.step
+                zz = z.copy()
+                zz[i] += h
+                J[:, i] = (self.fun(zz) - f0) / h
         return J
 
     def __call__(self, z, *args) -> np.ndarray:
@@ -598,7 +660,8 @@ def refit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, flo
 
     drv = set(problem._driver_names)
     jac = Jacobian(fun, lo, hi, REFIT_JACOBIAN if jacobian is None else jacobian,
-                   frozen=[i for i, nm in enumerate(names) if nm in drv], monitor=monitor)
+                   frozen=[i for i, nm in enumerate(names) if nm in drv], monitor=monitor,
+                   around=lambda z: problem.differencing(values_of(z), effects))
     stopped = None
     try:
         res = least_squares(fun_counted, x0, bounds=(lo, hi), method="trf", jac=jac, x_scale=1.0,
@@ -657,6 +720,14 @@ def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list
             out = problem._prior_w[:, drv_names.index(name)] * h
         return out
 
+    # every screening run is a difference about the base run (Problem.differencing)
+    with problem.differencing(base.values, base.effects):
+        return _screen(problem, base, candidates, r, rr, prior_rows, tr, drv_names)
+
+
+def _screen(problem: Problem, base: FitResult, candidates: Sequence[str], r: np.ndarray, rr: float, prior_rows,
+            tr: np.ndarray, drv_names: list) -> list[Candidate]:
+    """The runs of :func:`screen` (its arguments and residual)."""
     # nominal sensitivities (absorbable directions), from the base's own parameters
     cols = []
     for name in base.names:
@@ -1040,7 +1111,9 @@ def _fit_fixed(problem: Problem, values: Mapping[str, float]) -> FitResult:
 
     lo = np.array([s.lower for s in specs]) / scale
     hi = np.array([s.upper for s in specs]) / scale
-    res = least_squares(fun, np.zeros(len(specs)), bounds=(lo, hi), jac=Jacobian(fun, lo, hi), max_nfev=30)
+    res = least_squares(fun, np.zeros(len(specs)), bounds=(lo, hi), max_nfev=30,
+                        jac=Jacobian(fun, lo, hi, around=lambda z: problem.differencing(
+                            {**fixed, **dict(zip(names, (z * scale).tolist()))}, ())))
     v = {**fixed, **dict(zip(names, (res.x * scale).tolist()))}
     pred = problem.predict(v)
     rt = problem.weighted(pred, problem.train)
