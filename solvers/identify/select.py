@@ -949,8 +949,10 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
     """The loop of :func:`search` (its arguments, checked)."""
     # tiers: the named physics first; the candidates generated from the model's structure only when no
     # named one pays (affordable: a structural screen is one linearised run per candidate)
-    tiers = [[n for n in names if problem.effects[n].kind == "named"],
-             [n for n in names if problem.effects[n].kind != "named"]] if structural else [names]
+    # a joint-law correction of a joint an accepted effect puts in (Effect.requires: the mount's) is
+    # screened with the named ones, once that joint is in the model
+    first = [n for n in names if problem.effects[n].kind == "named" or problem.effects[n].requires]
+    tiers = [first, [n for n in names if n not in first]] if structural else [names]
     start = {s.name: s.absent for s in problem.nominal_specs}
     # the rig's values, untuned (only the driver nuisance fitted)
     try:
@@ -981,7 +983,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             best = None
             for tier in tiers:
                 remaining = [n for n in tier if n not in accepted and n not in dropped_all and n not in problem.failed
-                             and n not in below]
+                             and n not in below and _available(problem.effects[n], base.effects)]
                 if not remaining:
                     continue
                 rep(frac, f"screening {len(remaining)} candidates")
@@ -1089,6 +1091,11 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
     report(progress, 1.0, "done")
     return SearchResult(untuned, retuned, steps, base, tuple(accepted), at_noise_floor(base), loc_final,
                         dict(problem.failed), tuple(dropped_all), stopped, below, rule)
+
+
+def _available(e: Effect, in_model: Sequence[str]) -> bool:
+    """Whether candidate ``e`` applies to a model with the effects ``in_model`` (``Effect.requires``)."""
+    return not e.requires or any(r in in_model for r in e.requires)
 
 
 def _below_text(problem: "Problem", fr: "FitResult", base: "FitResult", name: str, why: str) -> str:

@@ -66,6 +66,9 @@ class Effect:
     kind: str = "named"
     penalty: Callable[[Mapping[str, float]], np.ndarray] | None = None
     describe: Callable[[Mapping[str, float]], dict] | None = None
+    #: a candidate only once one of these effects is in the model (a joint-law correction of a joint
+    #: that an accepted effect puts in, e.g. the mount's); screened with the named effects then
+    requires: tuple[str, ...] = ()
 
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
@@ -73,7 +76,7 @@ class Effect:
     def to_dict(self) -> dict:
         return {"name": self.name, "title": self.title, "mechanism": self.mechanism, "term": self.term,
                 "signature": self.signature, "rivals": list(self.rivals), "applies_to": list(self.applies_to),
-                "place": self.place, "axis": self.axis, "kind": self.kind,
+                "place": self.place, "axis": self.axis, "kind": self.kind, "requires": list(self.requires),
                 "params": [{"name": p.name, "label": p.label, "unit": p.unit, "lower": p.lower,
                             "upper": p.upper, "absent": p.absent} for p in self.params]}
 

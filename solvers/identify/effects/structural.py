@@ -13,6 +13,8 @@ place and axis in a mechanic's words:
   the mount's three translations are not generated (docs/decisions.md);
 * ``linkforce@<link>:<dir>:<lin|quad>`` — a distributed force on a spar link, linear (−c v_d) or
   quadratic (−c |v_d| v_d) in the local velocity along the link's x or z axis (per metre of link);
+* ``law@mount:<axis>:<form>`` — corrections to the mount joint's law (cubic, one-sided quadratic on either
+  side, Coulomb), relative to its linear torque; candidates once a mount compliance is in the model;
 * ``law@<joint>:<form>`` — corrections to the CCM's joint law about flapping: symmetric cubic,
   one-sided quadratic (opening / closing side), a piecewise-linear stiffness change on three knots,
   a contact-stiffness onset (a quadratic instead of the step), contact damping, and damping in
@@ -33,7 +35,8 @@ from ..model import ContactLawTerm, DistributedForceTerm, DSNMSetup, JointLawTer
 from ..params import Parameter
 from .base import DEG, Effect
 
-__all__ = ["structural_candidates", "is_generated_name", "joint_words", "AXIS_WORDS", "LAW_FORMS"]
+__all__ = ["structural_candidates", "is_generated_name", "joint_words", "AXIS_WORDS", "LAW_FORMS", "MOUNT_LAW_FORMS",
+           "mount_law_candidates"]
 
 #: the spring-joint axes q = (φ, θ, ψ) in a mechanic's words
 AXIS_WORDS = ("flapping (about x)", "twist (about the spar, y)", "sweep (about z)")
@@ -197,6 +200,61 @@ def _law_effect(model, k: int, form: str, phi_sc: float) -> Effect:
                   place=where, axis=AXIS_WORDS[0], kind="structural")
 
 
+#: joint-law forms at the mount joint (name → (words, one_sided, power)): the correction torque
+#: relative to the mount's own linear torque at the reference angle :data:`MOUNT_LAW_REF_RAD`
+MOUNT_LAW_FORMS = {
+    "cubic": ("a symmetric cubic stiffening/softening", 0, 3),
+    "quad_pos": ("a one-sided quadratic stiffness for positive flap angles (up)", 1, 2),
+    "quad_neg": ("a one-sided quadratic stiffness for negative flap angles (down)", -1, 2),
+    "coulomb": ("Coulomb friction", 0, 0),
+}
+#: the mount laws' reference angle (rad): a correction x adds x·K·q_ref at |q| = q_ref
+MOUNT_LAW_REF_RAD = math.radians(1.0)
+#: the mount-compliance effects and the axis their joint is compliant about
+MOUNT_EFFECTS = {"clamp_compliance": (0, "clamp_compliance_rad_per_nm"),
+                 "mount:theta": (1, "mount_theta_compliance_rad_per_nm"),
+                 "mount:psi": (2, "mount_psi_compliance_rad_per_nm")}
+
+
+def _mount_law_effect(mount_effect: str, form: str) -> Effect:
+    """A joint-law correction of the mount joint that ``mount_effect`` puts in, about its compliant axis:
+    torque x·K·q_ref·f(q/q_ref), K = 1/c the mount's stiffness, f = u³ (cubic), u² on one side
+    (quad_pos / quad_neg) or sign(q̇) (Coulomb, tanh-smoothed by the DSNM's law); a candidate only once
+    ``mount_effect`` is in the model (``Effect.requires``)."""
+    a, cname = MOUNT_EFFECTS[mount_effect]
+    words, side, power = MOUNT_LAW_FORMS[form]
+    name = f"law@mount:{_AX[a]}:{form}"
+    pn = f"{name}.x"
+    q0 = MOUNT_LAW_REF_RAD
+
+    def hook(st: DSNMSetup, v: Mapping[str, float], _p=pn, _c=cname, _a=a) -> None:
+        x = float(v.get(_p, 0.0))
+        c = float(v.get(_c, 0.0))
+        if x == 0.0 or c <= 0.0 or not any(getattr(pl.cj, "name", "") == "clamp" for pl in st.layout.placements):
+            return
+        t = x * q0 / c                 # N·m: the correction at |q| = q_ref
+        if power == 0:
+            st.add_term(lambda m: JointLawTerm.damping(m, m.spring_index("clamp"), _a, coulomb=t))
+        else:
+            coeffs = [0.0] * power + [t / q0 ** power]
+            st.add_term(lambda m: JointLawTerm.polynomial(m, m.spring_index("clamp"), _a, tuple(coeffs),
+                                                          one_sided=side))
+
+    where = "the mount (clamp at the wing root)"
+    return Effect(name, f"{words} at {where}",
+                  f"The mount's joint law in {AXIS_WORDS[a]} differs from a linear spring by {words}.",
+                  f"Extra torque about {AXIS_WORDS[a]} at the mount joint: {words}, x × the mount's linear "
+                  f"torque at {math.degrees(q0):g}° at that angle.",
+                  (Parameter(pn, -3.0, 3.0, 0.0, probe=0.1, label=f"x (mount {form})", unit=""),),
+                  f"all markers in proportion to span, {AXIS_WORDS[a]}, where the mount angle or rate is large",
+                  dsnm=hook, place=where, axis=AXIS_WORDS[a], kind="structural", requires=(mount_effect,))
+
+
+def mount_law_candidates() -> list[Effect]:
+    """The joint-law corrections of every mount joint a mount-compliance effect can put in."""
+    return [_mount_law_effect(m, f) for m in MOUNT_EFFECTS for f in MOUNT_LAW_FORMS]
+
+
 def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int] = (0, 1, 2),
                           link_forces: bool = True) -> list[Effect]:
     """Every structural candidate of the DSNM of ``layout`` (module docstring)."""
@@ -212,6 +270,7 @@ def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int]
             out.append(_compliance_effect(model, k, a))
     for a in (1, 2):
         out.append(_mount_effect(a))
+    out += mount_law_candidates()
     if link_forces:
         for k, L in enumerate(model.links):
             if L.spar != "les":
