@@ -103,8 +103,11 @@ def test_frozen_nuisance_columns_reach_the_reference_optimum(coupling):
     for name in ("eff_A.p", "spar_es_rel", "driver_dc", "driver_da1", "driver_db1"):
         assert abs(fast.values[name] - ref.values[name]) <= 0.1 * ref.half_width[name], name
         assert fast.half_width[name] == pytest.approx(ref.half_width[name], rel=0.02), name
-    assert fast.chi2_train == pytest.approx(ref.chi2_train, rel=1e-6)
-    assert fast.bic == pytest.approx(ref.bic, rel=1e-6)
+    # the same optimum: values within 0.1 half width move χ² by O(0.1²) per parameter, so χ² and BIC agree
+    # to 0.05 in absolute terms (a twentieth of the Δχ² = 1 of one standard error; relative 1e-6 of χ² ≈ 3800
+    # was 0.004, tighter than the 0.1-half-width rule and failed by rounding on another CPU: Δχ² 0.018)
+    assert fast.chi2_train == pytest.approx(ref.chi2_train, abs=0.05)
+    assert fast.bic == pytest.approx(ref.bic, abs=0.05)
 
 
 def test_the_nuisance_mode_differences_the_frozen_columns_once_and_the_others_every_iterate():
