@@ -103,3 +103,20 @@ def test_a_mount_law_changes_the_simulated_cycle_by_its_size():
     assert np.array_equal(plain, zero)
     tip = float(np.max(np.abs(hard - plain)))
     assert np.all(np.isfinite(hard)) and tip > 1e-4, tip       # > 0.1 mm somewhere on the cycle
+
+
+def test_a_mount_joint_does_not_rename_the_spar_joints_so_a_3r_compliance_still_acts_on_its_joint():
+    """Adding the mount joint must not shift the names of the 3R joints (they were numbered among all
+    joints of the spar, so `3r-les-0` vanished and `3r-les-1` became another joint): the names are the
+    same with and without it, and an added 3R compliance acts on the same (first inboard) joint."""
+    layout = layout_from_rig(benchtop_rig().to_dict())
+    plain = build_model(setup_for(layout, None, {}, []).layout, spar_flex=True)
+    vals = {"clamp_compliance_rad_per_nm": 0.02}
+    mounted = build_model(setup_for(layout, None, vals, [REGISTRY["clamp_compliance"]]).layout, spar_flex=True)
+    names = lambda m: [s.name for s in m.springs if s.kind == "3r"]     # noqa: E731
+    assert names(plain) == names(mounted) and "3r-les-0" in names(plain)
+    st0 = {s.name: s.station_m for s in plain.springs}
+    st1 = {s.name: s.station_m for s in mounted.springs}
+    # the first 3R joint is still the innermost spar joint (the flexible spar starts after the mount)
+    first = min((s for s in mounted.springs if s.kind == "3r"), key=lambda s: s.station_m)
+    assert first.name == "3r-les-0" and st1["3r-les-0"] >= st0["3r-les-0"]

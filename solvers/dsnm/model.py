@@ -452,7 +452,9 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
             pos0.append(base + s_cm * axis)
             idx.append(len(links) - 1)
         spar_links[spar] = idx
-        # joints between consecutive links
+        # joints between consecutive links; a 3R joint is named by its count among the spar's 3R joints
+        # (not its index among all joints), so adding a CJ or a mount joint does not rename the others
+        n3r = 0
         for k, (st, kind, data) in enumerate(joints):
             i, j = idx[k], idx[k + 1]
             si = np.array([0, st - links[i].cm_station_m, 0.0])
@@ -460,7 +462,8 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
             cons.append((0, i, j, np.r_[si, sj, np.zeros(6)], f"spherical {spar}@{st * 1e3:.1f}mm", 3))
             if kind == "3r":
                 K, bs = data
-                springs.append(SpringInfo(f"3r-{spar}-{k}", "3r", spar, st, i, j, None))
+                springs.append(SpringInfo(f"3r-{spar}-{n3r}", "3r", spar, st, i, j, None))
+                n3r += 1
                 spring_arr.append((i, j, K, np.zeros((3, 3)), 0.0, np.zeros(3), bs))
             else:
                 p: CJPlacement = data
