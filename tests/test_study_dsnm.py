@@ -98,5 +98,14 @@ def test_stored_archive_is_what_the_current_dsnm_produces(tmp_path):
         got = live_by[key(r)]
         assert got["status"] == r["status"]
         for k, v in (r.get("outputs") or {}).items():
-            if isinstance(v, float):
-                assert got["outputs"][k] == pytest.approx(v, rel=1e-6, abs=1e-9), (k, r["inputs"])
+            if isinstance(v, float) and k == "max_constraint_error":
+                # a drift diagnostic at the integrator's atol level (stored 2e-6 where another CPU gives 6e-6)
+                assert got["outputs"][k] <= 10 * v + 1e-5, (k, r["inputs"])
+            elif isinstance(v, float):
+                # equal to what the adaptive integrator defines (rtol 1e-4, atol 1e-6 on the states; tip outputs
+                # are differences of states): the same code on another CPU and its wheels (session 10: AMD EPYC,
+                # numpy 2.4.6, scipy 1.17.1, numba 0.68.1) takes other steps and differs by up to 2e-4 in
+                # x_tip_us (% R, ≈ 1 µm at the tip) and 8e-5° in φtip, so the 1e-6 relative this test had asked
+                # for was bit-level reproducibility. 1e-3 relative / 5e-4 absolute (° or % R) still fails on the
+                # DSNM change that last made the archive stale (objectives moved up to 0.3 %, commit 139a96b).
+                assert got["outputs"][k] == pytest.approx(v, rel=1e-3, abs=5e-4), (k, r["inputs"])
