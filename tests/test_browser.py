@@ -42,6 +42,24 @@ def _page(browser, url):
     return page
 
 
+def _open_tab(page, name: str, tries: int = 4) -> None:
+    """Click the panel tab ``name`` and check that it is the selected one (aria-selected), clicking again if
+    not. A forced click (no wait for the element to be stable over two animation frames, which a GPU-less
+    chromium drawing the 3D wing takes long to give) goes to the coordinates the tab had when it was located;
+    the panel above the tabs fills in after the page connects (the camera row, the session line), the tab
+    rows move, and the click then lands on the tab below (seen: "Wing" → "Recordings")."""
+    tab = page.get_by_role("tab", name=name)
+    for _ in range(tries):
+        tab.click(force=True)
+        try:
+            page.wait_for_function("el => el.getAttribute('aria-selected') === 'true'", arg=tab.element_handle(),
+                                   timeout=15_000)
+            return
+        except Exception:
+            continue
+    raise AssertionError(f"the {name!r} tab did not become the selected one after {tries} clicks")
+
+
 def _control_id(page, label: str) -> str:
     lab = page.locator("label", has_text=label).first
     lab.wait_for()

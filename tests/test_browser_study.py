@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from _apputil import ROOT, copy_examples, wait_until, open_app
-from test_browser import _doc_shot, _fill, _log, _page, _shot, browser  # noqa: F401  (fixture re-used)
+from test_browser import _doc_shot, _fill, _log, _open_tab, _page, _shot, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
 pytestmark = pytest.mark.browser
@@ -46,7 +46,7 @@ def _screen_xy(app, page, world):
 
 
 def _open_study(page, name):
-    page.get_by_role("tab", name="Study").click(force=True)
+    _open_tab(page, "Study")
     sel = page.locator(f'[id="{page.locator("label", has_text="Study file").first.get_attribute("for")}"]')
     sel.click()
     page.get_by_role("option", name=name).click()
@@ -112,7 +112,7 @@ def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
         assert app.study.dsnm_job.state.value == "done", app.study.dsnm_job.error
         wait_until(lambda: app.dsnm.anim is not None and app.dsnm.playing, "playback")
         assert app.views["wing"]._membrane is not None        # the design's whole wing, membrane included
-        page.get_by_role("tab", name="DSNM").click(force=True)
+        _open_tab(page, "DSNM")
         loc = page.locator("p", has_text=re.compile(r"^Frame \d+ /")).first
         loc.wait_for()
         f1 = loc.inner_text()
@@ -121,7 +121,7 @@ def test_small_dsnm_study_click_apof_point_animates(browser, tmp_path):
         _doc_shot(page, ROOT / "docs" / "img" / "dsnm-from-study.png")
         # a trial picked in Insight's parallel coordinates is the Study's selection (and sphere)
         other = next(i for i in app.study.table_ids if i != rid)
-        page.get_by_role("tab", name="Insight").click(force=True)
+        _open_tab(page, "Insight")
         ins.pc_pick.value = str(other)
         wait_until(lambda: app.study.selected_id == other and app.study.point.value == str(other), "the pick")
         assert tuple(app.study._nodes[other].color) == (230, 30, 30)

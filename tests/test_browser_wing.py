@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from _apputil import ROOT, copy_examples, open_app, wait_until
-from test_browser import _doc_shot, _control_id, _fill, _frame_no, _log, _page, browser  # noqa: F401  (fixture re-used)
+from test_browser import _doc_shot, _control_id, _fill, _frame_no, _log, _open_tab, _page, browser  # noqa: F401  (fixture re-used)
 from workbench import bridge
 
 pytestmark = pytest.mark.browser
@@ -56,7 +56,7 @@ def test_ga10_41_wing_animates_with_membrane_ccm_solid_and_trails(browser, tmp_p
         page.set_default_timeout(180_000)
         wv = app.views["wing"]
         _log("wing at rest")
-        _click(page.get_by_role("tab", name="Wing"))
+        _open_tab(page, "Wing")
         assert wv._membrane is not None and wv.cj_kinds == ["joint"]      # GA10-41's CJ: a labelled joint
         _select(page, "Load CJ preset", "fscm474a")
         wait_until(lambda: app.wing.layout.placements[0].cj.name == "FSCM474A", "the FSCM474A joint placed")
@@ -68,7 +68,7 @@ def test_ga10_41_wing_animates_with_membrane_ccm_solid_and_trails(browser, tmp_p
         _doc_shot(page, DOCS_IMG / "wing.png")
 
         _log("DSNM run")
-        _click(page.get_by_role("tab", name="DSNM"))
+        _open_tab(page, "DSNM")
         _fill(page, "Cycles", "1")
         wait_until(lambda: app.session.dsnm["cycles"] == 1, "cycles set")
         _click(page.get_by_role("button", name="Run DSNM"))
