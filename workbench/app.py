@@ -450,10 +450,15 @@ class WorkbenchApp:
         self.jobs.shutdown(cancel=True)
         self.server.stop()
 
-    def serve_forever(self) -> None:
+    def serve_forever(self, stop: "threading.Event | None" = None) -> None:
+        """Serve until ``stop`` is set (a signal handler sets it) or, without one, until Ctrl+C; then stop."""
         try:
-            while True:
-                time.sleep(3600)
+            if stop is None:
+                while True:
+                    time.sleep(3600)
+            else:
+                while not stop.wait(0.2):
+                    pass
         except KeyboardInterrupt:
             pass
         finally:

@@ -27,11 +27,16 @@ def run(args: argparse.Namespace, progress: Progress) -> dict | None:
         raise ValueError(f"session file {args.session!r} does not exist")
     import contextlib
     import signal
+    import threading
 
     from ..app import WorkbenchApp  # viser is imported only here
 
-    def _terminate(signum, frame):  # SIGTERM (and SIGINT where ignored) stop cleanly
-        raise KeyboardInterrupt
+    stop = threading.Event()
+
+    def _terminate(signum, frame):  # SIGTERM / SIGINT: stop cleanly, whenever it arrives
+        # (it used to raise KeyboardInterrupt, which escaped when the signal came between the "serving at"
+        # line and the wait of serve_forever: exit code 1 instead of a clean stop)
+        stop.set()
     out = sys.stdout
     with contextlib.redirect_stdout(sys.stderr):  # viser's messages must not mix with --json output
         app = WorkbenchApp(args.session, host=args.host, port=args.port, sessions_dir=args.sessions_dir)
@@ -40,5 +45,5 @@ def run(args: argparse.Namespace, progress: Progress) -> dict | None:
         print(f"CCM workbench serving at {app.url}  (Ctrl+C to stop)", file=sys.stderr, flush=True)
         if not args.json:
             print(app.url, file=out, flush=True)
-        app.serve_forever()
+        app.serve_forever(stop)
     return {"url": app.url, "stopped": True}
