@@ -496,14 +496,7 @@ class FESolver:
                 if _DEBUG:
                     print("    factorise (contact-free tangent)", flush=True)
                 try:
-                    sym = self._chol_symbolic
-                    Kc = sp.csc_matrix((Kel.data, Kel.indices, Kel.indptr), shape=Kel.shape)
-                    if sym is None or not (len(sym[1]) == len(Kel.indices) and np.array_equal(sym[1], Kel.indices)
-                                           and np.array_equal(sym[2], Kel.indptr)):
-                        F = _cholmod.analyze(Kc, mode="supernodal", ordering_method=self.chol_ordering)
-                        self._chol_symbolic = sym = (F, Kel.indices.copy(), Kel.indptr.copy())
-                    F = sym[0]
-                    F.cholesky_inplace(Kc)
+                    F = self._cholesky(Kel)
                 except _cholmod.CholmodError:
                     self._chol_symbolic = None
                     return None
@@ -590,6 +583,20 @@ class FESolver:
             return True
         return False
 
+    def _cholesky(self, K: sp.csr_matrix):
+        """CHOLMOD factor of the symmetric K (supernodal, ``chol_ordering``), reusing the symbolic analysis
+        while K's sparsity pattern is unchanged. Raises ``CholmodError`` when K is not positive definite."""
+        # K is symmetric, so its CSR arrays are the CSC arrays of K (no copy)
+        Kc = sp.csc_matrix((K.data, K.indices, K.indptr), shape=K.shape)
+        sym = self._chol_symbolic
+        if sym is None or not (len(sym[1]) == len(K.indices) and np.array_equal(sym[1], K.indices)
+                               and np.array_equal(sym[2], K.indptr)):
+            F = _cholmod.analyze(Kc, mode="supernodal", ordering_method=self.chol_ordering)
+            self._chol_symbolic = sym = (F, K.indices.copy(), K.indptr.copy())
+        F = sym[0]
+        F.cholesky_inplace(Kc)
+        return F
+
     def _factorise(self, K: sp.csr_matrix, r: np.ndarray, rtol: float) -> np.ndarray:
         """Factorise K (kept as the preconditioner of later solves) and solve K x = r.
 
@@ -604,17 +611,9 @@ class FESolver:
         if _DEBUG:
             print("    factorise", flush=True)
         if _cholmod is not None:
-            # K is symmetric, so its CSR arrays are the CSC arrays of K (no copy)
-            Kc = sp.csc_matrix((K.data, K.indices, K.indptr), shape=K.shape)
             refused = False
             try:
-                sym = self._chol_symbolic
-                if sym is None or not (len(sym[1]) == len(K.indices) and np.array_equal(sym[1], K.indices)
-                                       and np.array_equal(sym[2], K.indptr)):
-                    F = _cholmod.analyze(Kc, mode="supernodal", ordering_method=self.chol_ordering)
-                    self._chol_symbolic = sym = (F, K.indices.copy(), K.indptr.copy())
-                F = sym[0]
-                F.cholesky_inplace(Kc)
+                F = self._cholesky(K)
                 x = F(r)
                 if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= max(rtol, 1e-8) * np.linalg.norm(r):
                     self._fac = F
@@ -628,10 +627,7 @@ class FESolver:
                 # without it and solve the full K by GMRES preconditioned with that factor
                 Kp = pd[1]()
                 try:
-                    Kpc = sp.csc_matrix((Kp.data, Kp.indices, Kp.indptr), shape=Kp.shape)
-                    F = _cholmod.analyze(Kpc, mode="supernodal", ordering_method=self.chol_ordering)
-                    F.cholesky_inplace(Kpc)
-                    self._chol_symbolic = (F, Kp.indices.copy(), Kp.indptr.copy())
+                    F = self._cholesky(Kp)
                     self._fac = F
                     x = self._gmres(K, r, rtol, F)
                     if x is not None:
