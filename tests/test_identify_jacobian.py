@@ -23,21 +23,18 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from geometry.wing import layout_from_rig
-from solvers.identify import Effect, Parameter, Problem, refit, samples_from_recording
+from solvers.identify import Effect, Parameter, Problem, refit
 from solvers.identify.cases import benchtop_rig
 from solvers.identify.effects import SPAR_SPECS
 from solvers.identify.select import Jacobian
-from solvers.identify.synthetic import rigid_spar_cycle, synthesize
 
 sys.path.insert(0, str(Path(__file__).parent))   # the linear stand-in of test_identify_select.py
 
-MARKERS = {"WR": 0.0, "S020": 0.02, "S100": 0.10, "S250": 0.25, "S330": 0.33, "S420": 0.42, "S500": 0.50}
+from test_identify_select import _samples as _select_samples  # noqa: E402
 
 
 def _samples():
-    drv = lambda tau: math.radians(-8) - math.radians(28) * np.sin(2 * np.pi * np.asarray(tau))  # noqa: E731
-    S = synthesize(rigid_spar_cycle(MARKERS, drv), list(MARKERS), drv, n_cycles=6, noise_m=0.9e-3, seed=5)
-    return samples_from_recording(S.recording, ("WR", "S020"), MARKERS, reference_length_m=0.5)
+    return _select_samples(seed=5)
 
 
 class NonlinearProblem(Problem):
@@ -139,7 +136,7 @@ def test_a_refit_that_cannot_reach_the_winner_stops_early_and_the_selection_is_u
     signature is 0.3·B + D (D not in the truth), so C alone pays but loses to B by far. Refitted after B,
     C's refit must stop early (flagged, its BIC above B's + the ambiguity margin, no half widths) and
     the search must accept what it accepts without the early stop, with the same final values."""
-    from test_identify_select import LinearProblem, _samples as _select_samples
+    from test_identify_select import LinearProblem
 
     s = _select_samples()
     d = s.distance_m[None, :] / 0.5

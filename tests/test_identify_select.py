@@ -23,9 +23,10 @@ from solvers.identify.synthetic import rigid_spar_cycle, synthesize
 MARKERS = {"WR": 0.0, "S020": 0.02, "S100": 0.10, "S250": 0.25, "S330": 0.33, "S420": 0.42, "S500": 0.50}
 
 
-def _samples():
+def _samples(seed: int = 3):
+    """Six noisy cycles (0.9 mm) of a rigid spar driven at −8° ± 28°, as cycle samples (WR, S020 the root)."""
     drv = lambda tau: math.radians(-8) - math.radians(28) * np.sin(2 * np.pi * np.asarray(tau))  # noqa: E731
-    S = synthesize(rigid_spar_cycle(MARKERS, drv), list(MARKERS), drv, n_cycles=6, noise_m=0.9e-3, seed=3)
+    S = synthesize(rigid_spar_cycle(MARKERS, drv), list(MARKERS), drv, n_cycles=6, noise_m=0.9e-3, seed=seed)
     return samples_from_recording(S.recording, ("WR", "S020"), MARKERS, reference_length_m=0.5)
 
 
