@@ -277,7 +277,7 @@ class Problem:
         #: finite-difference runs start from their anchor's state with the relative steady test
         #: (:meth:`differencing`); False: every run is a full one (the behaviour before session 10)
         self.column_runs = bool(column_runs) and self.warm_start
-        self._anchors: dict = {}        # run key → (key, structure, end state, last cycle's link centres)
+        self._anchors: dict = {}        # run key → (structure, end state, last cycle's link centres)
         self._fd_anchor = None
         self.n_column_runs = 0
         self.run_cycles = 0
@@ -358,7 +358,7 @@ class Problem:
         dyn = dict(key[0])
         out_effects = [e for e in effs if e.output is not None]
         anchor = self._anchors.get(self._fd_anchor) if self._fd_anchor is not None else None
-        if anchor is not None and anchor[0] == key:
+        if anchor is not None and self._fd_anchor == key:
             anchor = None                       # the anchor itself: its own (full) run
         if anchor is not None:
             key = key + (("column", self._fd_anchor),)
@@ -375,10 +375,10 @@ class Problem:
                 st = setup_for(self.layout, drv, {**self.nominal, **dyn}, [e for e in effs if e.dsnm is not None],
                                beta_s=self.beta_s, spar_flex=self.spar_flex)
                 kw = dict(self.sim_kw)
-                column = anchor is not None and anchor[1] == st.structure()
+                column = anchor is not None and anchor[0] == st.structure()
                 if column:
-                    warm = anchor[2]
-                    kw.update(min_cycles=COLUMN_CYCLES[0], max_cycles=COLUMN_CYCLES[1], steady_ref_m=anchor[3],
+                    warm = anchor[1]
+                    kw.update(min_cycles=COLUMN_CYCLES[0], max_cycles=COLUMN_CYCLES[1], steady_ref_m=anchor[2],
                               steady_rel=COLUMN_STEADY_REL)
                 else:
                     warm = self._warm.get(st.structure()) if self.warm_start else None
@@ -396,7 +396,7 @@ class Problem:
                     if self.column_runs:
                         if len(self._anchors) > 256:
                             self._anchors.clear()
-                        self._anchors[key] = (key, st.structure(), st.final_state, st.cycle_links)
+                        self._anchors[key] = (st.structure(), st.final_state, st.cycle_links)
             except Exception as exc:  # noqa: BLE001 — DivergenceError, a stall, a corner the DSNM refuses
                 if self.remaining_cpu_s() <= 0:     # cut short by the search's budget, not the candidate's fault
                     raise BudgetExhausted(f"the CPU budget of the diagnosis ran out during a DSNM run ({exc})") from None
