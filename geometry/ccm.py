@@ -48,7 +48,7 @@ from .validate import check_choice, check_finite
 
 __all__ = ["DEFAULT_GAP_M", "CCMDesign", "Solid", "GapFace", "JointFrame", "DELRIN_DENSITY_KG_M3", "DESIGN_PRESETS",
            "design_preset", "build_solid", "ccm_length_m", "joint_frame", "gap_faces", "build_features",
-           "hinge_solid", "split_without_hinge", "end_regions_m", "plain", "AS_MADE_BORE_MM", "AS_MADE_END_SIDE_MM", "BOUNDS_DEG_MM", "END_MARGIN_M", "EXPORT_FORMATS"]
+           "hinge_solid", "split_without_hinge", "end_regions_m", "end_margin_m", "plain", "AS_MADE_BORE_MM", "AS_MADE_END_SIDE_MM", "BOUNDS_DEG_MM", "END_MARGIN_M", "EXPORT_FORMATS"]
 
 DELRIN_DENSITY_KG_M3 = 1420.0  # App. C
 END_MARGIN_M = 2.0e-3  # features must stay this far from the root and tip faces (SPEC §3)
@@ -544,6 +544,33 @@ def _invalid(d: CCMDesign, reason: str) -> ValueError:
     return ValueError(f"invalid CCM design ({desc}): {reason}")
 
 
+def _end_faces(solid: "Solid") -> tuple[int, int, float, float]:
+    """(vertices on the root face, on the tip face, lowest and highest y of the others) of a
+    built solid (m). The extreme y of the cut region is at one of the solid's vertices: every
+    vertex not on an end face comes from a cut (the block has only 8 corners)."""
+    y = solid.vertices_m[:, 1]
+    tol = 1e-7
+    on_root, on_tip = np.abs(y) <= tol, np.abs(y - solid.length_m) <= tol
+    inner = y[~(on_root | on_tip)]
+    if inner.size == 0:
+        return int(on_root.sum()), int(on_tip.sum()), solid.length_m / 2, solid.length_m / 2
+    return int(on_root.sum()), int(on_tip.sum()), float(inner.min()), float(inner.max())
+
+
+def end_margin_m(d: CCMDesign, segments: int = CIRCLE_SEGMENTS) -> float:
+    """The smaller distance (m) from the cuts to the root face (y = 0) or the tip face (y = L) of
+    the plain solid of ``d`` (bores and taper aside): the quantity the validity rule of
+    :func:`build_solid` requires to be ≥ END_MARGIN_M (SPEC §3). 0 when a cut reaches an end face.
+    A cheap study constraint (a few ms: one manifold3d build, no check)."""
+    import dataclasses
+    plain_d = dataclasses.replace(d, bore_diameter_m=0.0, end_side_m=None) if d.as_made else d
+    s = build_solid(plain_d, check=False, segments=segments)
+    on_root, on_tip, ymin, ymax = _end_faces(s)
+    if on_root > 4 or on_tip > 4:
+        return 0.0
+    return max(0.0, min(ymin, s.length_m - ymax))
+
+
 def build_solid(d: CCMDesign, check: bool = True, segments: int = CIRCLE_SEGMENTS) -> Solid:
     """Build the CCM solid of a design (manifold3d), applying the validity rule.
 
@@ -569,16 +596,10 @@ def build_solid(d: CCMDesign, check: bool = True, segments: int = CIRCLE_SEGMENT
     solid = solid_mm.scale((1e-3, 1e-3, 1e-3))
     out = Solid(design=d, manifold=solid, volume_m3=float(solid.volume()), length_m=L, bodies=bodies)
     if check:
-        # the extreme y of the cut region is at one of the solid's vertices: every
-        # vertex not on an end face comes from a cut (the block has only 8 corners)
-        y = out.vertices_m[:, 1]
-        tol = 1e-7
-        on_root, on_tip = np.abs(y) <= tol, np.abs(y - L) <= tol
-        if on_root.sum() > 4 or on_tip.sum() > 4:
-            raise _invalid(d, f"the features cut the {'root' if on_root.sum() > 4 else 'tip'} face; "
+        on_root, on_tip, ymin, ymax = _end_faces(out)
+        if on_root > 4 or on_tip > 4:
+            raise _invalid(d, f"the features cut the {'root' if on_root > 4 else 'tip'} face; "
                               f"at least {END_MARGIN_M * 1e3:g} mm of margin is required")
-        inner = y[~(on_root | on_tip)]
-        ymin, ymax = float(inner.min()), float(inner.max())
         if ymin < END_MARGIN_M - 1e-9:
             raise _invalid(d, f"the features come within {ymin * 1e3:.3g} mm of the root face (y = 0); "
                               f"at least {END_MARGIN_M * 1e3:g} mm is required")

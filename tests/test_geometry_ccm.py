@@ -240,3 +240,36 @@ def test_as_made_bores_and_taper_remove_their_closed_form_volume():
         CCMDesign.from_deg_mm("fscm", 66, 105, 3.6, 3.6, theta_a_deg=120, bore_mm=3.96, end_side_mm=5.0)
     with pytest.raises(ValueError, match="bore_diameter"):
         CCMDesign.from_deg_mm("fscm", 66, 105, 3.6, 3.6, theta_a_deg=120, bore_mm=11.0)
+
+
+def test_end_margin_constraint_agrees_with_the_validity_rule():
+    """The FE families' ``end_margin`` study constraint (g ≤ 0 feasible) marks exactly the designs
+    that build_solid refuses for coming within 2 mm of an end face — the two corner designs of the
+    issue-17 40 × 10 study that failed as invalid solids among them — and its value is the margin
+    build_solid reports."""
+    import itertools
+    import re
+    from solvers.optimize.families import get_family
+    from solvers.optimize.families.ccm_fe import design_of
+
+    seen = {True: 0, False: 0}
+    for kind, extra in (("btscm", [{}]), ("fscm", [{"theta_a_deg": 100.0}, {"theta_a_deg": 160.0}])):
+        g = get_family(f"{kind}_fe").constraints["end_margin"]
+        for pc, pj, rc, rt, ex in itertools.product((35.0, 90.0, 145.0), (35.0, 90.0, 145.0), (3.806, 4.0),
+                                                    (2.5,), extra):
+            inp = {"phi_c_deg": pc, "phi_j_deg": pj, "rc_mm": rc, "rt_mm": rt, **ex}
+            val = g(inp, {"gap_mm": 0.38})
+            try:
+                build_solid(design_of(inp, {"gap_mm": 0.38}, kind))
+                end_refused = False
+            except ValueError as e:
+                m = re.search(r"come within ([\d.]+) mm of the (root|tip) face", str(e))
+                end_refused = m is not None or "cut the" in str(e)
+                if m:
+                    assert val == pytest.approx(2.0 - float(m.group(1)), abs=0.006)
+            assert (val > 0) == end_refused, (kind, inp, val)
+            seen[end_refused] += 1
+    assert seen[True] >= 2 and seen[False] >= 10        # the grid has both kinds of design
+    g = get_family("btscm_fe").constraints["end_margin"]
+    assert g({"phi_c_deg": 145.0, "phi_j_deg": 145.0, "rc_mm": 4.0, "rt_mm": 2.5}, {"gap_mm": 0.38}) == \
+        pytest.approx(2.0 - 1.96, abs=0.006)

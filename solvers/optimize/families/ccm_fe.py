@@ -19,18 +19,39 @@ from typing import Any, Mapping
 from ._ccm import CCM_OUT, CCM_VARS, CONSTRAINTS, FSCM_VARS, constant
 from .base import Family, register_family
 
-__all__ = ["evaluate"]
+__all__ = ["evaluate", "design_of", "end_margin"]
+
+
+def design_of(inputs: Mapping[str, float], params: Mapping[str, Any], kind: str):
+    """The ``geometry.ccm.CCMDesign`` of a study's inputs (deg, mm) and family params (``gap_mm``)."""
+    from geometry.ccm import DEFAULT_GAP_M, CCMDesign
+    return CCMDesign(kind=kind, phi_c_rad=math.radians(float(inputs["phi_c_deg"])),
+                     phi_j_rad=math.radians(float(inputs["phi_j_deg"])),
+                     theta_a_rad=math.radians(float(inputs.get("theta_a_deg", 0.0))),
+                     rc_m=float(inputs["rc_mm"]) * 1e-3, rt_m=float(inputs["rt_mm"]) * 1e-3,
+                     gap_m=float(params.get("gap_mm", DEFAULT_GAP_M * 1e3)) * 1e-3)
+
+
+def end_margin(kind: str):
+    """The SPEC §3 end-face rule as a nonlinear study constraint g ≤ 0 (mm):
+    END_MARGIN_M − (distance from the cuts to the nearer end face). A design the FE could not mesh for
+    this reason is then infeasible (cv > 0, the GA steers away) instead of a failed evaluation."""
+    def g(inputs: Mapping[str, float], params: Mapping[str, Any]) -> float:
+        from geometry.ccm import END_MARGIN_M, end_margin_m
+        d = design_of(inputs, params, kind)      # a value outside the design bounds raises, naming it
+        try:
+            margin = end_margin_m(d)
+        except ValueError:                       # the cuts remove the whole block
+            margin = 0.0
+        return 1e3 * (END_MARGIN_M - margin)
+    g.__name__ = f"end_margin_{kind}"
+    return g
 
 
 def evaluate(inputs: Mapping[str, float], params: Mapping[str, Any], kind: str) -> dict[str, float]:
-    from geometry.ccm import DEFAULT_GAP_M, CCMDesign
     from geometry.mesh import mesh_ccm
     from solvers.fe.solver import solve_ccm, standard_cases
-    d = CCMDesign(kind=kind, phi_c_rad=math.radians(float(inputs["phi_c_deg"])),
-                  phi_j_rad=math.radians(float(inputs["phi_j_deg"])),
-                  theta_a_rad=math.radians(float(inputs.get("theta_a_deg", 0.0))),
-                  rc_m=float(inputs["rc_mm"]) * 1e-3, rt_m=float(inputs["rt_mm"]) * 1e-3,
-                  gap_m=float(params.get("gap_mm", DEFAULT_GAP_M * 1e3)) * 1e-3)
+    d = design_of(inputs, params, kind)
     def mm(key):
         v = params.get(key)
         return None if v is None else float(v) * 1e-3
@@ -73,7 +94,7 @@ def _fscm_fe(inputs, params):
     return evaluate(inputs, params, "fscm")
 
 
-register_family(Family("btscm_fe", _btscm_fe, CCM_OUT, CCM_VARS, dict(CONSTRAINTS),
+register_family(Family("btscm_fe", _btscm_fe, CCM_OUT, CCM_VARS, {**CONSTRAINTS, "end_margin": end_margin("btscm")},
                        description="BTSCM (eq. 2.4-2.9) on the FE model (solvers.fe)", version=_fe_version))
-register_family(Family("fscm_fe", _fscm_fe, CCM_OUT, FSCM_VARS, dict(CONSTRAINTS),
+register_family(Family("fscm_fe", _fscm_fe, CCM_OUT, FSCM_VARS, {**CONSTRAINTS, "end_margin": end_margin("fscm")},
                        description="FSCM (eq. 5.2-5.8) on the FE model (solvers.fe)", version=_fe_version))
