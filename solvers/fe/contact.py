@@ -19,8 +19,7 @@ energy (clipped λ made it non-conservative and the tangent 9–49 % off finite
 differences along the Newton step for the edge nodes of BTSCM456A, which all project
 outside by 0.1–0.25: Newton converged linearly). Tangent: k·s'·∂g⊗∂g, plus with
 ``curvature`` the exact −k·s·∂²g (∂²g by central differences of the exact gradient).
-:meth:`step_limit` (not used by the solver) bounds a step so that no separated slave
-node passes the master. Pairing is refreshed every evaluation, with hysteresis: a slave node
+Pairing is refreshed every evaluation, with hysteresis: a slave node
 keeps the master triangle it met last while that one is within ``pair_margin`` (barycentric)
 of the best (without it a node at a kink or the border of the faceted master flipped between
 two triangles every Newton iteration and the FSCM474A upstroke 2-cycled; session 9).
@@ -223,19 +222,3 @@ class PenaltyContact:
         dg = (coef[:, :, None] * n[tb[idx]][:, None, :]).reshape(len(idx), 12)
         dofs = (3 * nodes[:, :, None] + np.arange(3)).reshape(len(idx), 12)
         return dofs, dg, gb[idx], self.k[idx]
-
-    def step_limit(self, du: np.ndarray) -> float:
-        """Largest α ≤ 1 such that no separated slave node (g ≥ δ) passes g = 0 along α·du
-        (du (n,3) nodal increment), using the pairing of the last :meth:`evaluate`."""
-        if getattr(self, "last_pairing", None) is None:
-            return 1.0
-        g, lam, tri, inside = self.last_pairing
-        tn = self.master[tri]                                    # (ns,3) node ids
-        x_m = (lam[:, :, None] * du[tn]).sum(axis=1)
-        n = self._cur_normals[tri]
-        dg = np.einsum("ij,ij->i", du[self.slave] - x_m, n)
-        sel = inside & (g >= self.delta) & (g < 2 * self.h) & (dg < 0)
-        if not sel.any():
-            return 1.0
-        a = (g[sel] / -dg[sel]).min()
-        return float(min(1.0, a))
