@@ -1,0 +1,53 @@
+"""The diagnosis' CPU budget bounds the search, not the one-off first model run (issue 16).
+
+On a fresh install the first DSNM run compiles the numba kernels (≈ 2 min of CPU, once). ``diagnose``
+makes that run before the budget starts (it is cached, so the search does not repeat it); a user's
+``--cpu-budget 120`` on a fresh checkout then still gets a diagnosis. The stand-in: the synthetic linear
+problem of test_identify_select whose first 'simulation' burns more CPU than the whole budget.
+"""
+from __future__ import annotations
+
+import time
+
+import pytest
+
+import solvers.identify.diagnosis as diagnosis_mod
+from solvers.identify import diagnose
+from solvers.identify.select import BudgetExhausted, search
+
+from test_identify_select import _samples, _shapes, _SlowProblem
+
+
+class _CompilingProblem(_SlowProblem):
+    """_SlowProblem whose very first simulation costs ``first_s`` of CPU (the kernels compiling)."""
+    first_s = 1.5
+
+    def _cycle(self, values, effects):
+        if not self.__dict__.get("_compiled"):
+            self._compiled = True
+            c = time.process_time()
+            while time.process_time() - c < self.first_s:
+                pass
+        return super()._cycle(values, effects)
+
+
+def _problem():
+    s = _samples()
+    sh = _shapes(s)
+    return _CompilingProblem(s, {"es": sh["es"], "eff_B": sh["B"]}, s.mean_m - sh["B"])
+
+
+def test_the_first_model_run_is_outside_the_search_budget(monkeypatch):
+    # the search alone: the compile-like first run eats the 1 s budget before the re-tuning
+    with pytest.raises(BudgetExhausted, match="before the nominal parameters were re-tuned"):
+        search(_problem(), structural=False, cpu_budget_s=1.0)
+    # diagnose: the same problem and budget give a diagnosis (re-tuned, then B screened and refitted)
+    p = _problem()
+    monkeypatch.setattr(diagnosis_mod, "problem_for", lambda *a, **k: p)
+    c0 = time.process_time()
+    d = diagnose(None, None, structural=False, cpu_budget_s=1.0)
+    spent = time.process_time() - c0
+    assert p._compiled and spent > p.first_s             # the first run was made (and paid) ...
+    assert d.rmse_pct_retuned is not None and "eff_B" in d.note(), d.note()
+    assert d.stopped is None or "ran out while refitting with eff_B" in d.stopped, d.stopped
+    assert spent < p.first_s + 1.0 + 0.5                 # ... and the search kept to its own budget
