@@ -237,6 +237,9 @@ class WingLayout:
     half_span_m: R used to express tip motion in % of the half span.
     markers: (label, LES station m) pairs.
     gravity_m_s2: gravity in the body/inertial frame (z down: +z).
+    point_masses: (spar "les"/"ds", station m, mass kg) point masses on a spar's axis (a tip mass, a
+        marker cluster, glue); the DSNM adds each to the link holding its station (a station on a
+        joint goes to the outer link, the tip to the last link).
     """
 
     kind: str = "full"
@@ -257,6 +260,7 @@ class WingLayout:
     markers: tuple[tuple[str, float], ...] = ()
     gravity_m_s2: tuple[float, float, float] = (0.0, 0.0, 9.81)
     name: str = ""
+    point_masses: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self) -> None:
         check_choice("kind", self.kind, ("full", "benchtop"))
@@ -305,6 +309,16 @@ class WingLayout:
         if len({m[0] for m in mk}) != len(mk):
             raise ValueError("marker labels must be unique")
         object.__setattr__(self, "markers", tuple(mk))
+        pm = []
+        for i, item in enumerate(self.point_masses):
+            try:
+                spar, st, m = item
+            except (TypeError, ValueError):
+                raise ValueError(f"point_masses[{i}] = {item!r} must be a (spar, station_m, mass_kg) triple") from None
+            check_choice(f"point_masses[{i}] spar", spar, ("les", "ds") if self.kind == "full" else ("les",))
+            pm.append((spar, check_range(f"point_masses[{i}] station_m", st, 0.0, self.reach_m(spar), "m"),
+                       check_positive(f"point_masses[{i}] mass_kg", m, "kg", allow_zero=True)))
+        object.__setattr__(self, "point_masses", tuple(pm))
 
     # ---- geometry -------------------------------------------------------------------------
     @property
@@ -406,6 +420,7 @@ class WingLayout:
             "ds_root_from_wing_root_m": list(self.ds_root_from_wing_root_m),
             "interface_station_m": self.interface_station_m, "half_span_m": self.half_span_m,
             "markers": {k: v for k, v in self.markers}, "gravity_m_s2": list(self.gravity_m_s2),
+            **({"point_masses": [list(p) for p in self.point_masses]} if self.point_masses else {}),
         }
 
     @classmethod
@@ -417,7 +432,8 @@ class WingLayout:
             raise ValueError(f"wing layout schema = {d.get('schema')!r}; only 'wing/1' is supported")
         allowed = {"schema", "name", "kind", "body_mode", "les", "ds", "placements", "driver", "shoulder_length_m",
                    "shoulder_mass_kg", "body_mass_kg", "tail_mass_kg", "body_inertia_kg_m2", "wing_root_m",
-                   "ds_root_from_wing_root_m", "interface_station_m", "half_span_m", "markers", "gravity_m_s2"}
+                   "ds_root_from_wing_root_m", "interface_station_m", "half_span_m", "markers", "gravity_m_s2",
+                   "point_masses"}
         _no_extra("wing layout", d, allowed)
         kw = {k: v for k, v in d.items() if k != "schema"}
         if "les" in kw:
@@ -438,6 +454,8 @@ class WingLayout:
         for k in ("body_inertia_kg_m2", "wing_root_m", "ds_root_from_wing_root_m", "gravity_m_s2"):
             if k in kw:
                 kw[k] = tuple(kw[k]) if isinstance(kw[k], list) else kw[k]
+        if "point_masses" in kw:
+            kw["point_masses"] = tuple(tuple(p) for p in kw["point_masses"])
         return cls(**kw)
 
 

@@ -63,6 +63,10 @@ def _terms():
                                                       stiffness=0.8, damping=0.003),
         "distributed": lambda m: DistributedForceTerm.for_spar(m, "les", linear=(0.02, 0.01, 0.05),
                                                               quadratic=(0.003, 0.0, 0.008)),
+        # off-diagonal: lift-like (along x from the flapping velocity u_z) and a linear cross term
+        "distributed_cross": lambda m: DistributedForceTerm.for_spar(
+            m, "les", linear=[[0.0, 0.0, 0.01], [0.0, 0.0, 0.0], [-0.02, 0.0, 0.0]],
+            quadratic=[[0.0, 0.0, 0.006], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]),
     }
 
 
@@ -176,3 +180,27 @@ def test_distributed_force_is_linear_and_quadratic_per_link_axis():
     assert np.allclose(np.delete(F, k, axis=0), 0.0)
     with pytest.raises(ValueError, match="linear"):
         DistributedForceTerm.for_links(model, [k], linear=(0.1, 0.2))
+
+
+def test_distributed_cross_force_is_lift_like():
+    """An off-diagonal quadratic coefficient Q_xz gives a force along x from the velocity along z only:
+    f_x = −Q_xz |u_z| u_z · length, normal to the motion (no power: f·u = 0 for u along z), and the
+    kernel evaluates the same law."""
+    model = build_model(_layout(), spar_flex=False)
+    k = 1
+    L = model.links[k].s1_m - model.links[k].s0_m
+    Q = np.zeros((3, 3))
+    Q[0, 2] = 0.7
+    term = DistributedForceTerm.for_links(model, [k], quadratic=Q)
+    nb = model.nb
+    A = np.repeat(np.eye(3)[None], nb, axis=0)
+    v = np.zeros((nb, 3))
+    v[k] = (0.0, 0.0, -2.0)
+    F, T = term(0.0, None, A, v, np.zeros((nb, 3)), None, None)
+    assert F[k] == pytest.approx([-0.7 * 2.0 * -2.0 * L, 0.0, 0.0], rel=1e-12)
+    assert float(F[k] @ v[k]) == pytest.approx(0.0, abs=1e-15)
+    v[k] = (1.5, 0.3, 0.0)                       # no velocity along z: no force
+    F2, _ = term(0.0, None, A, v, np.zeros((nb, 3)), None, None)
+    assert np.allclose(F2, 0.0)
+    with pytest.raises(ValueError, match="quadratic"):
+        DistributedForceTerm.for_links(model, [k], quadratic=np.zeros((2, 3)))

@@ -433,15 +433,23 @@ def _term_loads(A, v, wl, w, nb, mass, J, sint, sR0, tdi, tdf, tqi, tqf, tga, jl
         else:
             _joint_torque(T, B, Q, (0.0, 0.0, tq), i, j, nb)
     for n in range(dsi.shape[0]):
-        # distributed per-direction forces (terms/distributed.py): f_d = −(lin_d u_d + quad_d |u_d| u_d), link axes
+        # distributed forces (terms/distributed.py): f_i = −Σ_j (L_ij u_j + Q_ij |u_j| u_j), link axes,
+        # L = dsd[n, 3:12], Q = dsd[n, 12:21] row-major (diagonal: per direction; off-diagonal: a force
+        # along one axis from the velocity along another, e.g. lift along x from the flapping velocity)
         k = dsi[n]
         arm = mvA(A, k, (dsd[n, 0], dsd[n, 1], dsd[n, 2]))
         vel = ad((v[k, 0], v[k, 1], v[k, 2]), cr((w[k, 0], w[k, 1], w[k, 2]), arm))
         u = mtvA(A, k, vel)
-        fl = (-(dsd[n, 3] * u[0] + dsd[n, 6] * abs(u[0]) * u[0]),
-              -(dsd[n, 4] * u[1] + dsd[n, 7] * abs(u[1]) * u[1]),
-              -(dsd[n, 5] * u[2] + dsd[n, 8] * abs(u[2]) * u[2]))
-        f = mvA(A, k, fl)
+        f0 = 0.0
+        f1 = 0.0
+        f2 = 0.0
+        for jj in range(3):
+            uj = u[jj]
+            qj = abs(uj) * uj
+            f0 -= dsd[n, 3 + jj] * uj + dsd[n, 12 + jj] * qj
+            f1 -= dsd[n, 6 + jj] * uj + dsd[n, 15 + jj] * qj
+            f2 -= dsd[n, 9 + jj] * uj + dsd[n, 18 + jj] * qj
+        f = mvA(A, k, (f0, f1, f2))
         tq3 = cr(arm, f)
         for a in range(3):
             F[k, a] += f[a]

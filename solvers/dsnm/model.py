@@ -350,12 +350,22 @@ def _spar_plan(layout: WingLayout, spar: str, flex: bool, beta_s: float):
         pieces.append((cur, reach, "rod", sp))
     if spar == "les" and layout.shoulder_mass_kg > 0 and layout.shoulder_length_m > 0:
         pieces.append((0.0, layout.shoulder_length_m, "point", layout.shoulder_mass_kg))
+    for sp_name, st, m in getattr(layout, "point_masses", ()):
+        if sp_name == spar and m > 0:
+            pieces.append((st, st, "mass", m))
     return joints, pieces, reach
 
 
-def _link_mass(pieces, s0, s1, spar_name):
+def _link_mass(pieces, s0, s1, spar_name, last: bool = False):
+    """Mass, CM station, transverse and axial inertia of the link [s0, s1] (m, kg, kg·m²); a point
+    mass ("mass" piece at station a, on the spar axis) belongs to the link with s0 ≤ a < s1 (the last
+    link also takes a = s1, the tip)."""
     parts = []
     for a, b, kind, d in pieces:
+        if kind == "mass":
+            if s0 - 1e-12 <= a < s1 - 1e-12 or (last and abs(a - s1) <= 1e-12):
+                parts.append((d, a, 0.0, 0.0))
+            continue
         lo, hi = max(a, s0), min(b, s1)
         if hi - lo <= 1e-12:
             continue
@@ -446,7 +456,7 @@ def build_model(layout: WingLayout, *, params: Mapping | None = None, spar_flex:
         idx = []
         for k in range(len(stations) - 1):
             s0, s1 = stations[k], stations[k + 1]
-            m, s_cm, It, Ia = _link_mass(pieces, s0, s1, spar.upper())
+            m, s_cm, It, Ia = _link_mass(pieces, s0, s1, spar.upper(), last=k == len(stations) - 2)
             links.append(LinkInfo(f"{spar}{k}", spar, s0, s1, m, (It, Ia, It), s_cm))
             rot0.append(Rl)
             pos0.append(base + s_cm * axis)

@@ -19,7 +19,8 @@ __all__ = ["KernelTerms", "ccm_spring_index", "joint_torque_reference", "JL_COLS
 #: columns of ``KernelTerms.joint_data`` (one row of a joint law, see :class:`KernelTerms`)
 JL_COLS = ("side", "x0", "phi_sc", "c0", "c1", "c2", "c3", "c4", "c5", "cv", "tf", "v0", "cq")
 #: columns of ``KernelTerms.dist_data`` (one station of a distributed force)
-DIST_COLS = ("arm_x", "arm_y", "arm_z", "lin_x", "lin_y", "lin_z", "quad_x", "quad_y", "quad_z")
+#: (lin_ij / quad_ij: the force along link axis i from the velocity along axis j, row-major)
+DIST_COLS = ("arm_x", "arm_y", "arm_z") + tuple(f"{f}_{i}{j}" for f in ("lin", "quad") for i in "xyz" for j in "xyz")
 
 
 _INDEX_FIELDS = ("drag_link", "spring_index", "joint_int", "dist_link")
@@ -46,9 +47,9 @@ class KernelTerms:
       Tq = gate · [Σ c_k x^k (k ≤ 5) + pwl(x) + cv q̇ + Tf tanh(q̇/v0) + cq |q̇| q̇], x = q − x0,
       pwl the piecewise-linear law through (knots, values) with its end segments extended;
       joint_knots: for each row its knots then their values (:mod:`.joint_law`).
-    * dist_link (ns,) link of each station; dist_data (ns, 9) = :data:`DIST_COLS`: arm from the link
-      CM (link axes) and per link axis d the force f_d = −(lin_d u_d + quad_d |u_d| u_d) (N), u the
-      station's velocity in link axes (:mod:`.distributed`).
+    * dist_link (ns,) link of each station; dist_data (ns, 21) = :data:`DIST_COLS`: arm from the link
+      CM (link axes) and the 3×3 matrices L, Q (row-major) of the force f_i = −Σ_j (L_ij u_j +
+      Q_ij |u_j| u_j) (N), u the station's velocity in link axes (:mod:`.distributed`).
     """
 
     drag_link: np.ndarray

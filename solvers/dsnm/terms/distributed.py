@@ -4,9 +4,11 @@ per direction").
 
 At stations s along the link's spar axis (midpoint rule over [s0, s1]), with u the station's
 velocity in link axes (x forward/in-plane, y along the spar, z = x × y), the force per unit length
-on axis d is ``f_d = −(lin_d u_d + quad_d |u_d| u_d)`` (lin in N·s/m², quad in N·s²/m³); station
-forces act at the station (moment about the CM included). Compiled rows:
-``KernelTerms.dist_link/dist_data``.
+on axis i is ``f_i = −Σ_j (L_ij u_j + Q_ij |u_j| u_j)`` (L in N·s/m², Q in N·s²/m³). Diagonal L, Q:
+a force along each direction resisting the velocity along it (drag-like); an off-diagonal entry is
+a force along one axis from the velocity along another — ``Q_xz``: a force along x from the
+flapping velocity u_z, lift-like (normal to the velocity and the spar). Station forces act at the
+station (moment about the CM included). Compiled rows: ``KernelTerms.dist_link/dist_data``.
 """
 from __future__ import annotations
 
@@ -20,13 +22,19 @@ from .base import KernelTerms
 __all__ = ["DistributedForceTerm"]
 
 
-def _vec3(name: str, x) -> np.ndarray:
-    a = np.asarray(x, float).reshape(-1)
+def _mat3(name: str, x) -> np.ndarray:
+    """A coefficient as the 3×3 matrix of the law: one value (all three directions), three (the
+    diagonal, link axes x, y, z) or a 3×3 matrix (row: force axis, column: velocity axis)."""
+    a = np.asarray(x, float)
+    if a.shape == (3, 3) and np.all(np.isfinite(a)):
+        return a.copy()
+    a = a.reshape(-1)
     if a.size == 1:
         a = np.repeat(a, 3)
     if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} = {x!r} must be finite: one value or three (link axes x, y, z)")
-    return a
+        raise ValueError(f"{name} = {x!r} must be finite: one value, three (link axes x, y, z) or a 3×3 matrix "
+                         "(row: force axis, column: velocity axis)")
+    return np.diag(a)
 
 
 @dataclass
@@ -34,16 +42,17 @@ class DistributedForceTerm:
     """Per-direction linear/quadratic velocity forces at stations of one or more links (SI)."""
 
     link_index: np.ndarray   # (ns,)
-    data: np.ndarray         # (ns, 9): arm (3, link axes, m), lin·ds (3, N·s/m), quad·ds (3, N·s²/m²)
+    data: np.ndarray         # (ns, 21): arm (3, link axes, m), L·ds (3×3 row-major, N·s/m), Q·ds (3×3, N·s²/m²)
     nb: int
 
     @classmethod
     def for_links(cls, model, links: Sequence[int], *, linear=(0.0, 0.0, 0.0), quadratic=(0.0, 0.0, 0.0),
                   stations_per_link: int = 4) -> "DistributedForceTerm":
         """The law on ``links`` (``Model.links`` indices); linear (N·s/m²) and quadratic (N·s²/m³)
-        coefficients per unit length along link axes x, y, z (one value = all three)."""
-        lin = _vec3("linear", linear)
-        quad = _vec3("quadratic", quadratic)
+        coefficients per unit length: one value (all three directions), three (link axes x, y, z) or
+        a 3×3 matrix (force axis, velocity axis; module docstring)."""
+        lin = _mat3("linear", linear).reshape(-1)
+        quad = _mat3("quadratic", quadratic).reshape(-1)
         if int(stations_per_link) != stations_per_link or stations_per_link < 1:
             raise ValueError(f"stations_per_link = {stations_per_link!r} must be an integer ≥ 1")
         li, rows = [], []
@@ -59,7 +68,7 @@ class DistributedForceTerm:
                 s = L.s0_m + (q + 0.5) * h
                 li.append(int(k))
                 rows.append(np.r_[0.0, s - L.cm_station_m, 0.0, lin * h, quad * h])
-        return cls(np.array(li, dtype=np.int64), np.array(rows, float).reshape(-1, 9), model.nb)
+        return cls(np.array(li, dtype=np.int64), np.array(rows, float).reshape(-1, 21), model.nb)
 
     @classmethod
     def for_spar(cls, model, spar: str = "les", **kw) -> "DistributedForceTerm":
@@ -80,7 +89,9 @@ class DistributedForceTerm:
         arm = np.einsum("nij,nj->ni", A[k], self.data[:, 0:3])
         vel = v[k] + np.cross(w[k], arm)
         u = np.einsum("nji,nj->ni", A[k], vel)                    # link axes
-        fl = -(self.data[:, 3:6] * u + self.data[:, 6:9] * np.abs(u) * u)
+        L = self.data[:, 3:12].reshape(-1, 3, 3)
+        Q = self.data[:, 12:21].reshape(-1, 3, 3)
+        fl = -(np.einsum("nij,nj->ni", L, u) + np.einsum("nij,nj->ni", Q, np.abs(u) * u))
         f = np.einsum("nij,nj->ni", A[k], fl)
         F = np.zeros((self.nb, 3))
         T = np.zeros((self.nb, 3))

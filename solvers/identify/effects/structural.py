@@ -11,22 +11,33 @@ place and axis in a mechanic's words:
 * ``mount:<axis>`` — a compliant mount about the twist and sweep axes (flapping: the named
   ``clamp_compliance``), spring 1/c with the spar's damping. The DSNM has no translational joint, so
   the mount's three translations are not generated (docs/decisions.md);
+* ``mount:backlash`` — a mount with play about flapping: a compliant mount joint whose elastic torque
+  is 0 within ±b and K(q ∓ b) outside (its own joint, so a candidate from round 1);
 * ``linkforce@<link>:<dir>:<lin|quad>`` — a distributed force on a spar link, linear (−c v_d) or
   quadratic (−c |v_d| v_d) in the local velocity along the link's x or z axis (per metre of link);
+  ``linkforce@<link>:x:quad<z`` — a lift-like force along x from the flapping velocity, −c |v_z| v_z
+  (normal to the motion and the spar), on links beyond a quarter of the span;
+* ``pointmass@tip`` / ``pointmass@mid-span`` — an added point mass on the spar axis (an inertial
+  change of the link holding it, not a load law);
+* ``skew@<CCM>:phi-<psi|theta>`` — the CCM hinge's compliant axis tilted from flapping toward sweep
+  (twist) by α: K → R K Rᵀ, a bending–sweep (bending–twist) coupling K_φψ (K_φθ);
 * ``law@mount:<axis>:<form>`` — corrections to the mount joint's law (cubic, one-sided quadratic on either
-  side, Coulomb), relative to its linear torque; candidates once a mount compliance is in the model;
+  side, Coulomb), relative to its linear torque, and (``skew_psi`` / ``skew_theta``) its compliant axis
+  tilted toward sweep / twist; candidates once a mount compliance is in the model;
 * ``law@<joint>:<form>`` — corrections to the CCM's joint law about flapping: symmetric cubic,
   one-sided quadratic (opening / closing side), a piecewise-linear stiffness change on three knots,
   a contact-stiffness onset (a quadratic instead of the step), contact damping, and damping in
   viscous (= βc, re-tuned), Coulomb and quadratic forms.
 
 The load laws are the DSNM's (:mod:`solvers.dsnm.terms`: ``JointLawTerm``, ``ContactLawTerm``,
-``DistributedForceTerm``, ``mount_placement``), compiled.
+``DistributedForceTerm``, ``mount_placement``), compiled; a point mass is a layout change
+(``WingLayout.point_masses``), a skew an edit of the built model's stiffness matrix. The DSNM has no
+translational joint, so a bearing that gives along z at the pivot is not a candidate (docs/decisions.md).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -36,14 +47,14 @@ from ..params import Parameter
 from .base import DEG, Effect
 
 __all__ = ["structural_candidates", "is_generated_name", "joint_words", "AXIS_WORDS", "LAW_FORMS", "MOUNT_LAW_FORMS",
-           "mount_law_candidates"]
+           "mount_law_candidates", "skew_matrix", "backlash_law", "LINK_DIR_WORDS"]
 
 #: the spring-joint axes q = (φ, θ, ψ) in a mechanic's words
 AXIS_WORDS = ("flapping (about x)", "twist (about the spar, y)", "sweep (about z)")
 _AX = ("phi", "theta", "psi")
 
 #: generated-name prefixes (a name with one of these is a structural candidate)
-PREFIXES = ("compliance@", "mount:", "linkforce@", "law@", "np@")
+PREFIXES = ("compliance@", "mount:", "linkforce@", "law@", "np@", "pointmass@", "skew@")
 
 
 def is_generated_name(name: str) -> bool:
@@ -109,32 +120,205 @@ def _mount_effect(a: int) -> Effect:
                   expensive=True)
 
 
-def _linkforce_effect(model, k: int, d: int, quad: bool) -> Effect:
+#: a link force's direction in a mechanic's words (link axes: x fore-aft, z the flapping direction)
+LINK_DIR_WORDS = {0: "fore-aft (along x, link axes)", 2: "flapping (along z, link axes)"}
+
+
+def _linkforce_effect(model, k: int, d: int, quad: bool, from_axis: int | None = None) -> Effect:
+    """A distributed force on link ``k`` along link axis ``d``, linear or quadratic in the velocity
+    along ``from_axis`` (default ``d``: a drag-like force resisting that velocity; ``from_axis`` ≠ d:
+    a force normal to the velocity, lift-like — f_d = −c |u_j| u_j, j = from_axis)."""
     L = model.links[k]
     form = "quad" if quad else "lin"
-    name = f"linkforce@{L.name}:{'xyz'[d]}:{form}"
+    j = d if from_axis is None else int(from_axis)
+    name = f"linkforce@{L.name}:{'xyz'[d]}:{form}" + ("" if j == d else f"<{'xyz'[j]}")
     pn = f"{name}.c"
     where = f"the spar between {1000 * L.s0_m:.0f} and {1000 * L.s1_m:.0f} mm from the root (link {L.name})"
-    dirw = {0: "fore-aft (local x)", 2: "flapping (local z)"}[d]
+    dirw = LINK_DIR_WORDS[d]
     probe = 0.5 if quad else 0.05
 
-    def hook(st: DSNMSetup, v: Mapping[str, float], _k=k, _d=d, _q=quad, _p=pn) -> None:
+    def hook(st: DSNMSetup, v: Mapping[str, float], _k=k, _d=d, _j=j, _q=quad, _p=pn) -> None:
         c = float(v.get(_p, 0.0))
         if c != 0.0:
-            vec = [0.0, 0.0, 0.0]
-            vec[_d] = c
-            kw = {"quadratic": tuple(vec)} if _q else {"linear": tuple(vec)}
+            mat = np.zeros((3, 3))
+            mat[_d, _j] = c
+            kw = {"quadratic": mat} if _q else {"linear": mat}
             st.add_term(lambda m: DistributedForceTerm.for_links(m, [_k], **kw))
 
-    return Effect(name, f"{'quadratic' if quad else 'linear'} distributed force on {where}, {dirw}",
-                  f"Something resists the motion of {where} in its {dirw} direction, "
-                  f"{'with the square of' if quad else 'in proportion to'} the local velocity.",
-                  f"Distributed force −c·{'|v|·v' if quad else 'v'} along the link's {dirw} axis "
-                  "(4 stations).",
+    law = f"{'|v_' + 'xyz'[j] + '|·v_' + 'xyz'[j] if quad else 'v_' + 'xyz'[j]}"
+    if j == d:
+        title = f"{'quadratic' if quad else 'linear'} distributed force on {where}, {dirw}"
+        mech = (f"Something resists the motion of {where} in its {dirw} direction, "
+                f"{'with the square of' if quad else 'in proportion to'} the local velocity.")
+        sig = f"outboard of {where}, {dirw}, at mid-stroke"
+    else:
+        title = (f"lift-like distributed force on {where}, {dirw}, from the "
+                 f"{LINK_DIR_WORDS[j].split(' (')[0]} velocity (along {'xyz'[j]})")
+        mech = (f"A force on {where} along {'xyz'[d]} ({dirw}), normal to its motion along {'xyz'[j]} and "
+                f"to the spar, {'with the square of' if quad else 'in proportion to'} that velocity: the air "
+                "(or a wake, a flag, a cable) pushing the spar sideways as it flaps, like lift.")
+        sig = f"outboard of {where}, {dirw}, at mid-stroke, changing sign with the stroke"
+    return Effect(name, title, mech,
+                  f"Distributed force −c·{law} along the link's {'xyz'[d]} axis (4 stations).",
                   (Parameter(pn, -20.0 * probe, 20.0 * probe, 0.0, probe=probe, label=f"c ({L.name} {'xyz'[d]})",
                              unit="N·s²/m³" if quad else "N·s/m²"),),
-                  f"outboard of {where}, {dirw}, at mid-stroke", dsnm=hook, place=where, axis=dirw,
-                  kind="structural")
+                  sig, dsnm=hook, place=where, axis=dirw, kind="structural")
+
+
+#: the lift-like link forces are candidates on links whose middle lies beyond this fraction of the
+#: LES reach: the dynamic pressure grows with the square of the radius, so a link inboard of a
+#: quarter of the span carries < 1/16 of the tip's force per metre (and the candidates cost a run each)
+LIFT_FROM_REACH = 0.25
+
+
+# ----------------------------------------------------------------------------- inertia
+def _point_mass_effect(model, station_m: float, label: str, upper_kg: float) -> Effect:
+    """An added point mass m (kg ≥ 0) on the LES axis at ``station_m``: a change of the DSNM's
+    inertia (the link holding the station gets the mass, its CM and transverse inertia move by the
+    parallel-axis rule; :func:`solvers.dsnm.model.build_model`), not a load law."""
+    name = f"pointmass@{label}"
+    pn = f"{name}.kg"
+    mm = 1000 * station_m
+    where = (f"the spar tip ({mm:.0f} mm from the root)" if label == "tip"
+             else f"the spar at {mm:.0f} mm from the root ({label})")
+
+    def hook(st: DSNMSetup, v: Mapping[str, float], _s=float(station_m), _p=pn) -> None:
+        m = float(v.get(_p, 0.0))
+        if m > 0.0:
+            st.layout = replace(st.layout, point_masses=tuple(st.layout.point_masses) + (("les", _s, m),))
+
+    axis = "its inertia in the flapping motion (along z, vertical)"
+    return Effect(name, f"added point mass at {where}, {axis}",
+                  f"More mass sits at {where} than the model has (a marker cluster, glue, a fitting): it "
+                  "lowers the spar's bending frequency and lags the outboard markers in the flapping "
+                  "motion (along z).",
+                  f"A point mass m on the spar axis at {mm:.0f} mm added to the link holding it (its CM and "
+                  "inertia by the parallel-axis rule).",
+                  (Parameter(pn, 0.0, float(upper_kg), 0.0, probe=0.05 * float(upper_kg), label=f"m ({label})",
+                             unit="kg", report_scale=1000.0, report_unit="g"),),
+                  f"outboard markers, z, lagging the flapping motion, growing towards {where}", dsnm=hook,
+                  place=where, axis=axis, kind="structural")
+
+
+# ----------------------------------------------------------------------------- coupling
+def skew_matrix(K: np.ndarray, a: int, b: int, alpha: float) -> np.ndarray:
+    """K of a joint whose principal axes are turned by ``alpha`` (rad) in the plane of joint axes a, b:
+    R K Rᵀ with R the rotation taking axis a to cos α e_a + sin α e_b (the compliance about axis a
+    is then about an axis tilted from a toward b; K_ab = (K_aa − K_bb) sin α cos α for a diagonal K)."""
+    c, s = math.cos(alpha), math.sin(alpha)
+    R = np.eye(3)
+    R[a, a], R[b, a], R[a, b], R[b, b] = c, s, -s, c
+    return R @ np.asarray(K, float) @ R.T
+
+
+def _skew_effect(model, k: int, b: int) -> Effect:
+    """The compliant axis of spring joint ``k`` (the CCM hinge) tilted from flapping toward axis b
+    (2: sweep, 1: twist) by α: a bending–sweep (bending–twist) coupling K_φb (docs: skew_matrix)."""
+    sp = model.springs[k]
+    name = f"skew@{sp.name}:phi-{_AX[b]}"
+    pn = f"{name}.rad"
+    where = joint_words(model, k)
+    to = AXIS_WORDS[b]
+
+    def hook(st: DSNMSetup, v: Mapping[str, float], _n=sp.name, _b=b, _p=pn) -> None:
+        al = float(v.get(_p, 0.0))
+        if al == 0.0:
+            return
+
+        def edit(m):
+            j = m.spring_index(_n)
+            m.sK[j] = skew_matrix(m.sK[j], 0, _b, al)
+        st.add_edit(edit)
+
+    axis = f"flapping (about x) coupled with {to}"
+    return Effect(name, f"compliance axis of {where} skewed from flapping (about x) toward {to}",
+                  f"{where[0].upper() + where[1:]} yields about an axis tilted from flapping (about x) toward "
+                  f"{to}: a flapping moment also turns the spar in {to.split(' (')[0]} (a hinge cut or glued "
+                  "askew).",
+                  f"Stiffness matrix of joint {sp.name} turned by α in the plane of φ and {_AX[b]}: "
+                  f"K → R K Rᵀ (coupling K_φ{_AX[b]} = (K_φ − K_{_AX[b]}) sin α cos α).",
+                  (Parameter(pn, -0.6, 0.6, 0.0, probe=0.05, label=f"α ({sp.name} φ→{_AX[b]})", unit="rad",
+                             report_scale=DEG, report_unit="°"),),
+                  f"outboard of {where}, x and z, in proportion to the flapping moment", dsnm=hook,
+                  place=where, axis=axis, kind="structural")
+
+
+def _mount_skew_effect(mount_effect: str, b: int) -> Effect:
+    """The compliant axis of the mount joint that ``mount_effect`` puts in, tilted from its axis toward
+    joint axis b by α (skew_matrix); a candidate once that mount compliance is in the model."""
+    a, _cname = MOUNT_EFFECTS[mount_effect]
+    name = f"law@mount:{_AX[a]}:skew_{_AX[b]}"
+    pn = f"{name}.rad"
+    where = "the mount (clamp at the wing root)"
+
+    def hook(st: DSNMSetup, v: Mapping[str, float], _a=a, _b=b, _p=pn) -> None:
+        al = float(v.get(_p, 0.0))
+        if al == 0.0:
+            return
+
+        def edit(m):
+            if not any(s.name == "clamp" for s in m.springs):
+                return
+            j = m.spring_index("clamp")
+            m.sK[j] = skew_matrix(m.sK[j], _a, _b, al)
+        st.add_edit(edit)
+
+    axis = f"{AXIS_WORDS[a]} coupled with {AXIS_WORDS[b]}"
+    return Effect(name, f"compliance axis of {where} skewed from {AXIS_WORDS[a]} toward {AXIS_WORDS[b]}",
+                  f"The mount yields about an axis tilted from {AXIS_WORDS[a]} toward {AXIS_WORDS[b]}: the root "
+                  f"moment also turns the spar in {AXIS_WORDS[b].split(' (')[0]}.",
+                  f"The mount joint's stiffness matrix turned by α in the plane of {_AX[a]} and {_AX[b]} "
+                  "(K → R K Rᵀ).",
+                  (Parameter(pn, -0.8, 0.8, 0.0, probe=0.1, label=f"α (mount {_AX[a]}→{_AX[b]})", unit="rad",
+                             report_scale=DEG, report_unit="°"),),
+                  f"all markers in proportion to span, x and z, where the root moment is large", dsnm=hook,
+                  place=where, axis=axis, kind="structural", requires=(mount_effect,))
+
+
+#: the dead-band mount's stiffness outside its play when its own compliance is 0: as stiff as the
+#: stiffest clamp compliance fitted (its lower bound, 1e-3 rad/(N·m)) — a rigid clamp with play
+BACKLASH_RIGID_C = 1e-3
+
+
+def backlash_law(q: float, k: float, b: float) -> float:
+    """The dead-band mount's elastic torque (N·m) at angle q (rad): 0 for |q| ≤ b, k (q ∓ b) outside."""
+    return 0.0 if abs(q) <= b else k * (q - math.copysign(b, q))
+
+
+def _mount_backlash_effect() -> Effect:
+    """A mount with play: a compliant mount joint about flapping (stiffness 1/(c0 + c), other axes 10×
+    stiffer, damping βs·K) whose elastic torque vanishes within ±b (:func:`backlash_law`): the joint's
+    linear spring plus a piecewise-linear correction −K q inside the band, −K b sign q outside
+    (``JointLawTerm.piecewise_linear``, compiled). A candidate from round 1 (its own mount joint)."""
+    from .clamp import add_mount_joint
+
+    name = "mount:backlash"
+    pc, pb = "mount_backlash_compliance_rad_per_nm", "mount_backlash_rad"
+    where = "the mount (clamp at the wing root)"
+
+    def hook(st: DSNMSetup, v: Mapping[str, float]) -> None:
+        c = max(float(v.get(pc, 0.0)), 0.0)
+        b = max(float(v.get(pb, 0.0)), 0.0)
+        if c == 0.0 and b == 0.0:
+            return
+        ct = BACKLASH_RIGID_C + c
+        add_mount_joint(st, ct, axis=0)
+        if b > 0.0:
+            K = 1.0 / ct
+            far = max(1.0, 4.0 * b)
+            st.add_term(lambda m: JointLawTerm.piecewise_linear(
+                m, m.spring_index("clamp"), 0, (-far, -b, b, far), (K * b, K * b, -K * b, -K * b)))
+
+    return Effect(name, f"backlash (play) at {where} in flapping (about x)",
+                  "The spar root has play in its clamp about flapping (about x): within ±b it turns freely, "
+                  "beyond it the clamp holds it with its stiffness.",
+                  f"A compliant joint {1000 * 0.010:.0f} mm from the root about flapping: torque 0 within ±b, "
+                  "K (q ∓ b) outside, K = 1/(c0 + c) (c0 = 1e-3 rad/(N·m), a rigid clamp), damping βs·K.",
+                  (Parameter(pc, 0.0, 0.2, 0.0, probe=0.01, label="c (mount with play)", unit="rad/(N·m)"),
+                   Parameter(pb, 0.0, math.radians(3.0), 0.0, probe=math.radians(0.2), label="b (play)", unit="rad",
+                             report_scale=DEG, report_unit="°")),
+                  "all markers in proportion to span, z, at the stroke transitions (the root moment reverses)",
+                  dsnm=hook, place=where, axis=AXIS_WORDS[0], kind="structural", expensive=True)
 
 
 #: joint-law forms at the CCM hinge, about flapping (name → (n params, probe, words, unit))
@@ -251,8 +435,10 @@ def _mount_law_effect(mount_effect: str, form: str) -> Effect:
 
 
 def mount_law_candidates() -> list[Effect]:
-    """The joint-law corrections of every mount joint a mount-compliance effect can put in."""
-    return [_mount_law_effect(m, f) for m in MOUNT_EFFECTS for f in MOUNT_LAW_FORMS]
+    """The joint-law corrections of every mount joint a mount-compliance effect can put in, and (for
+    the flapping mount, ``clamp_compliance``) its compliant axis skewed toward sweep or twist."""
+    return ([_mount_law_effect(m, f) for m in MOUNT_EFFECTS for f in MOUNT_LAW_FORMS]
+            + [_mount_skew_effect("clamp_compliance", b) for b in (2, 1)])
 
 
 def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int] = (0, 1, 2),
@@ -270,6 +456,7 @@ def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int]
             out.append(_compliance_effect(model, k, a))
     for a in (1, 2):
         out.append(_mount_effect(a))
+    out.append(_mount_backlash_effect())
     out += mount_law_candidates()
     if link_forces:
         for k, L in enumerate(model.links):
@@ -278,8 +465,17 @@ def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int]
             for d in (0, 2):
                 for quad in (False, True):
                     out.append(_linkforce_effect(model, k, d, quad))
+            if 0.5 * (L.s0_m + L.s1_m) >= LIFT_FROM_REACH * layout.les_reach_m:
+                out.append(_linkforce_effect(model, k, 0, True, from_axis=2))   # lift-like: along x from v_z
+    les = [L for L in model.links if L.spar == "les"]
+    m_les = sum(L.mass_kg for L in les)
+    reach = float(layout.les_reach_m)
+    out.append(_point_mass_effect(model, reach, "tip", m_les))
+    out.append(_point_mass_effect(model, 0.5 * reach, "mid-span", m_les))
     for k in ccm[:1]:
         psc = float(layout.placements[0].cj.phi_sc_rad) if layout.placements else -0.07
         for form in LAW_FORMS:
             out.append(_law_effect(model, k, form, psc))
+        for b in (2, 1):
+            out.append(_skew_effect(model, k, b))
     return out
