@@ -170,6 +170,15 @@ def test_mount_skew_needs_the_mount_and_turns_its_axis():
         f(model)
     assert model.sK[model.spring_index("clamp")] == pytest.approx(skew_matrix(K0, 0, 2, 0.3))
     assert "mount" in e.title and "about x" in e.title and "about z" in e.title
+    own = c["mount:skew_psi"]                          # its own joint: a candidate from round 1
+    assert not own.requires
+    vals = {own.params[0].name: 0.02, own.params[1].name: 0.3}
+    st = setup_for(lay, None, vals, [own])
+    model = build_model(st.layout, spar_flex=True)
+    for f in st.edits:
+        f(model)
+    assert model.sK[model.spring_index("clamp")] == pytest.approx(skew_matrix(np.diag([50.0, 500.0, 500.0]), 0, 2, 0.3))
+    assert not setup_for(lay, None, {own.params[1].name: 0.3}, [own]).edits      # no mount, no skew
 
 
 # ------------------------------------------------------------------------------------------ backlash
@@ -229,9 +238,10 @@ def test_new_candidates_name_place_and_axis_as_a_mechanic_and_the_scorer_read_th
         return {"effect": e.name, "title": e.title, "place": e.place, "axis": e.axis}
 
     cases = [(solid["pointmass@tip"], "spar tip", ["z"]), (ccm["skew@CCM:phi-psi"], "ccm", ["x", "z"]),
+             (ccm["mount:skew_psi"], "mount", ["x", "z"]),
              (ccm["mount:backlash"], "mount", ["x"]), (ccm["law@mount:phi:skew_psi"], "mount", ["x", "z"]),
              (ccm[lift], "outboard spar", ["x"])]
     for e, place, axis in cases:
         assert score.place_axis_match(finding(e), {"place": place, "axis": axis}), e.name
-    # the candidate count (docs/decisions.md): solid 39 → 47, CCM 74 → 86 (14 of them wait for a mount joint)
-    assert (len(solid), len(ccm)) == (47, 86)
+    # the candidate count (docs/decisions.md): solid 39 → 48, CCM 74 → 87 (14 of them wait for a mount joint)
+    assert (len(solid), len(ccm)) == (48, 87)

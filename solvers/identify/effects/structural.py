@@ -11,6 +11,8 @@ place and axis in a mechanic's words:
 * ``mount:<axis>`` — a compliant mount about the twist and sweep axes (flapping: the named
   ``clamp_compliance``), spring 1/c with the spar's damping. The DSNM has no translational joint, so
   the mount's three translations are not generated (docs/decisions.md);
+* ``mount:skew_psi`` — a compliant mount whose axis is tilted from flapping toward sweep by α (its own
+  joint, a candidate from round 1; ``law@mount:phi:skew_*`` turns an accepted mount's axis);
 * ``mount:backlash`` — a mount with play about flapping: a compliant mount joint whose elastic torque
   is 0 within ±b and K(q ∓ b) outside (its own joint, so a candidate from round 1);
 * ``linkforce@<link>:<dir>:<lin|quad>`` — a distributed force on a spar link, linear (−c v_d) or
@@ -194,7 +196,7 @@ def _point_mass_effect(model, station_m: float, label: str, upper_kg: float) -> 
                   "motion (along z).",
                   f"A point mass m on the spar axis at {mm:.0f} mm added to the link holding it (its CM and "
                   "inertia by the parallel-axis rule).",
-                  (Parameter(pn, 0.0, float(upper_kg), 0.0, probe=0.05 * float(upper_kg), label=f"m ({label})",
+                  (Parameter(pn, 0.0, float(upper_kg), 0.0, probe=0.02 * float(upper_kg), label=f"m ({label})",
                              unit="kg", report_scale=1000.0, report_unit="g"),),
                   f"outboard markers, z, lagging the flapping motion, growing towards {where}", dsnm=hook,
                   place=where, axis=axis, kind="structural")
@@ -275,6 +277,43 @@ def _mount_skew_effect(mount_effect: str, b: int) -> Effect:
                   place=where, axis=axis, kind="structural", requires=(mount_effect,))
 
 
+def _mount_skew_joint_effect(b: int = 2) -> Effect:
+    """A compliant mount joint of its own (a candidate from round 1) whose compliant axis is tilted from
+    flapping toward joint axis b (2: sweep) by α: stiffness 1/c about that axis, the other two 10×
+    stiffer (``add_mount_joint``), the matrix turned by α (:func:`skew_matrix`). With c absent there is
+    no joint, so α's screening column is 0 and the screen sees the mount compliance; the refit turns α."""
+    from .clamp import add_mount_joint
+
+    name = f"mount:skew_{_AX[b]}"
+    pc, pa = f"mount_skew_{_AX[b]}_compliance_rad_per_nm", f"mount_skew_{_AX[b]}_rad"
+    where = "the mount (clamp at the wing root)"
+
+    def hook(st: DSNMSetup, v: Mapping[str, float], _b=b) -> None:
+        c = float(v.get(pc, 0.0))
+        if c <= 0.0:
+            return
+        add_mount_joint(st, c, axis=0)
+        al = float(v.get(pa, 0.0))
+        if al != 0.0:
+            def edit(m):
+                j = m.spring_index("clamp")
+                m.sK[j] = skew_matrix(m.sK[j], 0, _b, al)
+            st.add_edit(edit)
+
+    axis = f"flapping (about x) coupled with {AXIS_WORDS[b]}"
+    return Effect(name, f"compliance of {where} about an axis skewed from flapping (about x) toward {AXIS_WORDS[b]}",
+                  f"The spar root turns in its mount about an axis tilted from flapping (about x) toward "
+                  f"{AXIS_WORDS[b]}: flapping moments also turn the spar in {AXIS_WORDS[b].split(' (')[0]}.",
+                  "A compliant joint 10 mm from the root: stiffness 1/c about the flapping axis turned by α toward "
+                  f"{_AX[b]}, the other axes 10× stiffer, damping βs (K → R K Rᵀ).",
+                  (Parameter(pc, 1e-3, 0.2, 0.0, probe=0.01, label="c (skewed mount)", unit="rad/(N·m)",
+                             nominal_in_bounds=False),
+                   Parameter(pa, -0.8, 0.8, 0.0, probe=0.1, label=f"α (mount φ→{_AX[b]})", unit="rad",
+                             report_scale=DEG, report_unit="°")),
+                  "all markers in proportion to span, x and z, where the root moment is large", dsnm=hook,
+                  place=where, axis=axis, kind="structural", expensive=True)
+
+
 #: the dead-band mount's stiffness outside its play when its own compliance is 0: as stiff as the
 #: stiffest clamp compliance fitted (its lower bound, 1e-3 rad/(N·m)) — a rigid clamp with play
 BACKLASH_RIGID_C = 1e-3
@@ -294,6 +333,9 @@ def _mount_backlash_effect() -> Effect:
 
     name = "mount:backlash"
     pc, pb = "mount_backlash_compliance_rad_per_nm", "mount_backlash_rad"
+    # the play's screening probe, 1 mrad: of the order of the mount's own elastic angle at the probe
+    # compliance (root moment ~0.05 N·m × 0.011 rad/(N·m)); at 0.2° the linearised screen is far outside
+    # its range and its sign flips (docs/decisions.md, cand21)
     where = "the mount (clamp at the wing root)"
 
     def hook(st: DSNMSetup, v: Mapping[str, float]) -> None:
@@ -315,7 +357,7 @@ def _mount_backlash_effect() -> Effect:
                   f"A compliant joint {1000 * 0.010:.0f} mm from the root about flapping: torque 0 within ±b, "
                   "K (q ∓ b) outside, K = 1/(c0 + c) (c0 = 1e-3 rad/(N·m), a rigid clamp), damping βs·K.",
                   (Parameter(pc, 0.0, 0.2, 0.0, probe=0.01, label="c (mount with play)", unit="rad/(N·m)"),
-                   Parameter(pb, 0.0, math.radians(3.0), 0.0, probe=math.radians(0.2), label="b (play)", unit="rad",
+                   Parameter(pb, 0.0, math.radians(3.0), 0.0, probe=1e-3, label="b (play)", unit="rad",
                              report_scale=DEG, report_unit="°")),
                   "all markers in proportion to span, z, at the stroke transitions (the root moment reverses)",
                   dsnm=hook, place=where, axis=AXIS_WORDS[0], kind="structural", expensive=True)
@@ -457,6 +499,7 @@ def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int]
     for a in (1, 2):
         out.append(_mount_effect(a))
     out.append(_mount_backlash_effect())
+    out.append(_mount_skew_joint_effect(2))
     out += mount_law_candidates()
     if link_forces:
         for k, L in enumerate(model.links):
