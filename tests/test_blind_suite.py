@@ -196,6 +196,11 @@ def test_scoring_reads_both_finding_shapes_and_judges_place_and_axis():
     d3 = {"findings": [{"effect": "nonparametric", "where": "CCM, bending about x"}], "noise_floor_pct": 0.3}
     r3 = sc.score_case(skew, {**ok, "json": d3})
     assert not r3["top_ok"] and r3["spurious"] == ["nonparametric"]
+    # a station "… mm from the root" is not the mount (every structural title has one; session 11)
+    d4 = {"findings": [{"effect": "skew@CCM:phi-psi", "title": "the CCM hinge (200 mm from the root): its "
+                        "compliant axis tilted toward sweep (about z)"}], "noise_floor_pct": 0.3}
+    assert not sc.score_case(skew, {**ok, "json": d4})["top_ok"]
+    assert sc.score_case(by["ccm-skew-hinge"], {**ok, "json": d4})["top_ok"]
     ctrl = by["ctrl-ccm-ks"]
     assert sc.score_case(ctrl, {**ok, "json": {"findings": [], "noise_floor_pct": 0.3}})["top_ok"]
     assert not sc.score_case(ctrl, {**ok, "json": d1})["top_ok"]

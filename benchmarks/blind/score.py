@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import math
 import os
 import signal
@@ -184,7 +185,10 @@ def finding_name(f: dict) -> str:
 def finding_text(f: dict) -> str:
     keep = {k: v for k, v in f.items() if k in ("effect", "name", "title", "where", "place", "axis", "candidate",
                                                  "kind", "term", "location", "note", "text")}
-    return json.dumps(keep, ensure_ascii=False).lower()
+    txt = json.dumps(keep, ensure_ascii=False).lower()
+    # "… mm from the root" is a station, not a place: every structural title has it, and "root" is a
+    # mount word (session 11: CCM findings scored as the mount through it); the station number stays
+    return re.sub(r"from the (wing )?root", "along the span", txt)
 
 
 def _names_match(name: str, lib: list[str]) -> bool:
