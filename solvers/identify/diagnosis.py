@@ -54,6 +54,9 @@ class Finding:
     #: (``select.effect_size``; the smallest effect of interest is judged on it), and where
     size_ratio: float = float("nan")
     size_where: str = ""
+    #: corrections of this effect's law in shape accepted with or after it (``SearchResult.refinements``):
+    #: [{effect, title, params, delta_bic, heldout_delta_chi2, how}] — part of this finding, not effects of their own
+    refined_by: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return {"effect": self.effect, "title": self.title, "mechanism": self.mechanism, "term": self.term,
@@ -63,7 +66,8 @@ class Finding:
                 "signature_share": self.signature_share, "alternatives": self.alternatives,
                 "place": self.place, "axis": self.axis, "kind": self.kind, "ambiguous_with": self.ambiguous_with,
                 "separation": self.separation, "at_bound": self.at_bound,
-                "size_ratio_to_scatter": self.size_ratio, "size_where": self.size_where}
+                "size_ratio_to_scatter": self.size_ratio, "size_where": self.size_where,
+                "refined_by": self.refined_by}
 
 
 @dataclass(frozen=True, eq=False)
@@ -277,15 +281,27 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
     dropped_notes = []
     at_bound_notes = []
     nonparam_curves: dict = {}
+    refined: list = []            # (step, refinement, the effect it refines, how)
     for st in res.steps:
         for old, without in st.dropped.items():
             dropped_notes.append(
                 f"{problem.effects[old].title} (accepted earlier) was dropped once {problem.effects[st.accepted].title} "
                 f"was in: without it ΔBIC {without.bic - st.refits[st.accepted].bic:+.1f}, held-out Δχ² "
                 f"{without.chi2_held - st.refits[st.accepted].chi2_held:+.1f} — it no longer pays")
-        if st.accepted is None or st.accepted not in res.accepted:
+        if st.accepted is None:
             continue
-        e = problem.effects[st.accepted]
+        parts = problem.effects[st.accepted].parts
+        if st.accepted in res.refinements:          # reported with the effect whose law it corrects
+            refined.append((st, st.accepted, res.refinements[st.accepted], "accepted after it"))
+            continue
+        if parts:                                    # a compound: the effect, its law part of its finding
+            if parts[0] not in res.accepted:
+                continue
+            if res.refinements.get(parts[1]) == parts[0]:
+                refined.append((st, parts[1], parts[0], "fitted together with it"))
+        elif st.accepted not in res.accepted:
+            continue
+        e = problem.effects[parts[0] if parts else st.accepted]
         fr = st.refits[st.accepted]
         base = st.base
         scr = {c.effect: c for c in st.screening}
@@ -354,6 +370,7 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                                 pct(base.rmse_held_m), pct(fr.rmse_held_m), float(dbic), float(dheld),
                                 float(scr[st.accepted].score), alts, e.place, e.axis, e.kind, amb, sep, bound,
                                 size, size_where))
+    findings = _with_refinements(problem, res, findings, refined)
     final = res.final
     last = res.steps[-1]
     unexplained = None
@@ -396,6 +413,35 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                       "tolerances": dict(sorted({p.name: rule.tolerance(p) for e in problem.effects.values()
                                                  for p in e.params if p.tolerance > 0 or p.name in rule.tolerances
                                                  }.items()))})
+
+
+def _with_refinements(problem: Problem, res: SearchResult, findings: list, refined: list) -> list:
+    """The findings with each accepted refinement folded into the finding of the effect whose law it corrects
+    (title "…, its shape corrected by …", its parameters beside the effect's, its evidence appended)."""
+    from dataclasses import replace
+
+    by_name = {f.effect: i for i, f in enumerate(findings)}
+    for st, r, par, how in refined:
+        i = by_name.get(par)
+        if i is None:
+            continue
+        f = findings[i]
+        er = problem.effects[r]
+        fr = st.refits[st.accepted]
+        dbic, dheld = fr.bic - st.base.bic, fr.chi2_held - st.base.chi2_held
+        own = _param_entries(problem, res.final.values, res.final.half_width, er.param_names())
+        words = er.title
+        entry = {"effect": r, "title": words, "params": own, "delta_bic": float(dbic),
+                 "heldout_delta_chi2": float(dheld), "how": how}
+        txt = (f" Its shape corrected by {words} ({how}"
+               + (f": ΔBIC {dbic:+.1f}, held-out Δχ² {dheld:+.1f} against the model with "
+                  f"{problem.effects[par].title} in its own form" if how == "accepted after it" else
+                  ": the effect and its law refitted as one candidate")
+               + "; " + "; ".join(v["text"] for v in own.values()) + ").")
+        findings[i] = replace(f, title=f"{f.title}, its shape corrected by {words}",
+                              params={**f.params, **own}, evidence=f.evidence + txt,
+                              refined_by=f.refined_by + [entry])
+    return findings
 
 
 def _separation(problem: Problem, a: FitResult, b: FitResult) -> str:

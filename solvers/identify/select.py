@@ -41,7 +41,7 @@ from scipy.linalg import block_diag
 from scipy.optimize import least_squares
 
 from solvers.progress import Progress, report
-from .effects import NOMINAL_SPECS, REGISTRY, Effect
+from .effects import NOMINAL_SPECS, REGISTRY, Effect, compound
 from .localise import Localisation, localise
 from .model import DSNM_SIM, setup_for
 from .params import Parameter
@@ -767,14 +767,20 @@ def _screen_one(problem: Problem, base: FitResult, e: Effect, scale: float, Q: n
     """Linearised signature match of effect ``e`` switched on at ``scale``·probe (see :func:`screen`)."""
     effs = tuple(base.effects) + (e.name,)
     probes = [scale * p.probe for p in e.params]
+    held = dict(e.probe_with)          # other parameters held at these values while one is probed
     S = []
     for p, pr in zip(e.params, probes):
         v = dict(base.values)
         for q in e.params:
             v[q.name] = q.absent
+        ref = base.pred_m
+        others = {k: x for k, x in held.items() if k != p.name}
+        if others:                     # the change from the model with the others held there
+            v.update(others)
+            ref = problem.predict(v, effs)
         v[p.name] = float(np.clip(p.absent + pr, p.lower, p.upper))
         pr_eff = v[p.name] - p.absent
-        d = (problem.predict(v, effs) - base.pred_m) * (pr / pr_eff if pr_eff else 1.0)
+        d = (problem.predict(v, effs) - ref) * (pr / pr_eff if pr_eff else 1.0)
         S.append(np.concatenate([_wcol(problem, d, tr), np.zeros(n_prior)]))
     S = np.array(S).T
     S_perp = S - Q @ (Q.T @ S)
@@ -800,6 +806,10 @@ def _screen_one(problem: Problem, base: FitResult, e: Effect, scale: float, Q: n
     fitted = S_perp @ coef
     dchi2 = float(2 * fitted @ r_perp - fitted @ fitted)
     start = {p.name: float(np.clip(p.absent + coef[i] * probes[i], p.lower, p.upper)) for i, p in enumerate(e.params)}
+    for k, x in held.items():          # a held parameter starts no nearer its no-effect value than it was probed at
+        p = next(q for q in e.params if q.name == k)
+        if abs(start[k] - p.absent) < abs(x - p.absent):
+            start[k] = float(x)
     return Candidate(e.name, max(dchi2, 0.0) / rr if rr > 0 else 0.0, max(dchi2, 0.0), start)
 
 
@@ -825,6 +835,9 @@ class Step:
     dropped: dict = field(default_factory=dict)
     ambiguous: tuple = ()
     widened: dict = field(default_factory=dict)
+    #: the accepted effect whose law the accepted one corrects in shape (``Effect.refines``; for a compound,
+    #: its first part), or None
+    refines: str | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -844,6 +857,8 @@ class SearchResult:
     below_interest: dict = field(default_factory=dict)
     #: the rule in force (:class:`SmallestEffect`) or None
     smallest_effect: "SmallestEffect | None" = None
+    #: accepted refinements of the final model: {refinement: the accepted effect whose law it corrects}
+    refinements: dict = field(default_factory=dict)
 
 
 def _localise(problem: Problem, fr: FitResult) -> Localisation:
@@ -904,7 +919,8 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
            bic_margin: float = 10.0, heldout_margin: float = 10.0, max_effects: int = 3,
            ambiguity_margin: float = 6.0, max_widen: int = 2, backward: bool = True, structural: bool = True,
            nonparametric: bool = True, progress: Progress | None = None,
-           cpu_budget_s: float | None = None, smallest_effect="default", early_stop: bool = True) -> SearchResult:
+           cpu_budget_s: float | None = None, smallest_effect="default", early_stop: bool = True,
+           refinements: bool = True) -> SearchResult:
     """The whole selection loop (module docstring). After each acceptance every accepted effect is
     re-tested in the current model (backward step: refit without it; dropped unless it still pays on
     both BIC and held-out χ²); a parameter at a bound gets the bound widened and the fit redone; a
@@ -922,7 +938,15 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
 
     ``early_stop``: a candidate's refit, once another candidate of the same round pays, stops when it
     cannot come within ``ambiguity_margin`` of that one's BIC (:func:`refit` ``beat``); such a refit is
-    reported with the BIC it had reached (``FitResult.stopped_early``)."""
+    reported with the BIC it had reached (``FitResult.stopped_early``).
+
+    ``refinements``: a correction of the shape of an accepted effect's law (``Effect.refines``) is screened
+    and refitted with the named effects once that effect is in the model, and each named effect with a law
+    of its own that needs it in the model (a mount compliance and its cubic or one-sided law) is also one
+    compound candidate from the first round (``effects.compound``; of one effect's compounds only the
+    best-screened is refitted); accepted, it enters the model as its two effects. An accepted refinement
+    is reported as part of the effect it refines (``SearchResult.refinements``). False: the behaviour
+    before (refinements only in the structural tier, mount laws once the mount is in)."""
     rule = SmallestEffect.of(smallest_effect)
     if rule is not None:
         known = {p.name for e in problem.effects.values() for p in e.params}
@@ -938,21 +962,41 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
     try:
         return _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects,
                        ambiguity_margin, max_widen, backward, structural, nonparametric, progress, cpu_budget_s,
-                       rule, bool(early_stop))
+                       rule, bool(early_stop), bool(refinements))
     finally:
         problem.cpu_deadline = None
 
 
 def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects, ambiguity_margin,
             max_widen, backward, structural, nonparametric, progress, cpu_budget_s, rule=None,
-            early_stop: bool = True) -> SearchResult:
+            early_stop: bool = True, refinements: bool = True) -> SearchResult:
     """The loop of :func:`search` (its arguments, checked)."""
     # tiers: the named physics first; the candidates generated from the model's structure only when no
-    # named one pays (affordable: a structural screen is one linearised run per candidate)
-    # a joint-law correction of a joint an accepted effect puts in (Effect.requires: the mount's) is
-    # screened with the named ones, once that joint is in the model
-    first = [n for n in names if problem.effects[n].kind == "named" or problem.effects[n].requires]
-    tiers = [first, [n for n in names if n not in first]] if structural else [names]
+    # named one pays (affordable: a structural screen is one linearised run per candidate).
+    # Refinements (Effect.refines: a correction of the shape of an accepted effect's law at its place and
+    # axis, e.g. the CCM's one-sided stiffness after the stiffness nonlinearity, the mount's cubic law after
+    # its compliance) are screened with the named ones once that effect is in the model, so a shape
+    # correction competes with a new unrelated named effect; a compound (the named effect with its own
+    # law, effects.compound) competes from the first round.
+    names = [n for n in names if problem.effects[n].kind != "compound"]
+    if structural and refinements:
+        for n in list(names):
+            e = problem.effects[n]
+            for par in e.requires:
+                if par in names and problem.effects[par].kind == "named" and par in e.refines:
+                    c = compound(problem.effects[par], e)
+                    if c.name not in problem.effects:
+                        problem.add_effects([c])
+                    names.append(c.name)
+    refining = {}                       # accepted refinement → the accepted effect whose law it corrects
+
+    def tiers_for(in_model) -> list:
+        if not structural:
+            return [names]
+        first = [n for n in names if problem.effects[n].kind in ("named", "compound")
+                 or (refinements and any(r in in_model for r in problem.effects[n].refines))
+                 or problem.effects[n].requires]
+        return [first, [n for n in names if n not in first]]
     start = {s.name: s.absent for s in problem.nominal_specs}
     # the rig's values, untuned (only the driver nuisance fitted)
     try:
@@ -981,16 +1025,25 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             refits: dict[str, FitResult] = {}
             scr_all: list = []
             best = None
-            for tier in tiers:
+            for tier in tiers_for(base.effects):
                 remaining = [n for n in tier if n not in accepted and n not in dropped_all and n not in problem.failed
-                             and n not in below and _available(problem.effects[n], base.effects)]
+                             and n not in below and _available(problem.effects[n], base.effects)
+                             and not any(q in accepted or q in dropped_all or q in problem.failed
+                                         for q in problem.effects[n].parts)]
                 if not remaining:
                     continue
                 rep(frac, f"screening {len(remaining)} candidates")
                 scr = screen(problem, base, remaining)
                 scr_all += scr
                 thresh = bic_margin
-                picks = [c for c in scr[:n_refit] if c.predicted_dchi2 > thresh + math.log(base.n_train)]
+                seen, ranked = set(), []       # of the compounds of one effect only the best-screened
+                for c in scr:
+                    parts = problem.effects[c.effect].parts
+                    if parts and parts[0] in seen:
+                        continue
+                    seen.update(parts[:1])
+                    ranked.append(c)
+                picks = [c for c in ranked[:n_refit] if c.predicted_dchi2 > thresh + math.log(base.n_train)]
                 pick_names = [c.effect for c in picks]
                 by_name = {c.effect: c for c in scr}
                 if picks:
@@ -1054,27 +1107,44 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                 fr, widened, _still = _widen(problem, refits[best], max_widen, 20)
                 refits[best] = fr
             ambiguous = tuple(n for n, fr in passing.items() if n != best and fr.bic - refits[best].bic < ambiguity_margin)
-            accepted.append(best)
+            new_effects = problem.effects[best].parts or (best,)
+            accepted.extend(new_effects)
             new_base = refits[best]
+            if problem.effects[best].parts:     # a compound enters the model as its parts
+                new_base = replace(new_base, effects=tuple(base.effects) + new_effects)
+                refining[new_effects[1]] = new_effects[0]
+            else:
+                par = next((r for r in problem.effects[best].refines if r in base.effects), None) \
+                    if refinements else None
+                if par is not None:
+                    refining[best] = par
             # backward step: re-test every earlier accepted effect in the current model
             dropped: dict[str, FitResult] = {}
             if backward and len(accepted) > 1:
                 changed = True
                 while changed and len(accepted) > 1:
                     changed = False
-                    for old in [a for a in accepted if a != best]:
-                        others = tuple(a for a in new_base.effects if a != old)
+                    for old in [a for a in accepted if a not in new_effects]:
+                        # what needs ``old`` in the model (a mount's law) goes with it
+                        gone = {old} | {a for a in accepted if problem.effects[a].requires and not any(
+                            r in new_base.effects and r != old for r in problem.effects[a].requires)}
+                        others = tuple(a for a in new_base.effects if a not in gone)
                         rep(frac + 0.2, f"re-testing {old} with {best} in the model")
                         without = refit(problem, others, {k: v for k, v in new_base.values.items()}, max_nfev=20)
                         if not pays(new_base, without, bic_margin, heldout_margin) or \
                                 _of_interest(problem, new_base, old, rule) is not None:
                             dropped[old] = without
-                            accepted.remove(old)
-                            dropped_all.append(old)
+                            for g in [a for a in accepted if a in gone]:
+                                accepted.remove(g)
+                                dropped_all.append(g)
+                                refining.pop(g, None)
+                            for r in [r for r, par in refining.items() if par in gone]:
+                                del refining[r]       # its parent gone: a finding of its own
                             new_base = without
                             changed = True
                             break
-            steps.append(Step(base, scr, refits, best, loc, dropped, ambiguous, widened))
+            steps.append(Step(base, scr, refits, best, loc, dropped, ambiguous, widened,
+                              refining.get(new_effects[-1]) if new_effects[-1] in accepted else None))
             frac = min(frac + 0.25, 0.9)
             base = new_base
             if problem.effects[best].kind == "nonparametric":
@@ -1090,7 +1160,8 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
         steps.append(Step(base, [], {}, None, loc_final))
     report(progress, 1.0, "done")
     return SearchResult(untuned, retuned, steps, base, tuple(accepted), at_noise_floor(base), loc_final,
-                        dict(problem.failed), tuple(dropped_all), stopped, below, rule)
+                        dict(problem.failed), tuple(dropped_all), stopped, below, rule,
+                        {r: par for r, par in refining.items() if r in accepted and par in accepted})
 
 
 def _available(e: Effect, in_model: Sequence[str]) -> bool:

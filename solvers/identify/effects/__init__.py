@@ -8,9 +8,9 @@ clamp, driver lag, camera). :mod:`.structural` generates candidates from a model
 generalised force. The spar's flexibility is not a candidate: a rig that states the spar's modulus
 and diameter has the 3R joints in its baseline (SPEC §11).
 """
-from .base import (CCM_SPECS, DEG, NOMINAL_SPECS, REGISTRY, RIG_KINDS, SPAR_ES, SPAR_SPECS, Effect, effect,
+from .base import (CCM_SPECS, DEG, NOMINAL_SPECS, REGISTRY, RIG_KINDS, SPAR_ES, SPAR_SPECS, Effect, compound, effect,
                    register_effect)
 from . import drag, mass_damping, stiffness, contact_offset, friction, clamp, driver_lag, camera  # noqa: F401  (register)
 
-__all__ = ["Effect", "REGISTRY", "register_effect", "effect", "NOMINAL_SPECS", "SPAR_SPECS", "SPAR_ES", "CCM_SPECS",
+__all__ = ["Effect", "REGISTRY", "register_effect", "effect", "compound", "NOMINAL_SPECS", "SPAR_SPECS", "SPAR_ES", "CCM_SPECS",
            "RIG_KINDS", "DEG"]

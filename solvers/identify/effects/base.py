@@ -21,7 +21,7 @@ import numpy as np
 
 from ..params import Parameter
 
-__all__ = ["Effect", "REGISTRY", "register_effect", "effect", "NOMINAL_SPECS", "SPAR_SPECS", "SPAR_ES",
+__all__ = ["Effect", "REGISTRY", "register_effect", "effect", "compound", "NOMINAL_SPECS", "SPAR_SPECS", "SPAR_ES",
            "CCM_SPECS", "RIG_KINDS", "DEG"]
 
 DEG = 180 / math.pi
@@ -69,6 +69,16 @@ class Effect:
     #: a candidate only once one of these effects is in the model (a joint-law correction of a joint
     #: that an accepted effect puts in, e.g. the mount's); screened with the named effects then
     requires: tuple[str, ...] = ()
+    #: a correction of the *shape* of these effects' laws (same place and axis): once one of them is in the
+    #: model it is screened and refitted with the named effects, and an accepted one is reported as part
+    #: of that effect's finding ("…, its shape corrected by …"), not as an effect of its own
+    refines: tuple[str, ...] = ()
+    #: ((parameter, value), …) its other parameters take while one parameter is probed in the screen
+    #: (default: their no-effect values): a joint law is probed on a joint that exists (compound candidates)
+    probe_with: tuple[tuple[str, float], ...] = ()
+    #: a compound candidate (:func:`compound`): these effects fitted together as one candidate; once
+    #: accepted they enter the model as themselves
+    parts: tuple[str, ...] = ()
 
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
@@ -77,6 +87,7 @@ class Effect:
         return {"name": self.name, "title": self.title, "mechanism": self.mechanism, "term": self.term,
                 "signature": self.signature, "rivals": list(self.rivals), "applies_to": list(self.applies_to),
                 "place": self.place, "axis": self.axis, "kind": self.kind, "requires": list(self.requires),
+                "refines": list(self.refines),
                 "params": [{"name": p.name, "label": p.label, "unit": p.unit, "lower": p.lower,
                             "upper": p.upper, "absent": p.absent} for p in self.params]}
 
@@ -103,6 +114,40 @@ def register_effect(e: Effect, *, replace: bool = False) -> Effect:
         raise ValueError(f"effect {e.name!r}: applies_to = {e.applies_to!r}; allowed kinds: {RIG_KINDS}")
     REGISTRY[e.name] = e
     return e
+
+
+def compound(parent: Effect, refinement: Effect) -> Effect:
+    """One candidate made of a named effect and a correction of its law's shape that needs it in the model
+    (``refinement.requires``, e.g. the mount compliance and its cubic law), screened and refitted together, so
+    the effect *with its own law* competes from the first round with effects elsewhere. Its parameters are
+    the two effects' own (the same names); the refinement's are screened with the parent's at their probe
+    size (``probe_with``: a joint law is probed on a joint that exists)."""
+    if parent.name not in refinement.requires:
+        raise ValueError(f"compound({parent.name!r}, {refinement.name!r}): the refinement must require its "
+                         f"parent; it requires {refinement.requires!r}")
+
+    def hook(st, v, _a=parent.dsnm, _b=refinement.dsnm) -> None:
+        for h in (_a, _b):
+            if h is not None:
+                h(st, v)
+
+    outs = [o for o in (parent.output, refinement.output) if o is not None]
+
+    def output(m, v, _o=tuple(outs)):
+        for o in _o:
+            m = o(m, v)
+        return m
+
+    words = refinement.title.split(" at ")[0]
+    return Effect(f"{parent.name}+{refinement.name}", f"{parent.title} with its own law ({words})",
+                  f"{parent.mechanism} Its law is not linear: {words}.", f"{parent.term} Plus: {refinement.term}",
+                  parent.params + refinement.params, f"{parent.signature}; {refinement.signature}",
+                  rivals=parent.rivals, output=output if outs else None,
+                  needs_simulation=parent.needs_simulation or refinement.needs_simulation,
+                  expensive=parent.expensive or refinement.expensive, dsnm=hook if (parent.dsnm or refinement.dsnm)
+                  else None, applies_to=tuple(k for k in parent.applies_to if k in refinement.applies_to),
+                  place=parent.place, axis=parent.axis, kind="compound",
+                  probe_with=tuple((p.name, p.probe) for p in parent.params), parts=(parent.name, refinement.name))
 
 
 def effect(name: str) -> Effect:

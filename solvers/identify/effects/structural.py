@@ -36,7 +36,7 @@ from ..params import Parameter
 from .base import DEG, Effect
 
 __all__ = ["structural_candidates", "is_generated_name", "joint_words", "AXIS_WORDS", "LAW_FORMS", "MOUNT_LAW_FORMS",
-           "mount_law_candidates"]
+           "mount_law_candidates", "LAW_REFINES"]
 
 #: the spring-joint axes q = (φ, θ, ψ) in a mechanic's words
 AXIS_WORDS = ("flapping (about x)", "twist (about the spar, y)", "sweep (about z)")
@@ -150,6 +150,18 @@ LAW_FORMS = {
 }
 
 
+#: the named effects at the CCM hinge whose law a joint-law form corrects in shape (``Effect.refines``): screened
+#: beside the named effects once one of them is accepted (the symmetric cubic is the named stiffness
+#: nonlinearity itself, Coulomb the named friction: not refinements of them)
+LAW_REFINES = {
+    "quad_closing": ("stiffness_nonlinearity", "contact_angle_offset"),
+    "quad_opening": ("stiffness_nonlinearity", "contact_angle_offset"),
+    "knots": ("stiffness_nonlinearity",),
+    "contact_quadratic": ("contact_angle_offset",),
+    "quadratic_damping": ("joint_friction",),
+}
+
+
 def _law_term(m, k: int, form: str, c: list, side: float, knots: tuple, psc: float):
     """The DSNM term of one joint-law form at spring ``k`` about flapping (``solvers.dsnm.terms``)."""
     if form == "cubic":
@@ -197,7 +209,7 @@ def _law_effect(model, k: int, form: str, phi_sc: float) -> Effect:
                   f"Extra torque about flapping at joint {sp.name}: {words}"
                   + (f" (knots at {', '.join(f'{x * DEG:.1f}°' for x in knots)})" if form == "knots" else "") + ".",
                   params, f"outboard of {where}, z, where the joint angle or rate is large", dsnm=hook,
-                  place=where, axis=AXIS_WORDS[0], kind="structural")
+                  place=where, axis=AXIS_WORDS[0], kind="structural", refines=LAW_REFINES.get(form, ()))
 
 
 #: joint-law forms at the mount joint (name → (words, one_sided, power)): the correction torque
@@ -247,7 +259,8 @@ def _mount_law_effect(mount_effect: str, form: str) -> Effect:
                   f"torque at {math.degrees(q0):g}° at that angle.",
                   (Parameter(pn, -3.0, 3.0, 0.0, probe=0.1, label=f"x (mount {form})", unit=""),),
                   f"all markers in proportion to span, {AXIS_WORDS[a]}, where the mount angle or rate is large",
-                  dsnm=hook, place=where, axis=AXIS_WORDS[a], kind="structural", requires=(mount_effect,))
+                  dsnm=hook, place=where, axis=AXIS_WORDS[a], kind="structural", requires=(mount_effect,),
+                  refines=(mount_effect,))
 
 
 def mount_law_candidates() -> list[Effect]:
