@@ -41,7 +41,7 @@ from scipy.linalg import block_diag
 from scipy.optimize import least_squares
 
 from solvers.progress import Progress, report
-from .effects import NOMINAL_SPECS, REGISTRY, Effect, compound
+from .effects import NOMINAL_SPECS, REGISTRY, Effect
 from .localise import Localisation, localise
 from .model import DSNM_SIM, setup_for
 from .params import Parameter
@@ -941,10 +941,10 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
     reported with the BIC it had reached (``FitResult.stopped_early``).
 
     ``refinements``: a correction of the shape of an accepted effect's law (``Effect.refines``) is screened
-    and refitted with the named effects once that effect is in the model, and each named effect with a law
-    of its own that needs it in the model (a mount compliance and its cubic or one-sided law) is also one
-    compound candidate from the first round (``effects.compound``; of one effect's compounds only the
-    best-screened is refitted); accepted, it enters the model as its two effects. An accepted refinement
+    and refitted with the named effects once that effect is in the model, and a compound candidate (a named
+    effect with its own law, ``Effect.parts``, e.g. the mount compliance with its cubic law) is screened with
+    the named effects from the first round (of one effect's compounds only the best-screened is refitted);
+    accepted, it enters the model as its two effects. An accepted refinement
     is reported as part of the effect it refines (``SearchResult.refinements``). False: the behaviour
     before (refinements only in the structural tier, mount laws once the mount is in)."""
     rule = SmallestEffect.of(smallest_effect)
@@ -978,16 +978,8 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
     # its compliance) are screened with the named ones once that effect is in the model, so a shape
     # correction competes with a new unrelated named effect; a compound (the named effect with its own
     # law, effects.compound) competes from the first round.
-    names = [n for n in names if problem.effects[n].kind != "compound"]
-    if structural and refinements:
-        for n in list(names):
-            e = problem.effects[n]
-            for par in e.requires:
-                if par in names and problem.effects[par].kind == "named" and par in e.refines:
-                    c = compound(problem.effects[par], e)
-                    if c.name not in problem.effects:
-                        problem.add_effects([c])
-                    names.append(c.name)
+    if not (structural and refinements):
+        names = [n for n in names if problem.effects[n].kind != "compound"]
     refining = {}                       # accepted refinement → the accepted effect whose law it corrects
 
     def tiers_for(in_model) -> list:

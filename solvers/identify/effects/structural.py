@@ -14,7 +14,9 @@ place and axis in a mechanic's words:
 * ``linkforce@<link>:<dir>:<lin|quad>`` — a distributed force on a spar link, linear (−c v_d) or
   quadratic (−c |v_d| v_d) in the local velocity along the link's x or z axis (per metre of link);
 * ``law@mount:<axis>:<form>`` — corrections to the mount joint's law (cubic, one-sided quadratic on either
-  side, Coulomb), relative to its linear torque; candidates once a mount compliance is in the model;
+  side, Coulomb), relative to its linear torque; candidates once a mount compliance is in the model
+  (refinements of it); ``clamp_compliance+law@mount:phi:cubic`` — the mount with its cubic law as one
+  candidate from the first round;
 * ``law@<joint>:<form>`` — corrections to the CCM's joint law about flapping: symmetric cubic,
   one-sided quadratic (opening / closing side), a piecewise-linear stiffness change on three knots,
   a contact-stiffness onset (a quadratic instead of the step), contact damping, and damping in
@@ -36,7 +38,7 @@ from ..params import Parameter
 from .base import DEG, Effect
 
 __all__ = ["structural_candidates", "is_generated_name", "joint_words", "AXIS_WORDS", "LAW_FORMS", "MOUNT_LAW_FORMS",
-           "mount_law_candidates", "LAW_REFINES"]
+           "mount_law_candidates", "LAW_REFINES", "MOUNT_COMPOUND_FORMS", "mount_compound_candidates"]
 
 #: the spring-joint axes q = (φ, θ, ψ) in a mechanic's words
 AXIS_WORDS = ("flapping (about x)", "twist (about the spar, y)", "sweep (about z)")
@@ -268,6 +270,20 @@ def mount_law_candidates() -> list[Effect]:
     return [_mount_law_effect(m, f) for m in MOUNT_EFFECTS for f in MOUNT_LAW_FORMS]
 
 
+#: the mount laws also offered with their (named) mount compliance as one candidate from the first round
+#: (``base.compound``): the symmetric form only — with the one-sided forms too, a one-sided mount law took the
+#: CCM's one-sided hardening on the blind suite (docs/decisions.md, issue 16, session 11, sel21)
+MOUNT_COMPOUND_FORMS = ("cubic",)
+
+
+def mount_compound_candidates() -> list[Effect]:
+    """The named mount compliance with its own law (:data:`MOUNT_COMPOUND_FORMS`), each one candidate."""
+    from .base import REGISTRY, compound
+
+    return [compound(REGISTRY[m], _mount_law_effect(m, f)) for m in MOUNT_EFFECTS if m in REGISTRY
+            for f in MOUNT_COMPOUND_FORMS]
+
+
 def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int] = (0, 1, 2),
                           link_forces: bool = True) -> list[Effect]:
     """Every structural candidate of the DSNM of ``layout`` (module docstring)."""
@@ -284,6 +300,7 @@ def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int]
     for a in (1, 2):
         out.append(_mount_effect(a))
     out += mount_law_candidates()
+    out += mount_compound_candidates()
     if link_forces:
         for k, L in enumerate(model.links):
             if L.spar != "les":
