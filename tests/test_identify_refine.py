@@ -108,3 +108,39 @@ def test_a_compound_needs_a_refinement_that_requires_its_parent():
     assert c.parts == ("clamp_compliance", "law@mount:phi:cubic") and c.kind == "compound"
     assert dict(c.probe_with) == {"clamp_compliance_rad_per_nm": REGISTRY["clamp_compliance"].params[0].probe}
     assert [p.name for p in c.params] == ["clamp_compliance_rad_per_nm", "law@mount:phi:cubic.x"]
+
+
+def test_a_refinement_that_makes_its_effects_registry_form_redundant_reports_that_effect_in_its_form():
+    """The truth is R alone (the effect's law in another form); P, the registry's form, explains part of it and
+    is accepted first; R is accepted next and P no longer pays: the finding is P, in R's form."""
+    s = _samples()
+    P, R, D, es = _signatures(s)
+    sig = {"es": es, "eff_P": R + 0.8 * D, "eff_R": R}
+    p = LinearProblem(s, sig, s.mean_m - R)
+    p.effects["eff_R"] = replace(p.effects["eff_R"], kind="structural", refines=("eff_P",))
+    res = search(p, structural=True, nonparametric=False)
+    assert [st.accepted for st in res.steps if st.accepted][:2] == ["eff_P", "eff_R"]
+    assert res.accepted == ("eff_R",) and "eff_P" in res.dropped and res.forms == {"eff_R": "eff_P"}
+    d = build_diagnosis(p, res, 0.0)
+    (f,) = d.findings
+    assert f.effect == "eff_P" and "in the form of" in f.title and "eff_R.p" in f.params
+    assert f.refined_by[0]["how"] == "in place of its registry form"
+
+
+def test_an_effect_whose_refit_ends_at_its_no_effect_bound_is_not_accepted():
+    """A parameter whose no-effect value lies outside its bounds (a mount compliance: 0 is a rigid mount, the
+    bound 1e-3 rad/(N·m)) at that bound: the refit went as far toward absent as it could."""
+    from solvers.identify.select import at_absent_bound
+
+    s = _samples()
+    P, R, D, es = _signatures(s)
+    p = LinearProblem(s, {"es": es, "eff_P": P}, s.mean_m - P)
+    p.effects["eff_P"] = replace(p.effects["eff_P"], params=(replace(p.effects["eff_P"].params[0], lower=0.01,
+                                                                      upper=5.0, nominal_in_bounds=False),))
+    base = search(p, structural=False, nonparametric=False).retuned
+    at_low = replace(base, values={**base.values, "eff_P.p": 0.01})
+    inside = replace(base, values={**base.values, "eff_P.p": 1.0})
+    assert at_absent_bound(p, at_low, "eff_P") and not at_absent_bound(p, inside, "eff_P")
+    # an effect whose no-effect value is inside its bounds is never "at its absent bound"
+    q = LinearProblem(s, {"es": es, "eff_P": P}, s.mean_m - P)
+    assert not at_absent_bound(q, replace(base, values={**base.values, "eff_P.p": -5.0}), "eff_P")

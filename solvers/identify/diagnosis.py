@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -364,12 +364,21 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
             size, size_where = effect_size(problem, res.final, e.name)
         except Exception:  # noqa: BLE001 — the report must not fail on a measure of size (e.g. the budget)
             size, size_where = float("nan"), ""
-        findings.append(Finding(e.name, e.title if not amb else
-                                " or ".join([e.title] + [problem.effects[a].title for a in amb]),
-                                e.mechanism, e.term, evidence, where.summary, own,
-                                pct(base.rmse_held_m), pct(fr.rmse_held_m), float(dbic), float(dheld),
-                                float(scr[st.accepted].score), alts, e.place, e.axis, e.kind, amb, sep, bound,
-                                size, size_where))
+        f = Finding(e.name, e.title if not amb else " or ".join([e.title] + [problem.effects[a].title for a in amb]),
+                    e.mechanism, e.term, evidence, where.summary, own,
+                    pct(base.rmse_held_m), pct(fr.rmse_held_m), float(dbic), float(dheld),
+                    float(scr[st.accepted].score), alts, e.place, e.axis, e.kind, amb, sep, bound, size, size_where)
+        par = res.forms.get(st.accepted)
+        if par is not None:          # the effect it refines, in its form (the registry's form dropped)
+            ep = problem.effects[par]
+            f = replace(f, effect=par, title=f"{ep.title}, in the form of {f.title}",
+                        mechanism=f"{ep.mechanism} {e.mechanism}", kind=ep.kind,
+                        evidence=f.evidence + (f" It corrects the shape of {ep.title}, accepted before it; that "
+                                               f"effect's registry form ({ep.term}) no longer paid with it in the "
+                                               f"model and was dropped: this is {ep.title} in this form."),
+                        refined_by=[{"effect": e.name, "title": e.title, "params": own, "delta_bic": float(dbic),
+                                     "heldout_delta_chi2": float(dheld), "how": "in place of its registry form"}])
+        findings.append(f)
     findings = _with_refinements(problem, res, findings, refined)
     final = res.final
     last = res.steps[-1]
@@ -418,8 +427,6 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
 def _with_refinements(problem: Problem, res: SearchResult, findings: list, refined: list) -> list:
     """The findings with each accepted refinement folded into the finding of the effect whose law it corrects
     (title "…, its shape corrected by …", its parameters beside the effect's, its evidence appended)."""
-    from dataclasses import replace
-
     by_name = {f.effect: i for i, f in enumerate(findings)}
     for st, r, par, how in refined:
         i = by_name.get(par)

@@ -48,8 +48,8 @@ from .params import Parameter
 from .recording import CycleSamples
 
 __all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
-           "at_noise_floor", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES", "origin_specs",
-           "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL"]
+           "at_noise_floor", "at_absent_bound", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES",
+           "origin_specs", "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL"]
 
 
 class BudgetExhausted(RuntimeError):
@@ -859,6 +859,9 @@ class SearchResult:
     smallest_effect: "SmallestEffect | None" = None
     #: accepted refinements of the final model: {refinement: the accepted effect whose law it corrects}
     refinements: dict = field(default_factory=dict)
+    #: accepted refinements whose effect's registry form the backward step dropped: {refinement: that effect}
+    #: — the effect is reported in the refinement's form
+    forms: dict = field(default_factory=dict)
 
 
 def _localise(problem: Problem, fr: FitResult) -> Localisation:
@@ -893,6 +896,23 @@ def at_bounds(problem: Problem, fr: FitResult) -> dict:
             absent_side = "lower" if p.absent <= p.lower + 1e-12 else ("upper" if p.absent >= p.upper - 1e-12 else None)
             if side != absent_side:
                 out[p.name] = side
+    return out
+
+
+def at_absent_bound(problem: Problem, fr: FitResult, name: str) -> bool:
+    """Whether every parameter of effect ``name`` in ``fr`` sits at the bound nearest its no-effect value
+    when that value lies outside the bounds (a mount compliance at its stiffest, 1e-3 rad/(N·m)): the refit
+    went as far toward "absent" as it could, so what it gains is the re-tuned nominal values', not the
+    effect's (issue 16, session 11: such a clamp "paid" ΔBIC −429 on the one-sided hardening)."""
+    ps = [problem.spec(p.name) for p in problem.effects[name].params]
+    out = False
+    for p in ps:
+        if p.lower <= p.absent <= p.upper:
+            return False
+        side = "lower" if p.absent < p.lower else "upper"
+        if p.at_bound(fr.values[p.name]) != side:
+            return False
+        out = True
     return out
 
 
@@ -981,6 +1001,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
     if not (structural and refinements):
         names = [n for n in names if problem.effects[n].kind != "compound"]
     refining = {}                       # accepted refinement → the accepted effect whose law it corrects
+    forms = {}                          # accepted refinement → the effect it replaced (its registry form dropped)
 
     def tiers_for(in_model) -> list:
         if not structural:
@@ -1058,10 +1079,11 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                         problem.failed.setdefault(n, problem.last_failure)
                     refits[n] = fr
                     if fr.bic < best_bic and n not in problem.failed and fr.stopped_early is None and \
-                            pays(fr, base, bic_margin, heldout_margin) and _of_interest(problem, fr, n, rule) is None:
+                            pays(fr, base, bic_margin, heldout_margin) and not at_absent_bound(problem, fr, n) \
+                            and _of_interest(problem, fr, n, rule) is None:
                         best_bic = fr.bic
                 passing = {n: fr for n, fr in refits.items() if pays(fr, base, bic_margin, heldout_margin)
-                           and n not in problem.failed}
+                           and n not in problem.failed and not at_absent_bound(problem, fr, n)}
                 for n in list(passing):        # the smallest effect of interest, declared up front
                     why = _of_interest(problem, passing[n], n, rule)
                     if why is not None:
@@ -1131,7 +1153,8 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                                 dropped_all.append(g)
                                 refining.pop(g, None)
                             for r in [r for r, par in refining.items() if par in gone]:
-                                del refining[r]       # its parent gone: a finding of its own
+                                # its parent's registry form gone: the refinement is that effect, in its form
+                                forms[r] = refining.pop(r)
                             new_base = without
                             changed = True
                             break
@@ -1153,7 +1176,8 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
     report(progress, 1.0, "done")
     return SearchResult(untuned, retuned, steps, base, tuple(accepted), at_noise_floor(base), loc_final,
                         dict(problem.failed), tuple(dropped_all), stopped, below, rule,
-                        {r: par for r, par in refining.items() if r in accepted and par in accepted})
+                        {r: par for r, par in refining.items() if r in accepted and par in accepted},
+                        {r: par for r, par in forms.items() if r in accepted and par not in accepted})
 
 
 def _available(e: Effect, in_model: Sequence[str]) -> bool:
