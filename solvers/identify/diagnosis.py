@@ -371,7 +371,7 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
         par = res.forms.get(st.accepted)
         if par is not None:          # the effect it refines, in its form (the registry's form dropped)
             ep = problem.effects[par]
-            f = replace(f, effect=par, title=f"{ep.title}, in the form of {f.title}",
+            f = replace(f, effect=par, title=f"{ep.title}, in the form of {_shape_words(e)}",
                         mechanism=f"{ep.mechanism} {e.mechanism}", kind=ep.kind,
                         evidence=f.evidence + (f" It corrects the shape of {ep.title}, accepted before it; that "
                                                f"effect's registry form ({ep.term}) no longer paid with it in the "
@@ -424,6 +424,11 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                                                  }.items()))})
 
 
+def _shape_words(e) -> str:
+    """A refinement's form in words without its place (it acts where the effect it refines does)."""
+    return e.title[:-len(" at " + e.place)] if e.place and e.title.endswith(" at " + e.place) else e.title
+
+
 def _with_refinements(problem: Problem, res: SearchResult, findings: list, refined: list) -> list:
     """The findings with each accepted refinement folded into the finding of the effect whose law it corrects
     (title "…, its shape corrected by …", its parameters beside the effect's, its evidence appended)."""
@@ -437,8 +442,8 @@ def _with_refinements(problem: Problem, res: SearchResult, findings: list, refin
         fr = st.refits[st.accepted]
         dbic, dheld = fr.bic - st.base.bic, fr.chi2_held - st.base.chi2_held
         own = _param_entries(problem, res.final.values, res.final.half_width, er.param_names())
-        words = er.title
-        entry = {"effect": r, "title": words, "params": own, "delta_bic": float(dbic),
+        words = _shape_words(er)
+        entry = {"effect": r, "title": er.title, "params": own, "delta_bic": float(dbic),
                  "heldout_delta_chi2": float(dheld), "how": how}
         txt = (f" Its shape corrected by {words} ({how}"
                + (f": ΔBIC {dbic:+.1f}, held-out Δχ² {dheld:+.1f} against the model with "
