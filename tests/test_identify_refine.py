@@ -144,3 +144,19 @@ def test_an_effect_whose_refit_ends_at_its_no_effect_bound_is_not_accepted():
     # an effect whose no-effect value is inside its bounds is never "at its absent bound"
     q = LinearProblem(s, {"es": es, "eff_P": P}, s.mean_m - P)
     assert not at_absent_bound(q, replace(base, values={**base.values, "eff_P.p": -5.0}), "eff_P")
+
+
+def test_an_effect_whose_interval_includes_its_absence_is_not_a_finding():
+    """The truth is P; U's signature is orthogonal to everything in the truth except a hair of it, so it may
+    "pay" on a base fit left short of its optimum but its interval includes 0: indistinct, not accepted."""
+    from solvers.identify.select import indistinct
+
+    s = _samples()
+    P, R, D, es = _signatures(s)
+    p = LinearProblem(s, {"es": es, "eff_P": P}, s.mean_m - P)
+    base = search(p, structural=False, nonparametric=False).final
+    hw = dict(base.half_width)
+    wide = replace(base, half_width={**hw, "eff_P.p": 2.0})         # 1.0 ± 2.0: includes 0
+    assert "includes its no-effect value" in indistinct(p, wide, "eff_P")
+    assert indistinct(p, base, "eff_P") is None                     # 1.0 ± ~0.05
+    assert indistinct(p, replace(base, half_width={**hw, "eff_P.p": float("nan")}), "eff_P") is None

@@ -48,7 +48,7 @@ from .params import Parameter
 from .recording import CycleSamples
 
 __all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
-           "at_noise_floor", "at_absent_bound", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES",
+           "at_noise_floor", "at_absent_bound", "indistinct", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES",
            "origin_specs", "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL"]
 
 
@@ -899,6 +899,24 @@ def at_bounds(problem: Problem, fr: FitResult) -> dict:
     return out
 
 
+def indistinct(problem: Problem, fr: FitResult, name: str) -> str | None:
+    """Why effect ``name``, fitted in ``fr``, cannot be told from its absence (None when it can): every
+    parameter's 95 % interval includes its no-effect value, or the refit ended at its no-effect bound
+    (:func:`at_absent_bound`). What such a refit gains over the base is the re-tuned nominal values' (the
+    base fit had not reached their optimum), not the effect's: on the blind one-sided hardening a driver lag
+    τ = 0.03 ± 0.31 ms "paid" ΔBIC −365 (issue 16, session 11). Parameters without a half width (a refit
+    stopped early) count as distinct."""
+    ps = [problem.spec(p.name) for p in problem.effects[name].params]
+    if at_absent_bound(problem, fr, name):
+        return "its refit ended at the bound nearest its no-effect value"
+    hw = [fr.half_width.get(p.name, float("nan")) for p in ps]
+    if ps and all(math.isfinite(h) and abs(fr.values[p.name] - p.absent) < h for p, h in zip(ps, hw)):
+        return ("the 95 % interval of " + ("every parameter" if len(ps) > 1 else ps[0].label)
+                + " includes its no-effect value (" + "; ".join(p.fmt(fr.values[p.name], h) for p, h in zip(ps, hw))
+                + "): what it gains is the re-tuned nominal values'")
+    return None
+
+
 def at_absent_bound(problem: Problem, fr: FitResult, name: str) -> bool:
     """Whether every parameter of effect ``name`` in ``fr`` sits at the bound nearest its no-effect value
     when that value lies outside the bounds (a mount compliance at its stiffest, 1e-3 rad/(N·m)): the refit
@@ -1079,13 +1097,13 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                         problem.failed.setdefault(n, problem.last_failure)
                     refits[n] = fr
                     if fr.bic < best_bic and n not in problem.failed and fr.stopped_early is None and \
-                            pays(fr, base, bic_margin, heldout_margin) and not at_absent_bound(problem, fr, n) \
+                            pays(fr, base, bic_margin, heldout_margin) and indistinct(problem, fr, n) is None \
                             and _of_interest(problem, fr, n, rule) is None:
                         best_bic = fr.bic
                 passing = {n: fr for n, fr in refits.items() if pays(fr, base, bic_margin, heldout_margin)
-                           and n not in problem.failed and not at_absent_bound(problem, fr, n)}
+                           and n not in problem.failed}
                 for n in list(passing):        # the smallest effect of interest, declared up front
-                    why = _of_interest(problem, passing[n], n, rule)
+                    why = indistinct(problem, passing[n], n) or _of_interest(problem, passing[n], n, rule)
                     if why is not None:
                         below[n] = _below_text(problem, passing[n], base, n, why)
                         del passing[n]
