@@ -4,8 +4,10 @@
    ka, φsc, βc with a CCM, βs on a solid spar, and every coefficient of the measured driver as
    nuisance parameters with the prior the driver-marker scatter gives) on the training cycles: the
    "calibrated model".
-2. Screen the candidates by their predicted signature — the named effects first, those generated
-   from the model's structure only when no named one pays — : the change of
+2. Screen the candidates by their predicted signature — the named effects first (with them the
+   corrections of an accepted effect's law in shape, ``Effect.refines``, and the compound candidates of
+   a named effect with its own law), those generated from the model's structure only when no named one
+   pays — : the change of
    the model's markers when the effect is switched on at a typical size
    (``Parameter.probe``), with the part that re-tuning the nominal
    parameters could absorb projected out (Jacobian of the nominal fit). The

@@ -46,7 +46,8 @@ class Effect:
     (a solid spar); both baselines have the spar's 3R joints. place / axis: where it acts and
     about which axis, in a mechanic's words ("the CCM hinge", "flapping (about x)"); kind:
     "named" (a physical mechanism of the library), "structural" (generated from the model's
-    joints, links and mount) or "nonparametric" (a regularised generalised force, no name).
+    joints, links and mount), "compound" (a named effect with its own law, :func:`compound`) or
+    "nonparametric" (a regularised generalised force, no name).
     """
 
     name: str
