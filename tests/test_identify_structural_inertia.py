@@ -243,5 +243,6 @@ def test_new_candidates_name_place_and_axis_as_a_mechanic_and_the_scorer_read_th
              (ccm[lift], "outboard spar", ["x"])]
     for e, place, axis in cases:
         assert score.place_axis_match(finding(e), {"place": place, "axis": axis}), e.name
-    # the candidate count (docs/decisions.md): solid 39 → 48, CCM 74 → 87 (14 of them wait for a mount joint)
-    assert (len(solid), len(ccm)) == (48, 87)
+    # the candidate count (docs/decisions.md): solid 39 → 48, CCM 74 → 87 (14 of them wait for a mount joint),
+    # + 1 each for sel21's compound candidate (the clamp compliance with its cubic law)
+    assert (len(solid), len(ccm)) == (49, 88)

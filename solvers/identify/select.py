@@ -4,8 +4,10 @@
    ka, φsc, βc with a CCM, βs on a solid spar, and every coefficient of the measured driver as
    nuisance parameters with the prior the driver-marker scatter gives) on the training cycles: the
    "calibrated model".
-2. Screen the candidates by their predicted signature — the named effects first, those generated
-   from the model's structure only when no named one pays — : the change of
+2. Screen the candidates by their predicted signature — the named effects first (with them the
+   corrections of an accepted effect's law in shape, ``Effect.refines``, and the compound candidates of
+   a named effect with its own law), those generated from the model's structure only when no named one
+   pays — : the change of
    the model's markers when the effect is switched on at a typical size
    (``Parameter.probe``), with the part that re-tuning the nominal
    parameters could absorb projected out (Jacobian of the nominal fit). The
@@ -48,8 +50,8 @@ from .params import Parameter
 from .recording import CycleSamples
 
 __all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
-           "at_noise_floor", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES", "origin_specs",
-           "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL"]
+           "at_noise_floor", "at_absent_bound", "indistinct", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES",
+           "origin_specs", "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL"]
 
 
 class BudgetExhausted(RuntimeError):
@@ -767,14 +769,20 @@ def _screen_one(problem: Problem, base: FitResult, e: Effect, scale: float, Q: n
     """Linearised signature match of effect ``e`` switched on at ``scale``·probe (see :func:`screen`)."""
     effs = tuple(base.effects) + (e.name,)
     probes = [scale * p.probe for p in e.params]
+    held = dict(e.probe_with)          # other parameters held at these values while one is probed
     S = []
     for p, pr in zip(e.params, probes):
         v = dict(base.values)
         for q in e.params:
             v[q.name] = q.absent
+        ref = base.pred_m
+        others = {k: x for k, x in held.items() if k != p.name}
+        if others:                     # the change from the model with the others held there
+            v.update(others)
+            ref = problem.predict(v, effs)
         v[p.name] = float(np.clip(p.absent + pr, p.lower, p.upper))
         pr_eff = v[p.name] - p.absent
-        d = (problem.predict(v, effs) - base.pred_m) * (pr / pr_eff if pr_eff else 1.0)
+        d = (problem.predict(v, effs) - ref) * (pr / pr_eff if pr_eff else 1.0)
         S.append(np.concatenate([_wcol(problem, d, tr), np.zeros(n_prior)]))
     S = np.array(S).T
     S_perp = S - Q @ (Q.T @ S)
@@ -800,6 +808,10 @@ def _screen_one(problem: Problem, base: FitResult, e: Effect, scale: float, Q: n
     fitted = S_perp @ coef
     dchi2 = float(2 * fitted @ r_perp - fitted @ fitted)
     start = {p.name: float(np.clip(p.absent + coef[i] * probes[i], p.lower, p.upper)) for i, p in enumerate(e.params)}
+    for k, x in held.items():          # a held parameter starts no nearer its no-effect value than it was probed at
+        p = next(q for q in e.params if q.name == k)
+        if abs(start[k] - p.absent) < abs(x - p.absent):
+            start[k] = float(x)
     return Candidate(e.name, max(dchi2, 0.0) / rr if rr > 0 else 0.0, max(dchi2, 0.0), start)
 
 
@@ -825,6 +837,9 @@ class Step:
     dropped: dict = field(default_factory=dict)
     ambiguous: tuple = ()
     widened: dict = field(default_factory=dict)
+    #: the accepted effect whose law the accepted one corrects in shape (``Effect.refines``; for a compound,
+    #: its first part), or None
+    refines: str | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -844,6 +859,11 @@ class SearchResult:
     below_interest: dict = field(default_factory=dict)
     #: the rule in force (:class:`SmallestEffect`) or None
     smallest_effect: "SmallestEffect | None" = None
+    #: accepted refinements of the final model: {refinement: the accepted effect whose law it corrects}
+    refinements: dict = field(default_factory=dict)
+    #: accepted refinements whose effect's registry form the backward step dropped: {refinement: that effect}
+    #: — the effect is reported in the refinement's form
+    forms: dict = field(default_factory=dict)
 
 
 def _localise(problem: Problem, fr: FitResult) -> Localisation:
@@ -881,6 +901,41 @@ def at_bounds(problem: Problem, fr: FitResult) -> dict:
     return out
 
 
+def indistinct(problem: Problem, fr: FitResult, name: str) -> str | None:
+    """Why effect ``name``, fitted in ``fr``, cannot be told from its absence (None when it can): every
+    parameter's 95 % interval includes its no-effect value, or the refit ended at its no-effect bound
+    (:func:`at_absent_bound`). What such a refit gains over the base is the re-tuned nominal values' (the
+    base fit had not reached their optimum), not the effect's: on the blind one-sided hardening a driver lag
+    τ = 0.03 ± 0.31 ms "paid" ΔBIC −365 (issue 16, session 11). Parameters without a half width (a refit
+    stopped early) count as distinct."""
+    ps = [problem.spec(p.name) for p in problem.effects[name].params]
+    if at_absent_bound(problem, fr, name):
+        return "its refit ended at the bound nearest its no-effect value"
+    hw = [fr.half_width.get(p.name, float("nan")) for p in ps]
+    if ps and all(math.isfinite(h) and abs(fr.values[p.name] - p.absent) < h for p, h in zip(ps, hw)):
+        return ("the 95 % interval of " + ("every parameter" if len(ps) > 1 else ps[0].label)
+                + " includes its no-effect value (" + "; ".join(p.fmt(fr.values[p.name], h) for p, h in zip(ps, hw))
+                + "): what it gains is the re-tuned nominal values'")
+    return None
+
+
+def at_absent_bound(problem: Problem, fr: FitResult, name: str) -> bool:
+    """Whether every parameter of effect ``name`` in ``fr`` sits at the bound nearest its no-effect value
+    when that value lies outside the bounds (a mount compliance at its stiffest, 1e-3 rad/(N·m)): the refit
+    went as far toward "absent" as it could, so what it gains is the re-tuned nominal values', not the
+    effect's (issue 16, session 11: such a clamp "paid" ΔBIC −429 on the one-sided hardening)."""
+    ps = [problem.spec(p.name) for p in problem.effects[name].params]
+    out = False
+    for p in ps:
+        if p.lower <= p.absent <= p.upper:
+            return False
+        side = "lower" if p.absent < p.lower else "upper"
+        if p.at_bound(fr.values[p.name]) != side:
+            return False
+        out = True
+    return out
+
+
 def _widen(problem: Problem, fr: FitResult, max_widen: int, n_fev: int):
     """Widen every bound an effect parameter sits at (the range doubled on that side) and refit, up
     to ``max_widen`` times; returns (fit, {name: (old bounds, new bounds)}, names still at a bound)."""
@@ -904,7 +959,8 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
            bic_margin: float = 10.0, heldout_margin: float = 10.0, max_effects: int = 3,
            ambiguity_margin: float = 6.0, max_widen: int = 2, backward: bool = True, structural: bool = True,
            nonparametric: bool = True, progress: Progress | None = None,
-           cpu_budget_s: float | None = None, smallest_effect="default", early_stop: bool = True) -> SearchResult:
+           cpu_budget_s: float | None = None, smallest_effect="default", early_stop: bool = True,
+           refinements: bool = True) -> SearchResult:
     """The whole selection loop (module docstring). After each acceptance every accepted effect is
     re-tested in the current model (backward step: refit without it; dropped unless it still pays on
     both BIC and held-out χ²); a parameter at a bound gets the bound widened and the fit redone; a
@@ -922,7 +978,15 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
 
     ``early_stop``: a candidate's refit, once another candidate of the same round pays, stops when it
     cannot come within ``ambiguity_margin`` of that one's BIC (:func:`refit` ``beat``); such a refit is
-    reported with the BIC it had reached (``FitResult.stopped_early``)."""
+    reported with the BIC it had reached (``FitResult.stopped_early``).
+
+    ``refinements``: a correction of the shape of an accepted effect's law (``Effect.refines``) is screened
+    and refitted with the named effects once that effect is in the model, and a compound candidate (a named
+    effect with its own law, ``Effect.parts``, e.g. the mount compliance with its cubic law) is screened with
+    the named effects from the first round (of one effect's compounds only the best-screened is refitted);
+    accepted, it enters the model as its two effects. An accepted refinement
+    is reported as part of the effect it refines (``SearchResult.refinements``). False: the behaviour
+    before (refinements only in the structural tier, mount laws once the mount is in)."""
     rule = SmallestEffect.of(smallest_effect)
     if rule is not None:
         known = {p.name for e in problem.effects.values() for p in e.params}
@@ -938,21 +1002,34 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
     try:
         return _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects,
                        ambiguity_margin, max_widen, backward, structural, nonparametric, progress, cpu_budget_s,
-                       rule, bool(early_stop))
+                       rule, bool(early_stop), bool(refinements))
     finally:
         problem.cpu_deadline = None
 
 
 def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects, ambiguity_margin,
             max_widen, backward, structural, nonparametric, progress, cpu_budget_s, rule=None,
-            early_stop: bool = True) -> SearchResult:
+            early_stop: bool = True, refinements: bool = True) -> SearchResult:
     """The loop of :func:`search` (its arguments, checked)."""
     # tiers: the named physics first; the candidates generated from the model's structure only when no
-    # named one pays (affordable: a structural screen is one linearised run per candidate)
-    # a joint-law correction of a joint an accepted effect puts in (Effect.requires: the mount's) is
-    # screened with the named ones, once that joint is in the model
-    first = [n for n in names if problem.effects[n].kind == "named" or problem.effects[n].requires]
-    tiers = [first, [n for n in names if n not in first]] if structural else [names]
+    # named one pays (affordable: a structural screen is one linearised run per candidate).
+    # Refinements (Effect.refines: a correction of the shape of an accepted effect's law at its place and
+    # axis, e.g. the CCM's one-sided stiffness after the stiffness nonlinearity, the mount's cubic law after
+    # its compliance) are screened with the named ones once that effect is in the model, so a shape
+    # correction competes with a new unrelated named effect; a compound (the named effect with its own
+    # law, effects.compound) competes from the first round.
+    if not (structural and refinements):
+        names = [n for n in names if problem.effects[n].kind != "compound"]
+    refining = {}                       # accepted refinement → the accepted effect whose law it corrects
+    forms = {}                          # accepted refinement → the effect it replaced (its registry form dropped)
+
+    def tiers_for(in_model) -> list:
+        if not structural:
+            return [names]
+        first = [n for n in names if problem.effects[n].kind in ("named", "compound")
+                 or (refinements and any(r in in_model for r in problem.effects[n].refines))
+                 or problem.effects[n].requires]
+        return [first, [n for n in names if n not in first]]
     start = {s.name: s.absent for s in problem.nominal_specs}
     # the rig's values, untuned (only the driver nuisance fitted)
     try:
@@ -981,16 +1058,25 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             refits: dict[str, FitResult] = {}
             scr_all: list = []
             best = None
-            for tier in tiers:
+            for tier in tiers_for(base.effects):
                 remaining = [n for n in tier if n not in accepted and n not in dropped_all and n not in problem.failed
-                             and n not in below and _available(problem.effects[n], base.effects)]
+                             and n not in below and _available(problem.effects[n], base.effects)
+                             and not any(q in accepted or q in dropped_all or q in problem.failed
+                                         for q in problem.effects[n].parts)]
                 if not remaining:
                     continue
                 rep(frac, f"screening {len(remaining)} candidates")
                 scr = screen(problem, base, remaining)
                 scr_all += scr
                 thresh = bic_margin
-                picks = [c for c in scr[:n_refit] if c.predicted_dchi2 > thresh + math.log(base.n_train)]
+                seen, ranked = set(), []       # of the compounds of one effect only the best-screened
+                for c in scr:
+                    parts = problem.effects[c.effect].parts
+                    if parts and parts[0] in seen:
+                        continue
+                    seen.update(parts[:1])
+                    ranked.append(c)
+                picks = [c for c in ranked[:n_refit] if c.predicted_dchi2 > thresh + math.log(base.n_train)]
                 pick_names = [c.effect for c in picks]
                 by_name = {c.effect: c for c in scr}
                 if picks:
@@ -1013,12 +1099,13 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                         problem.failed.setdefault(n, problem.last_failure)
                     refits[n] = fr
                     if fr.bic < best_bic and n not in problem.failed and fr.stopped_early is None and \
-                            pays(fr, base, bic_margin, heldout_margin) and _of_interest(problem, fr, n, rule) is None:
+                            pays(fr, base, bic_margin, heldout_margin) and indistinct(problem, fr, n) is None \
+                            and _of_interest(problem, fr, n, rule) is None:
                         best_bic = fr.bic
                 passing = {n: fr for n, fr in refits.items() if pays(fr, base, bic_margin, heldout_margin)
                            and n not in problem.failed}
                 for n in list(passing):        # the smallest effect of interest, declared up front
-                    why = _of_interest(problem, passing[n], n, rule)
+                    why = indistinct(problem, passing[n], n) or _of_interest(problem, passing[n], n, rule)
                     if why is not None:
                         below[n] = _below_text(problem, passing[n], base, n, why)
                         del passing[n]
@@ -1054,27 +1141,45 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                 fr, widened, _still = _widen(problem, refits[best], max_widen, 20)
                 refits[best] = fr
             ambiguous = tuple(n for n, fr in passing.items() if n != best and fr.bic - refits[best].bic < ambiguity_margin)
-            accepted.append(best)
+            new_effects = problem.effects[best].parts or (best,)
+            accepted.extend(new_effects)
             new_base = refits[best]
+            if problem.effects[best].parts:     # a compound enters the model as its parts
+                new_base = replace(new_base, effects=tuple(base.effects) + new_effects)
+                refining[new_effects[1]] = new_effects[0]
+            else:
+                par = next((r for r in problem.effects[best].refines if r in base.effects), None) \
+                    if refinements else None
+                if par is not None:
+                    refining[best] = par
             # backward step: re-test every earlier accepted effect in the current model
             dropped: dict[str, FitResult] = {}
             if backward and len(accepted) > 1:
                 changed = True
                 while changed and len(accepted) > 1:
                     changed = False
-                    for old in [a for a in accepted if a != best]:
-                        others = tuple(a for a in new_base.effects if a != old)
+                    for old in [a for a in accepted if a not in new_effects]:
+                        # what needs ``old`` in the model (a mount's law) goes with it
+                        gone = {old} | {a for a in accepted if problem.effects[a].requires and not any(
+                            r in new_base.effects and r != old for r in problem.effects[a].requires)}
+                        others = tuple(a for a in new_base.effects if a not in gone)
                         rep(frac + 0.2, f"re-testing {old} with {best} in the model")
                         without = refit(problem, others, {k: v for k, v in new_base.values.items()}, max_nfev=20)
                         if not pays(new_base, without, bic_margin, heldout_margin) or \
                                 _of_interest(problem, new_base, old, rule) is not None:
                             dropped[old] = without
-                            accepted.remove(old)
-                            dropped_all.append(old)
+                            for g in [a for a in accepted if a in gone]:
+                                accepted.remove(g)
+                                dropped_all.append(g)
+                                refining.pop(g, None)
+                            for r in [r for r, par in refining.items() if par in gone]:
+                                # its parent's registry form gone: the refinement is that effect, in its form
+                                forms[r] = refining.pop(r)
                             new_base = without
                             changed = True
                             break
-            steps.append(Step(base, scr, refits, best, loc, dropped, ambiguous, widened))
+            steps.append(Step(base, scr, refits, best, loc, dropped, ambiguous, widened,
+                              refining.get(new_effects[-1]) if new_effects[-1] in accepted else None))
             frac = min(frac + 0.25, 0.9)
             base = new_base
             if problem.effects[best].kind == "nonparametric":
@@ -1090,7 +1195,9 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
         steps.append(Step(base, [], {}, None, loc_final))
     report(progress, 1.0, "done")
     return SearchResult(untuned, retuned, steps, base, tuple(accepted), at_noise_floor(base), loc_final,
-                        dict(problem.failed), tuple(dropped_all), stopped, below, rule)
+                        dict(problem.failed), tuple(dropped_all), stopped, below, rule,
+                        {r: par for r, par in refining.items() if r in accepted and par in accepted},
+                        {r: par for r, par in forms.items() if r in accepted and par not in accepted})
 
 
 def _available(e: Effect, in_model: Sequence[str]) -> bool:

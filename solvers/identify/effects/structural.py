@@ -25,7 +25,9 @@ place and axis in a mechanic's words:
   (twist) by α: K → R K Rᵀ, a bending–sweep (bending–twist) coupling K_φψ (K_φθ);
 * ``law@mount:<axis>:<form>`` — corrections to the mount joint's law (cubic, one-sided quadratic on either
   side, Coulomb), relative to its linear torque, and (``skew_psi`` / ``skew_theta``) its compliant axis
-  tilted toward sweep / twist; candidates once a mount compliance is in the model;
+  tilted toward sweep / twist; candidates once a mount compliance is in the model (refinements of it);
+  ``clamp_compliance+law@mount:phi:cubic`` — the mount with its cubic law as one candidate from the first
+  round;
 * ``law@<joint>:<form>`` — corrections to the CCM's joint law about flapping: symmetric cubic,
   one-sided quadratic (opening / closing side), a piecewise-linear stiffness change on three knots,
   a contact-stiffness onset (a quadratic instead of the step), contact damping, and damping in
@@ -49,7 +51,8 @@ from ..params import Parameter
 from .base import DEG, Effect
 
 __all__ = ["structural_candidates", "is_generated_name", "joint_words", "AXIS_WORDS", "LAW_FORMS", "MOUNT_LAW_FORMS",
-           "mount_law_candidates", "skew_matrix", "backlash_law", "LINK_DIR_WORDS"]
+           "mount_law_candidates", "LAW_REFINES", "MOUNT_COMPOUND_FORMS", "mount_compound_candidates",
+           "skew_matrix", "backlash_law", "LINK_DIR_WORDS"]
 
 #: the spring-joint axes q = (φ, θ, ψ) in a mechanic's words
 AXIS_WORDS = ("flapping (about x)", "twist (about the spar, y)", "sweep (about z)")
@@ -274,7 +277,7 @@ def _mount_skew_effect(mount_effect: str, b: int) -> Effect:
                   (Parameter(pn, -0.8, 0.8, 0.0, probe=0.1, label=f"α (mount {_AX[a]}→{_AX[b]})", unit="rad",
                              report_scale=DEG, report_unit="°"),),
                   f"all markers in proportion to span, x and z, where the root moment is large", dsnm=hook,
-                  place=where, axis=axis, kind="structural", requires=(mount_effect,))
+                  place=where, axis=axis, kind="structural", requires=(mount_effect,), refines=(mount_effect,))
 
 
 def _mount_skew_joint_effect(b: int = 2) -> Effect:
@@ -376,6 +379,18 @@ LAW_FORMS = {
 }
 
 
+#: the named effects at the CCM hinge whose law a joint-law form corrects in shape (``Effect.refines``): screened
+#: beside the named effects once one of them is accepted (the symmetric cubic is the named stiffness
+#: nonlinearity itself, Coulomb the named friction: not refinements of them)
+LAW_REFINES = {
+    "quad_closing": ("stiffness_nonlinearity", "contact_angle_offset"),
+    "quad_opening": ("stiffness_nonlinearity", "contact_angle_offset"),
+    "knots": ("stiffness_nonlinearity",),
+    "contact_quadratic": ("contact_angle_offset",),
+    "quadratic_damping": ("joint_friction",),
+}
+
+
 def _law_term(m, k: int, form: str, c: list, side: float, knots: tuple, psc: float):
     """The DSNM term of one joint-law form at spring ``k`` about flapping (``solvers.dsnm.terms``)."""
     if form == "cubic":
@@ -423,7 +438,7 @@ def _law_effect(model, k: int, form: str, phi_sc: float) -> Effect:
                   f"Extra torque about flapping at joint {sp.name}: {words}"
                   + (f" (knots at {', '.join(f'{x * DEG:.1f}°' for x in knots)})" if form == "knots" else "") + ".",
                   params, f"outboard of {where}, z, where the joint angle or rate is large", dsnm=hook,
-                  place=where, axis=AXIS_WORDS[0], kind="structural")
+                  place=where, axis=AXIS_WORDS[0], kind="structural", refines=LAW_REFINES.get(form, ()))
 
 
 #: joint-law forms at the mount joint (name → (words, one_sided, power)): the correction torque
@@ -473,7 +488,8 @@ def _mount_law_effect(mount_effect: str, form: str) -> Effect:
                   f"torque at {math.degrees(q0):g}° at that angle.",
                   (Parameter(pn, -3.0, 3.0, 0.0, probe=0.1, label=f"x (mount {form})", unit=""),),
                   f"all markers in proportion to span, {AXIS_WORDS[a]}, where the mount angle or rate is large",
-                  dsnm=hook, place=where, axis=AXIS_WORDS[a], kind="structural", requires=(mount_effect,))
+                  dsnm=hook, place=where, axis=AXIS_WORDS[a], kind="structural", requires=(mount_effect,),
+                  refines=(mount_effect,))
 
 
 def mount_law_candidates() -> list[Effect]:
@@ -481,6 +497,20 @@ def mount_law_candidates() -> list[Effect]:
     the flapping mount, ``clamp_compliance``) its compliant axis skewed toward sweep or twist."""
     return ([_mount_law_effect(m, f) for m in MOUNT_EFFECTS for f in MOUNT_LAW_FORMS]
             + [_mount_skew_effect("clamp_compliance", b) for b in (2, 1)])
+
+
+#: the mount laws also offered with their (named) mount compliance as one candidate from the first round
+#: (``base.compound``): the symmetric form only — with the one-sided forms too, a one-sided mount law took the
+#: CCM's one-sided hardening on the blind suite (docs/decisions.md, issue 16, session 11, sel21)
+MOUNT_COMPOUND_FORMS = ("cubic",)
+
+
+def mount_compound_candidates() -> list[Effect]:
+    """The named mount compliance with its own law (:data:`MOUNT_COMPOUND_FORMS`), each one candidate."""
+    from .base import REGISTRY, compound
+
+    return [compound(REGISTRY[m], _mount_law_effect(m, f)) for m in MOUNT_EFFECTS if m in REGISTRY
+            for f in MOUNT_COMPOUND_FORMS]
 
 
 def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int] = (0, 1, 2),
@@ -501,6 +531,7 @@ def structural_candidates(layout, *, spar_flex: bool = True, axes: Sequence[int]
     out.append(_mount_backlash_effect())
     out.append(_mount_skew_joint_effect(2))
     out += mount_law_candidates()
+    out += mount_compound_candidates()
     if link_forces:
         for k, L in enumerate(model.links):
             if L.spar != "les":
