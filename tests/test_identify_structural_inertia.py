@@ -181,6 +181,23 @@ def test_mount_skew_needs_the_mount_and_turns_its_axis():
     assert not setup_for(lay, None, {own.params[1].name: 0.3}, [own]).edits      # no mount, no skew
 
 
+def test_added_compliance_divides_one_axis_stiffness_only():
+    """compliance@<joint>:<axis> with x: K_aa → K_aa/(1 + x), every other entry of that joint's and the
+    other joints' stiffness unchanged; x = 0 leaves the model alone (no edit)."""
+    lay = _layout(ccm=False)
+    e = _cands(lay)["compliance@3r-les-1:theta"]
+    st = setup_for(lay, None, {e.params[0].name: 0.5}, [e])
+    model = build_model(st.layout, spar_flex=True)
+    K0 = model.sK.copy()
+    for f in st.edits:
+        f(model)
+    j = model.spring_index("3r-les-1")
+    want = K0.copy()
+    want[j, 1, 1] = K0[j, 1, 1] / 1.5
+    assert model.sK == pytest.approx(want)
+    assert not setup_for(lay, None, {e.params[0].name: 0.0}, [e]).edits
+
+
 # ------------------------------------------------------------------------------------------ backlash
 def test_backlash_law_and_its_dsnm_torque():
     """The mount joint's linear spring plus the dead-band correction equals k(q ∓ b) outside ±b, 0 inside."""

@@ -77,21 +77,32 @@ def joint_words(model, k: int) -> str:
 
 
 # ----------------------------------------------------------------------------- generator
+def _stiffness_hook(spring: str, pname: str, change):
+    """A DSNM hook that, when parameter ``pname`` is not 0, replaces the 3×3 stiffness matrix K of spring
+    joint ``spring`` of the built model by ``change(K copy, value)``."""
+    def hook(st: DSNMSetup, v: Mapping[str, float]) -> None:
+        x = float(v.get(pname, 0.0))
+        if x == 0.0:
+            return
+
+        def edit(m):
+            j = m.spring_index(spring)
+            m.sK[j] = change(np.array(m.sK[j], dtype=float), x)
+        st.add_edit(edit)
+    return hook
+
+
 def _compliance_effect(model, k: int, a: int) -> Effect:
     sp = model.springs[k]
     name = f"compliance@{sp.name}:{_AX[a]}"
     pn = f"{name}.x"
     where = joint_words(model, k)
 
-    def hook(st: DSNMSetup, v: Mapping[str, float], _n=sp.name, _a=a, _p=pn) -> None:
-        x = float(v.get(_p, 0.0))
-        if x == 0.0:
-            return
+    def soften(K: np.ndarray, x: float, _a=a) -> np.ndarray:
+        K[_a, _a] = K[_a, _a] / (1.0 + x)
+        return K
 
-        def edit(m):
-            j = m.spring_index(_n)
-            m.sK[j, _a, _a] = m.sK[j, _a, _a] / (1.0 + x)
-        st.add_edit(edit)
+    hook = _stiffness_hook(sp.name, pn, soften)
 
     return Effect(name, f"added compliance at {where} in {AXIS_WORDS[a]}",
                   f"The joint at {where} is softer (or stiffer) in {AXIS_WORDS[a]} than the model's "
@@ -225,15 +236,7 @@ def _skew_effect(model, k: int, b: int) -> Effect:
     where = joint_words(model, k)
     to = AXIS_WORDS[b]
 
-    def hook(st: DSNMSetup, v: Mapping[str, float], _n=sp.name, _b=b, _p=pn) -> None:
-        al = float(v.get(_p, 0.0))
-        if al == 0.0:
-            return
-
-        def edit(m):
-            j = m.spring_index(_n)
-            m.sK[j] = skew_matrix(m.sK[j], 0, _b, al)
-        st.add_edit(edit)
+    hook = _stiffness_hook(sp.name, pn, lambda K, al, _b=b: skew_matrix(K, 0, _b, al))
 
     axis = f"flapping (about x) coupled with {to}"
     return Effect(name, f"compliance axis of {where} skewed from flapping (about x) toward {to}",
