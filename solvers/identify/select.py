@@ -1007,6 +1007,12 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
         problem.cpu_deadline = None
 
 
+#: a structural candidate challenges a named winner when its screened Δχ² exceeds CHALLENGE × the winner's
+#: refitted χ² gain, and replaces it when its BIC is lower by more than CHALLENGE_MARGIN (prototype)
+CHALLENGE = 1.2
+CHALLENGE_MARGIN = 20.0
+
+
 def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects, ambiguity_margin,
             max_widen, backward, structural, nonparametric, progress, cpu_budget_s, rule=None,
             early_stop: bool = True, refinements: bool = True) -> SearchResult:
@@ -1112,6 +1118,33 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                 best = min(passing, key=lambda n: passing[n].bic) if passing else None
                 if best is not None:
                     break
+            tiers_now = tiers_for(base.effects)
+            if best is not None and CHALLENGE and structural and len(tiers_now) > 1 and best in tiers_now[0]:
+                # a structural candidate that screens clearly better than the named winner's refit gain
+                # is refitted too, and wins when its BIC is lower by more than the named preference margin
+                gain = base.chi2_train - refits[best].chi2_train
+                rest = [n for n in tiers_now[1] if n not in accepted and n not in dropped_all
+                        and n not in problem.failed and n not in below and _available(problem.effects[n], base.effects)]
+                if rest:
+                    rep(frac + 0.15, f"screening {len(rest)} structural challengers of {best}")
+                    scr2 = screen(problem, base, rest)
+                    scr_all += scr2
+                    chall = [c for c in scr2[:n_refit] if c.predicted_dchi2 > CHALLENGE * gain]
+                    for c in chall:
+                        rep(frac + 0.18, f"refitting with {c.effect} (challenging {best})")
+                        st = dict(base.values)
+                        st.update(c.start)
+                        nf0 = problem.n_failed
+                        fr = refit(problem, tuple(base.effects) + (c.effect,), st, max_nfev=20)
+                        if problem.n_failed > nf0:
+                            problem.failed.setdefault(c.effect, problem.last_failure)
+                            continue
+                        refits[c.effect] = fr
+                        if pays(fr, base, bic_margin, heldout_margin) and indistinct(problem, fr, c.effect) is None \
+                                and _of_interest(problem, fr, c.effect, rule) is None:
+                            passing[c.effect] = fr
+                            if fr.bic < refits[best].bic - CHALLENGE_MARGIN:
+                                best = c.effect
             scr_all.sort(key=lambda c: -c.predicted_dchi2)
             scr = scr_all
             if best is None and nonparametric and candidates is None and loc.significant and not at_noise_floor(base):
