@@ -368,3 +368,30 @@ def test_the_cli_flags_of_the_smallest_effect_become_the_rule_or_a_named_error()
                            ("off", ["camera_yaw_rad=0.1"], "the rule is off")):
         with pytest.raises(ValueError, match=msg):
             smallest_effect_arg(frac, tol)
+
+
+def test_a_structural_candidate_that_explains_clearly_more_wins_over_a_named_one(monkeypatch):
+    """Named effects are screened first, but a structural candidate whose screen predicts more than
+    CHALLENGE × the named winner's refitted gain is refitted in the same round and, with a BIC lower by
+    more than CHALLENGE_MARGIN, is the round's winner (the top finding); without the challenge the named
+    one is accepted first (session 11: the CCM's skewed hinge lost to a camera rotation that way)."""
+    import solvers.identify.select as sel
+
+    s = _samples()
+    sh = _shapes(s)
+    sig = {"es": sh["es"], "eff_N": sh["B"], "str_S": sh["B"] + sh["C"]}
+
+    def problem():
+        p = LinearProblem(s, sig, s.mean_m - sh["B"] - sh["C"])
+        p.effects["str_S"] = Effect("str_S", "a structural test candidate", "a test mechanism " * 4,
+                                    "a test term " * 3, (Parameter("str_S.p", -5.0, 5.0, 0.0, probe=1.0),),
+                                    "a test signature " * 2, output=lambda m, v: m, place="there", axis="x",
+                                    kind="structural")
+        return p
+
+    res = search(problem())
+    assert next(st.accepted for st in res.steps if st.accepted) == "str_S"
+    assert res.accepted == ("str_S",)
+    monkeypatch.setattr(sel, "CHALLENGE", 0.0)
+    res0 = search(problem())
+    assert next(st.accepted for st in res0.steps if st.accepted) == "eff_N"

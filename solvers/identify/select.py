@@ -1008,7 +1008,8 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
 
 
 #: a structural candidate challenges a named winner when its screened Δχ² exceeds CHALLENGE × the winner's
-#: refitted χ² gain, and replaces it when its BIC is lower by more than CHALLENGE_MARGIN (prototype)
+#: refitted χ² gain, and replaces it when its BIC is lower by more than CHALLENGE_MARGIN (0: no challenge;
+#: docs/decisions.md, "structural challengers", issue 16, session 11)
 CHALLENGE = 1.2
 CHALLENGE_MARGIN = 20.0
 
@@ -1017,8 +1018,9 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             max_widen, backward, structural, nonparametric, progress, cpu_budget_s, rule=None,
             early_stop: bool = True, refinements: bool = True) -> SearchResult:
     """The loop of :func:`search` (its arguments, checked)."""
-    # tiers: the named physics first; the candidates generated from the model's structure only when no
-    # named one pays (affordable: a structural screen is one linearised run per candidate).
+    # tiers: the named physics first; the candidates generated from the model's structure when no
+    # named one pays (affordable: a structural screen is one linearised run per candidate), or when one
+    # screens above CHALLENGE × the named winner's gain (then refitted beside it; it wins by a BIC margin).
     # Refinements (Effect.refines: a correction of the shape of an accepted effect's law at its place and
     # axis, e.g. the CCM's one-sided stiffness after the stiffness nonlinearity, the mount's cubic law after
     # its compliance) are screened with the named ones once that effect is in the model, so a shape
