@@ -43,7 +43,10 @@ class _PartsProblem(LinearProblem):
         return super()._cycle(values, flat)
 
 
-def test_a_shape_refinement_is_chosen_over_an_unrelated_named_effect_and_reported_with_its_effect():
+def test_a_shape_refinement_is_chosen_over_an_unrelated_named_effect_and_reported_with_its_effect(monkeypatch):
+    import solvers.identify.select as sel
+
+    monkeypatch.setattr(sel, "CHALLENGE", 0.0)     # the refinement mechanism alone (no structural challengers)
     s = _samples()
     P, R, D, es = _signatures(s)
     sig = {"es": es, "eff_P": P, "eff_R": R, "eff_U": R + D}
@@ -110,10 +113,20 @@ def test_a_compound_needs_a_refinement_that_requires_its_parent():
     assert [p.name for p in c.params] == ["clamp_compliance_rad_per_nm", "law@mount:phi:cubic.x"]
 
 
-def test_a_refinement_that_makes_its_effects_registry_form_redundant_reports_that_effect_in_its_form():
+def test_a_refinement_that_makes_its_effects_registry_form_redundant_reports_that_effect_in_its_form(monkeypatch):
     """The truth is R alone (the effect's law in another form); P, the registry's form, explains part of it and
-    is accepted first; R is accepted next and P no longer pays: the finding is P, in R's form."""
+    is accepted first; R is accepted next and P no longer pays: the finding is P, in R's form. (With the
+    structural challengers R, which explains clearly more, is accepted in the first round instead.)"""
+    import solvers.identify.select as sel
+
     s = _samples()
+    P, R, D, es = _signatures(s)
+    sig = {"es": es, "eff_P": R + 0.8 * D, "eff_R": R}
+    p = LinearProblem(s, sig, s.mean_m - R)
+    p.effects["eff_R"] = replace(p.effects["eff_R"], kind="structural", refines=("eff_P",))
+    res = search(p, structural=True, nonparametric=False)
+    assert [st.accepted for st in res.steps if st.accepted] == ["eff_R"] and res.accepted == ("eff_R",)
+    monkeypatch.setattr(sel, "CHALLENGE", 0.0)
     P, R, D, es = _signatures(s)
     sig = {"es": es, "eff_P": R + 0.8 * D, "eff_R": R}
     p = LinearProblem(s, sig, s.mean_m - R)
