@@ -184,3 +184,24 @@ def test_compiled_trajectory_post_processing_equals_the_per_sample_reference():
     # any driver callable (no compiled form) takes the per-time path with the same values
     vals = bdf.driver_values(lambda t: drv.triple(t), tr.t_s[:5])
     assert np.allclose(vals, bdf.driver_values(drv.as_driver(), tr.t_s[:5]), rtol=1e-12, atol=1e-14)
+
+
+def test_the_compiled_bdf_cache_is_dropped_when_the_kernel_source_changes(tmp_path, monkeypatch):
+    """numba keys a function's disk cache on its own file only; bdf.py's functions inline kernel.py's, so
+    their entries must go when kernel.py changes (session 11: stale entries crashed with 'descr is NULL')."""
+    import hashlib
+    from pathlib import Path
+
+    from solvers.dsnm import bdf, kernel
+
+    monkeypatch.setattr(bdf._f._cache, "_cache_path", str(tmp_path))
+    for name in ("bdf._f-196.py311.nbi", "bdf._f-196.py311.1.nbc", "kernel._kin-153.py311.nbi"):
+        (tmp_path / name).write_bytes(b"x")
+    (tmp_path / "bdf.kernel-digest").write_text("digest of an older kernel.py")
+    bdf._drop_stale_cache()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bdf.kernel-digest", "kernel._kin-153.py311.nbi"]
+    digest = hashlib.sha256(Path(kernel.__file__).read_bytes()).hexdigest()
+    assert (tmp_path / "bdf.kernel-digest").read_text() == digest
+    (tmp_path / "bdf._f-196.py311.nbi").write_bytes(b"y")          # compiled against this kernel: kept
+    bdf._drop_stale_cache()
+    assert (tmp_path / "bdf._f-196.py311.nbi").exists()

@@ -28,6 +28,7 @@ Jacobian ``J`` and the LU factors.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from numba import njit
@@ -504,3 +505,43 @@ def driver_values(driver, ts: np.ndarray) -> np.ndarray:
     if arr is not None:
         return driver_table(ts, arr)
     return np.array([[float(x) for x in driver(t)] for t in ts]).reshape(-1, 3)
+
+
+# ------------------------------------------------------------------ numba cache of this module
+def _drop_stale_cache() -> None:
+    """numba's on-disk cache of a function is valid while that function's own file is unchanged (its
+    stamp): this module's compiled functions inline :mod:`.kernel`'s, so after kernel.py changes (an update
+    of the package, a developer's edit) they would load machine code built from the old kernel — wrong
+    loads without an error, or a crash such as "NRT_adapt_ndarray_to_python: descr is NULL" (session 11,
+    after the distributed-force coefficients went from 9 to 21 columns). The digest of kernel.py is kept
+    beside this module's cache entries; when it differs, those entries are removed (numba compiles them
+    again, once) before any of them is loaded. Nothing happens where the cache folder cannot be written."""
+    import hashlib
+    from pathlib import Path
+
+    try:
+        folder = Path(_f._cache._cache_path)
+        digest = hashlib.sha256(Path(kernel.__file__).read_bytes()).hexdigest()
+    except (AttributeError, OSError):
+        return
+    marker = folder / "bdf.kernel-digest"
+    try:
+        if marker.read_text().strip() == digest:
+            return
+    except OSError:
+        pass
+    for p in folder.glob("bdf.*.nb[ic]"):
+        try:
+            p.unlink()
+        except OSError:
+            pass
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = marker.with_name(f"{marker.name}.{os.getpid()}.tmp")
+        tmp.write_text(digest)
+        os.replace(tmp, marker)
+    except OSError:
+        pass
+
+
+_drop_stale_cache()
