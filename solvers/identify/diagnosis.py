@@ -485,7 +485,7 @@ def diagnose(recording, rig, *, candidates=None, structural: bool = True, progre
     problem = problem_for(recording, rig, structural=structural, spar_flex=spar_flex)
     if kw.get("cpu_budget_s") is not None:
         # the search's first model run, done before its CPU budget starts: on a fresh install it compiles
-        # the numba kernels (≈ 2 min once; later processes load them from the cache in ≈ 1 s), a one-off
+        # the numba kernels (≈ 25 s CPU once; later processes load them from the cache in ≈ 1 s), a one-off
         # cost that is not the search's. The run is cached, so the search does not repeat it.
         report(progress, 0.04, "first model run (compiles the DSNM kernels on a fresh install, once)")
         problem.predict({**{sp.name: sp.absent for sp in problem.nominal_specs},

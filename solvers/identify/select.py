@@ -1060,6 +1060,28 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
         stage[0] = msg
         report(progress, f, msg)
 
+    def eligible(n: str) -> bool:
+        """A candidate still to try in the current model (not accepted, dropped, failed or below interest;
+        available; none of a compound's parts already decided)."""
+        return (n not in accepted and n not in dropped_all and n not in problem.failed and n not in below
+                and _available(problem.effects[n], base.effects)
+                and not any(q in accepted or q in dropped_all or q in problem.failed for q in problem.effects[n].parts))
+
+    def refit_one(n: str, start: Mapping[str, float], max_nfev: int, beat: float | None = None) -> FitResult:
+        """The current model plus candidate ``n`` refitted from ``start``; a failed simulation is recorded."""
+        st = dict(base.values)
+        st.update(start)
+        nf0 = problem.n_failed
+        fr = refit(problem, tuple(base.effects) + (n,), st, max_nfev=max_nfev, beat=beat)
+        if problem.n_failed > nf0:
+            problem.failed.setdefault(n, problem.last_failure)
+        return fr
+
+    def acceptable(fr: FitResult, n: str) -> bool:
+        """Candidate ``n``'s refit pays (BIC and held-out χ²), is distinct from its absence and of interest."""
+        return pays(fr, base, bic_margin, heldout_margin) and indistinct(problem, fr, n) is None \
+            and _of_interest(problem, fr, n, rule) is None
+
     try:
         while len(accepted) < max_effects:
             loc = _localise(problem, base)
@@ -1067,10 +1089,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             scr_all: list = []
             best = None
             for tier in tiers_for(base.effects):
-                remaining = [n for n in tier if n not in accepted and n not in dropped_all and n not in problem.failed
-                             and n not in below and _available(problem.effects[n], base.effects)
-                             and not any(q in accepted or q in dropped_all or q in problem.failed
-                                         for q in problem.effects[n].parts)]
+                remaining = [n for n in tier if eligible(n)]
                 if not remaining:
                     continue
                 rep(frac, f"screening {len(remaining)} candidates")
@@ -1097,18 +1116,10 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                 best_bic = math.inf          # the best refit so far that pays and is of interest
                 for i, n in enumerate(pick_names):
                     rep(frac + 0.1 * (i + 1) / max(len(pick_names), 1), f"refitting with {n}")
-                    st = dict(base.values)
-                    st.update(by_name[n].start)
-                    nf0 = problem.n_failed
-                    fr = refit(problem, tuple(base.effects) + (n,), st,
-                               max_nfev=10 if problem.effects[n].expensive else 20,
-                               beat=best_bic + ambiguity_margin if early_stop and math.isfinite(best_bic) else None)
-                    if problem.n_failed > nf0:
-                        problem.failed.setdefault(n, problem.last_failure)
+                    fr = refit_one(n, by_name[n].start, 10 if problem.effects[n].expensive else 20,
+                                   beat=best_bic + ambiguity_margin if early_stop and math.isfinite(best_bic) else None)
                     refits[n] = fr
-                    if fr.bic < best_bic and n not in problem.failed and fr.stopped_early is None and \
-                            pays(fr, base, bic_margin, heldout_margin) and indistinct(problem, fr, n) is None \
-                            and _of_interest(problem, fr, n, rule) is None:
+                    if fr.bic < best_bic and n not in problem.failed and fr.stopped_early is None and acceptable(fr, n):
                         best_bic = fr.bic
                 passing = {n: fr for n, fr in refits.items() if pays(fr, base, bic_margin, heldout_margin)
                            and n not in problem.failed}
@@ -1125,8 +1136,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                 # a structural candidate that screens clearly better than the named winner's refit gain
                 # is refitted too, and wins when its BIC is lower by more than the named preference margin
                 gain = base.chi2_train - refits[best].chi2_train
-                rest = [n for n in tiers_now[1] if n not in accepted and n not in dropped_all
-                        and n not in problem.failed and n not in below and _available(problem.effects[n], base.effects)]
+                rest = [n for n in tiers_now[1] if eligible(n)]
                 if rest:
                     rep(frac + 0.15, f"screening {len(rest)} structural challengers of {best}")
                     scr2 = screen(problem, base, rest)
@@ -1134,16 +1144,11 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                     chall = [c for c in scr2[:n_refit] if c.predicted_dchi2 > CHALLENGE * gain]
                     for c in chall:
                         rep(frac + 0.18, f"refitting with {c.effect} (challenging {best})")
-                        st = dict(base.values)
-                        st.update(c.start)
-                        nf0 = problem.n_failed
-                        fr = refit(problem, tuple(base.effects) + (c.effect,), st, max_nfev=20)
-                        if problem.n_failed > nf0:
-                            problem.failed.setdefault(c.effect, problem.last_failure)
+                        fr = refit_one(c.effect, c.start, 20)
+                        if c.effect in problem.failed:
                             continue
                         refits[c.effect] = fr
-                        if pays(fr, base, bic_margin, heldout_margin) and indistinct(problem, fr, c.effect) is None \
-                                and _of_interest(problem, fr, c.effect, rule) is None:
+                        if acceptable(fr, c.effect):
                             passing[c.effect] = fr
                             if fr.bic < refits[best].bic - CHALLENGE_MARGIN:
                                 best = c.effect
