@@ -395,3 +395,39 @@ def test_a_structural_candidate_that_explains_clearly_more_wins_over_a_named_one
     monkeypatch.setattr(sel, "CHALLENGE", 0.0)
     res0 = search(problem())
     assert next(st.accepted for st in res0.steps if st.accepted) == "eff_N"
+
+
+def test_a_cheap_model_refits_every_candidate_screening_near_the_best(monkeypatch):
+    """On a model whose runs cost little (select.CHEAP_CYCLE_CPU_S), candidates beyond the n_refit best-screened
+    are refitted when they screen within CHEAP_CLOSE of the best (the linearised screen can under-read a
+    candidate that moves the re-tuned values); one far below is not; on a dear model only the n_refit best."""
+    from solvers.identify import select
+
+    s = _samples()
+    d = s.distance_m[None, :] / 0.5
+    tau = s.tau[:, None]
+
+    def shape(axis, f):
+        out = np.zeros_like(s.mean_m)
+        out[:, :, axis] = f
+        return out
+
+    amp = 1.5e-3
+    shapes = [shape(2, amp * d * np.sin(2 * np.pi * tau)), shape(2, amp * d * np.cos(4 * np.pi * tau)),
+              shape(0, amp * d * np.sin(6 * np.pi * tau)), shape(0, amp * d * np.cos(2 * np.pi * tau)),
+              shape(2, amp * d * np.sin(8 * np.pi * tau))]
+    sizes = [1.0, 0.9, 0.8, 0.7, 0.1]               # screened gains ∝ size²: 1, .81, .64, .49 (≥ 1/4), .01
+    sig = {"es": shape(1, 0.2 * amp * d * np.cos(2 * np.pi * tau))}
+    truth = np.zeros_like(s.mean_m)
+    for i, (sh, a) in enumerate(zip(shapes, sizes)):
+        sig[f"eff_{i}"] = sh
+        truth += a * sh
+
+    def first_round(cheap: bool) -> set:
+        monkeypatch.setattr(select, "CHEAP_CYCLE_CPU_S", 0.009 if cheap else -1.0)
+        res = search(LinearProblem(s, sig, s.mean_m - truth), structural=False, max_effects=1)
+        return set(res.steps[0].refits)
+
+    assert select.CHEAP_CLOSE == 4.0 and select.CHEAP_EXTRA >= 2
+    assert first_round(True) == {"eff_0", "eff_1", "eff_2", "eff_3"}
+    assert first_round(False) == {"eff_0", "eff_1", "eff_2"}

@@ -1013,6 +1013,15 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
 CHALLENGE = 1.2
 CHALLENGE_MARGIN = 20.0
 
+#: a model whose simulated cycle costs at most this much CPU (s; measured over the re-tune of the nominal
+#: parameters) is cheap: beside the ``n_refit`` best-screened candidates above the threshold, every one among the
+#: n_refit + CHEAP_EXTRA best that screens within a factor CHEAP_CLOSE of the best one is refitted (a solid 3R
+#: spar: 0.005–0.0075 s a cycle, a refit ≈ 1 s; a CCM rig: 0.014–0.016 s a cycle, 10–60 s a refit, so never
+#: there); docs/decisions.md, "cheap refits", issue 16, session 12
+CHEAP_CYCLE_CPU_S = 0.009
+CHEAP_CLOSE = 4.0
+CHEAP_EXTRA = 3
+
 
 def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects, ambiguity_margin,
             max_widen, backward, structural, nonparametric, progress, cpu_budget_s, rule=None,
@@ -1043,7 +1052,9 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
     try:
         untuned = _fit_fixed(problem, start)
         report(progress, 0.08, "re-tuning the nominal parameters")
+        runs0, cpu0 = problem.run_cycles, problem.sim_cpu_s
         base = refit(problem, (), start)
+        cheap = (problem.sim_cpu_s - cpu0) <= CHEAP_CYCLE_CPU_S * max(problem.run_cycles - runs0, 1)
     except BudgetExhausted:
         raise BudgetExhausted(f"cpu_budget_s = {cpu_budget_s:g}: the CPU budget ran out before the nominal "
                               "parameters were re-tuned; nothing to report (give the diagnosis more CPU time)") from None
@@ -1104,6 +1115,13 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                     seen.update(parts[:1])
                     ranked.append(c)
                 picks = [c for c in ranked[:n_refit] if c.predicted_dchi2 > thresh + math.log(base.n_train)]
+                if picks and cheap:
+                    # cheap refits: every candidate among the n_refit + CHEAP_EXTRA best-screened within CHEAP_CLOSE
+                    # of the best one is a contender (the linearised screen under-reads a candidate that moves the
+                    # re-tuned values, e.g. a tip mass against Es), so it is refitted too
+                    top, chosen = picks[0].predicted_dchi2, {c.effect for c in picks}
+                    picks = [c for c in ranked[:n_refit + CHEAP_EXTRA]
+                             if c.effect in chosen or c.predicted_dchi2 >= top / CHEAP_CLOSE]
                 pick_names = [c.effect for c in picks]
                 by_name = {c.effect: c for c in scr}
                 if picks:
