@@ -118,6 +118,8 @@ def simulate_exudyn(model: Model, t_end: float, step: float = 2e-4, stations_m=(
         if np.any(np.abs(K - np.einsum("sii->si", K)[:, :, None] * np.eye(3)) > 0) or \
                 np.any(np.abs(model.sKa[:, 1:, :]) > 0) or np.any(np.abs(model.sKa[:, :, 1:]) > 0):
             raise ValueError("simulate_exudyn needs uncoupled joints (planar bending)")
+        if model.grav.size != 3:
+            raise ValueError("simulate_exudyn needs constant gravity (a model without a periodic gravity part)")
         if abs(model.grav[0]) > 0:
             raise ValueError("simulate_exudyn needs gravity in the y-z plane")
     import exudyn as exu

@@ -20,6 +20,10 @@ eliminated by a Schur complement (equivalent to solving eq. 3.30) and the
 Baumgarte-stabilised acceleration constraint of eq. 3.21:
 ``Φ̈ = γ − 2α Φ̇ − β² Φ``.
 
+Gravity ``grav`` (m/s², inertial): 3 entries, or more for a periodic part (:func:`_gravity_at`) — the
+d'Alembert field −ü of a mount that translates (a compliant pivot bearing: the DSNM's frame is then
+the mount's, which accelerates by ü).
+
 Joint springs (CJ of eq. 3.26–3.29 and 3R joints of eq. 3.28) act on the joint
 angles q of eq. 3.25 of the outer link relative to the inner link; the
 resistive generalised torque T_q is mapped to a physical torque by the angle
@@ -538,6 +542,24 @@ def _chol_solve(L, b):
 
 
 @njit(cache=True)
+def _gravity_at(grav, t):
+    """Gravity (3,) [m/s²] at time t: ``grav[:3]``, plus, when ``grav`` is longer, a periodic part:
+    ``grav[3]`` = ω (rad/s), then for each harmonic n = 1..H six coefficients (cos nωt: x, y, z;
+    sin nωt: x, y, z), H = (len − 4) // 6."""
+    g = np.empty(3)
+    for k in range(3):
+        g[k] = grav[k]
+    H = (grav.size - 4) // 6 if grav.size > 3 else 0
+    for n in range(1, H + 1):
+        c = np.cos(n * grav[3] * t)
+        s = np.sin(n * grav[3] * t)
+        b = 4 + 6 * (n - 1)
+        for k in range(3):
+            g[k] += grav[b + k] * c + grav[b + 3 + k] * s
+    return g
+
+
+@njit(cache=True)
 def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc, sqsc, sbeta, sR0,
               Fext, Text, tdi, tdf, tqi, tqf, tga, jli, jld, jlk, dsi, dsd, phi_dr, dphi_dr, ddphi_dr, alpha, beta, Sinv, have_sinv, lam0=None):
     """ẏ, the Schur matrix S and the multipliers λ. With ``have_sinv`` the given Cholesky factor L
@@ -561,12 +583,13 @@ def _rhs_impl(t, y, nb, mass, J, grav, cint, cdat, nrows, sint, sK, sKa, sphisc,
     n = 6 * nb
     f = np.empty(n)
     minv = np.empty(n)
+    g = _gravity_at(grav, t)
     for i in range(nb):
         Tl = mtvA(A, i, (T[i, 0], T[i, 1], T[i, 2]))
         wi = (wl[i, 0], wl[i, 1], wl[i, 2])
         gyro = cr(wi, (J[i, 0] * wi[0], J[i, 1] * wi[1], J[i, 2] * wi[2]))
         for k in range(3):
-            f[6 * i + k] = mass[i] * grav[k] + F[i, k]
+            f[6 * i + k] = mass[i] * g[k] + F[i, k]
             f[6 * i + 3 + k] = Tl[k] - gyro[k]
             minv[6 * i + k] = 1.0 / mass[i]
             minv[6 * i + 3 + k] = 1.0 / J[i, k]

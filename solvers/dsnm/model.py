@@ -103,7 +103,7 @@ class Model:
     springs: list[SpringInfo]
     mass: np.ndarray            # (nb,)
     inertia: np.ndarray         # (nb, 3)
-    grav: np.ndarray            # (3,)
+    grav: np.ndarray            # (3,), or (4 + 6H,) with a periodic part (kernel._gravity_at)
     cint: np.ndarray            # (nc, 3) int64
     cdat: np.ndarray            # (nc, 12)
     cnames: list[str]

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solvers.kinematics.rig import Rig, RigCCM
-from .effects import REGISTRY
+from .effects import REGISTRY, WingCycle
 from .model import setup_for
 from .synthetic import default_driver, periodic_interpolator, synthesize
 
@@ -126,6 +126,11 @@ def make_case(name: str, concealed: dict | None = None, mis_set: dict | None = N
     arm[:, 1, 1] = 0.02 * np.cos(drv)
     arm[:, 1, 2] = 0.02 * np.sin(drv)
     allm = np.concatenate([arm, spar], axis=1)
+    movers = [e for e in effs if e.mount_motion is not None]
+    if movers:                                  # the hub translates: the driver marker and the spar with it, WR not
+        wing = WingCycle.of(st)
+        u = sum(e.mount_motion(wing, truth) for e in movers)
+        allm[:, 1:] += periodic_interpolator(wing.tau, u)(tau)[:, None, :]
     for e in effs:
         if e.output is not None:
             allm = e.output(allm, truth)

@@ -89,6 +89,9 @@ def simulate_cycle(layout, driver: FourierSeries, tau: np.ndarray, *, params: Ma
             # the link centres of the last cycle (n + 1, nb, 3) [m]: the reference of a relative
             # steady-state test (solvers.dsnm.simulate ``steady_ref_m``) for a run started from this one
             "cycle_links_m": traj.r_m[sl],
+            # the links' masses (nb,) [kg], in the order of the link centres: the wing's momentum (Σ m r̈,
+            # the root's reaction force) from the cycle above (a compliant pivot bearing, effects.pivot)
+            "link_mass_kg": np.array(model.mass, float),
             # the spring joints' angle and rate ranges over the last cycle (ns, 3): where a joint-law
             # correction has to be defined (the nonparametric term's knots)
             "spring_names": tuple(s.name for s in model.springs),

@@ -85,6 +85,7 @@ class DSNMSetup:
     beta_s: float = 0.0014
     final_state: np.ndarray | None = field(default=None, repr=False)   # set by simulate()
     cycle_links: np.ndarray | None = field(default=None, repr=False)   # set by simulate(): last cycle's link centres
+    link_mass: np.ndarray | None = field(default=None, repr=False)     # set by simulate(): the links' masses (kg)
     info: dict = field(default_factory=dict, repr=False)               # set by simulate()
 
     def add_term(self, fn: Callable) -> None:
@@ -121,6 +122,7 @@ class DSNMSetup:
                                          model_edits=self.edits, labels=(root, *labels), **kw)
         self.final_state = info.pop("final_state")
         self.cycle_links = info.pop("cycle_links_m")
+        self.link_mass = info.pop("link_mass_kg")
         self.info = info
         return pos[:, 1:] - pos[:, :1]
 

@@ -80,6 +80,9 @@ class CycleSamples:
     origin_train_se_m: np.ndarray = None
     origin_held_m: np.ndarray = None
     origin_held_se_m: np.ndarray = None
+    #: the driver marker's distance from the wing-root marker along the spar [m] (the driver angle is the
+    #: angle of that line): what a translation of the hub does to the measured driver (effects.pivot)
+    driver_arm_m: float = 0.02
 
     @property
     def noise_floor_pct(self) -> float:
@@ -223,7 +226,8 @@ def samples_from_recording(rec: Recording, driver_pair: tuple[str, str], markers
     return CycleSamples(tau, ci.astype(int), y, tuple(labels), dist, driver, driver_cov, driver_train_coef,
                         driver_held_coef, driver_held_cov, T, nc, mean, sigma,
                         noise, float(reference_length_m), {"A": 0.0, "B": tb, "C": tc, "D": td}, Hm, mean_coef,
-                        o_tr, np.maximum(o_tr_se, 1e-9), o_h, np.maximum(o_h_se, 1e-9))
+                        o_tr, np.maximum(o_tr_se, 1e-9), o_h, np.maximum(o_h_se, 1e-9),
+                        float(markers.get(driver_pair[1], 0.02) - markers.get(driver_pair[0], 0.0)))
 
 
 class CycleRecording:

@@ -43,11 +43,12 @@ from scipy.linalg import block_diag
 from scipy.optimize import least_squares
 
 from solvers.progress import Progress, report
-from .effects import NOMINAL_SPECS, REGISTRY, Effect
+from .effects import NOMINAL_SPECS, REGISTRY, Effect, WingCycle
 from .localise import Localisation, localise
 from .model import DSNM_SIM, setup_for
 from .params import Parameter
-from .recording import CycleSamples
+from .recording import CycleSamples, fourier_design
+from .synthetic import periodic_interpolator as _periodic
 
 __all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
            "at_noise_floor", "at_absent_bound", "indistinct", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES",
@@ -354,7 +355,8 @@ class Problem:
             self._fd_anchor = prev
 
     def _cycle(self, values: Mapping[str, float], effects: Sequence[str]):
-        """(spline of the steady cycle's markers in τ, its values at the samples, output effects)."""
+        """((spline of the steady cycle's markers in τ, its values at the samples, its
+        :class:`~.effects.WingCycle` or None for a failed run), output effects)."""
         effs = [self.effects[e] for e in effects]
         key = self._run_key(values, effects)
         dyn = dict(key[0])
@@ -372,6 +374,7 @@ class Problem:
             drv = self.corrected_driver(values)
             grid = np.arange(self.sim_samples) / self.sim_samples
             c0 = time.process_time()
+            wing = None
             try:
                 # a combination the DSNM cannot build (two joints at one place) fails like a stalled run
                 st = setup_for(self.layout, drv, {**self.nominal, **dyn}, [e for e in effs if e.dsnm is not None],
@@ -390,6 +393,7 @@ class Problem:
                 m = st.simulate(grid, self.samples.labels, initial_state=warm, **kw)
                 if not np.all(np.isfinite(m)):
                     raise FloatingPointError("non-finite markers")
+                wing = WingCycle.of(st)
                 self.n_column_runs += int(column)
                 self.run_cycles += int(st.info.get("cycles_run", 0))
                 if not column:
@@ -411,7 +415,7 @@ class Problem:
             x = np.append(grid, 1.0)
             y = np.concatenate([m, m[:1]], axis=0)
             cs = CubicSpline(x, y, axis=0, bc_type="periodic")
-            hit = (cs, cs(self.samples.tau % 1.0))
+            hit = (cs, cs(self.samples.tau % 1.0), wing)
             if len(self._cache) > 4000:
                 self._cache.clear()
             self._cache[key] = hit
@@ -419,39 +423,77 @@ class Problem:
 
     def predict(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
         """Model markers (n, M, 3) at every sample for ``values`` (nominal, effect and driver names)."""
-        (cs, cyc), out_effects = self._cycle(values, effects)
+        return self.predict_at(values, effects, None)
+
+    def predict_at(self, values: Mapping[str, float], effects: Sequence[str], tau: np.ndarray | None) -> np.ndarray:
+        """Model markers (len(tau), M, 3) at normalised times ``tau`` (for overlays; None: at the samples).
+        The mount's motion (``Effect.mount_motion``) moves every marker; output transforms act after it."""
+        (cs, cyc, wing), out_effects = self._cycle(values, effects)
+        tau = self.samples.tau if tau is None else np.asarray(tau, float)
+        if tau is not self.samples.tau:
+            cyc = cs(tau % 1.0)
+        u = self._mount_motion(values, effects, wing)
+        if u is not None:
+            cyc = cyc + _periodic(wing.tau, u)(tau % 1.0)[:, None, :]
         for e in out_effects:
             cyc = e.output(cyc, values)
         return cyc + self._origin_delta(values) if self._origin else cyc
 
-    def predict_at(self, values: Mapping[str, float], effects: Sequence[str], tau: np.ndarray) -> np.ndarray:
-        """Model markers (len(tau), M, 3) at normalised times ``tau`` (for overlays)."""
-        (cs, _), out_effects = self._cycle(values, effects)
-        cyc = cs(np.asarray(tau, float) % 1.0)
-        for e in out_effects:
-            cyc = e.output(cyc, values)
-        return cyc + self._origin_delta(values) if self._origin else cyc
+    def _mount_motion(self, values: Mapping[str, float], effects: Sequence[str], wing: WingCycle | None = None):
+        """The mount's translation (K, 3) [m] on the run's cycle grid (sum of the effects' ``mount_motion``),
+        or None when no effect moves it (or the run failed)."""
+        movers = [self.effects[e] for e in effects if self.effects[e].mount_motion is not None]
+        if not movers:
+            return None
+        if wing is None:
+            wing = self._cycle(values, effects)[0][2]
+        if wing is None:
+            return None
+        return sum(e.mount_motion(wing, values) for e in movers)
+
+    def _driver_seen(self, values: Mapping[str, float], effects: Sequence[str]) -> np.ndarray:
+        """What the measured driver angle shows beyond the model's driver, as Fourier coefficients in the
+        order of :meth:`_driver_delta` [rad]: zero, unless the mount moves (``Effect.mount_motion``) — the
+        driver marker rides on the hub, the wing-root marker does not, so the line WR → driver marker turns by
+        δ(τ) = atan2(a sin φ + u_z, a cos φ + u_y) − φ (a = ``samples.driver_arm_m``) besides φD."""
+        nd = len(self._driver_names)
+        u = self._mount_motion(values, effects) if effects else None
+        if u is None:
+            return np.zeros(nd)
+        wing = self._cycle(values, effects)[0][2]
+        drv = self.corrected_driver(values)
+        phi = np.asarray(drv(wing.tau / drv.frequency_hz), float)
+        a = float(self.samples.driver_arm_m)
+        delta = np.arctan2(a * np.sin(phi) + u[:, 2], a * np.cos(phi) + u[:, 1]) - phi
+        X = fourier_design(wing.tau, (nd - 1) // 2)
+        return np.linalg.lstsq(X, delta, rcond=None)[0]
 
     def weighted(self, pred: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """Residuals (y − pred)/σ of the valid samples in ``mask``, flattened."""
         r = (self.samples.y_m[mask] - pred[mask]) * self.w
         return r[np.isfinite(r)]
 
-    def prior_residual(self, values: Mapping[str, float]) -> np.ndarray:
+    def prior_residual(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
         """Whitened nuisance values: the Gaussian prior the driver-angle scatter (and the root marker's
-        scatter, for the origin) sets."""
-        return self._prior_w @ self._nuisance(values)
+        scatter, for the origin) sets — the measured driver against the model's driver as the driver
+        marker would show it (:meth:`_driver_seen`; the model's own with a mount that does not move)."""
+        v = self._nuisance(values)
+        if effects:
+            v[:len(self._driver_names)] += self._driver_seen(values, effects)
+        return self._prior_w @ v
 
     def penalty_residual(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
         """Regularisation rows of the effects that have one (the nonparametric term's roughness)."""
         rows = [self.effects[e].penalty(values) for e in effects if self.effects[e].penalty is not None]
         return np.concatenate(rows) if rows else np.zeros(0)
 
-    def held_driver_residual(self, values: Mapping[str, float]) -> np.ndarray:
+    def held_driver_residual(self, values: Mapping[str, float], effects: Sequence[str] = ()) -> np.ndarray:
         """The model's driver (training measurement + corrections) against the held-out cycles'
         own driver measurement, whitened — part of the held-out check, so an effect absorbed by
         the driver corrections is tested on unseen driver data too."""
         d = self.samples.driver_train_coef + self._driver_delta(values) - self.samples.driver_held_coef
+        if effects:
+            d = d + self._driver_seen(values, effects)
         if self._origin:       # the model's origin against the held-out cycles' own root-marker mean
             d = np.concatenate([d, self._origin_delta(values) - self.samples.origin_held_m])
         return self._held_w @ d
@@ -629,7 +671,7 @@ def refit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, flo
     def fun(z):
         v = values_of(z)
         pred = problem.predict(v, effects)
-        return np.concatenate([problem.weighted(pred, problem.train), problem.prior_residual(v),
+        return np.concatenate([problem.weighted(pred, problem.train), problem.prior_residual(v, effects),
                                problem.penalty_residual(v, effects)])
 
     k = len(specs)
@@ -676,7 +718,7 @@ def refit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, flo
     pred = problem.predict(v, effects)
     rt = problem.weighted(pred, problem.train)
     rh = problem.weighted(pred, problem.held)
-    chi2_prior = float(np.sum(problem.prior_residual(v) ** 2) + np.sum(problem.penalty_residual(v, effects) ** 2))
+    chi2_prior = float(np.sum(problem.prior_residual(v, effects) ** 2) + np.sum(problem.penalty_residual(v, effects) ** 2))
     n = rt.size
     chi2 = float(np.sum(rt ** 2))
     hw = {}
@@ -690,7 +732,7 @@ def refit(problem: Problem, effects: Sequence[str] = (), start: Mapping[str, flo
     except np.linalg.LinAlgError:
         hw = {nm: float("nan") for nm in names}
     s = problem.samples
-    chi2_h = float(np.sum(rh ** 2) + np.sum(problem.held_driver_residual(v) ** 2))
+    chi2_h = float(np.sum(rh ** 2) + np.sum(problem.held_driver_residual(v, effects) ** 2))
     return FitResult(effects, names, v, hw, chi2, chi2_prior, n, k, chi2 + chi2_prior + k * math.log(n),
                      chi2_h, rh.size, s.rmse_m(pred, problem.train), s.rmse_m(pred, problem.held),
                      pred, n_res[0], success, stopped)
@@ -713,7 +755,7 @@ def screen(problem: Problem, base: FitResult, candidates: Sequence[str]) -> list
     drv_names = list(problem._nuisance_names)
     # data rows, then the driver-prior rows (a re-tuned driver pays its prior: absorbing an effect
     # into the driver nuisance is not free, so the screen must see that cost too)
-    r = np.concatenate([problem.weighted(base.pred_m, tr), -problem.prior_residual(base.values)])
+    r = np.concatenate([problem.weighted(base.pred_m, tr), -problem.prior_residual(base.values, base.effects)])
     rr = float(r @ r)
 
     def prior_rows(name: str, h: float) -> np.ndarray:
@@ -776,14 +818,19 @@ def _screen_one(problem: Problem, base: FitResult, e: Effect, scale: float, Q: n
         for q in e.params:
             v[q.name] = q.absent
         ref = base.pred_m
+        ref_prior = problem.prior_residual(base.values, base.effects)
         others = {k: x for k, x in held.items() if k != p.name}
         if others:                     # the change from the model with the others held there
             v.update(others)
             ref = problem.predict(v, effs)
+            ref_prior = problem.prior_residual(v, effs)
         v[p.name] = float(np.clip(p.absent + pr, p.lower, p.upper))
         pr_eff = v[p.name] - p.absent
-        d = (problem.predict(v, effs) - ref) * (pr / pr_eff if pr_eff else 1.0)
-        S.append(np.concatenate([_wcol(problem, d, tr), np.zeros(n_prior)]))
+        f = pr / pr_eff if pr_eff else 1.0
+        d = (problem.predict(v, effs) - ref) * f
+        # the driver prior changes too when the effect moves the driver marker (a mount motion)
+        dp = (problem.prior_residual(v, effs) - ref_prior) * f
+        S.append(np.concatenate([_wcol(problem, d, tr), dp]))
     S = np.array(S).T
     S_perp = S - Q @ (Q.T @ S)
     # residual r = y − pred; switching the effect on changes pred by S·c: want S·c ≈ r

@@ -9,7 +9,9 @@ of the search. An effect acts on the DSNM through its ``dsnm`` hook
 ``hook(setup, values)`` (:class:`~solvers.identify.model.DSNMSetup`: add a load term, edit the
 built model, change a DSNM parameter or the layout, transform the driver) and/or an ``output``
 transform of the simulated markers (e.g. the camera frame), so effects that act
-on the measurement need no new dynamics at all.
+on the measurement need no new dynamics at all, and/or a ``mount_motion``: a translation of the
+mount (the hub carrying the wing root) that the simulated cycle's own momentum sets — every spar
+marker and the driver marker ride on it (:class:`WingCycle`, e.g. a compliant pivot bearing).
 """
 from __future__ import annotations
 
@@ -21,10 +23,32 @@ import numpy as np
 
 from ..params import Parameter
 
-__all__ = ["Effect", "REGISTRY", "register_effect", "effect", "compound", "NOMINAL_SPECS", "SPAR_SPECS", "SPAR_ES",
+__all__ = ["Effect", "WingCycle", "REGISTRY", "register_effect", "effect", "compound", "NOMINAL_SPECS", "SPAR_SPECS", "SPAR_ES",
            "CCM_SPECS", "RIG_KINDS", "DEG"]
 
 DEG = 180 / math.pi
+
+
+@dataclass(frozen=True, eq=False)
+class WingCycle:
+    """The mass distribution of one simulated steady cycle, what a ``mount_motion`` needs: ``tau`` (K,)
+    the uniform grid τ = k/K of one cycle (K points, the end point left out), ``first_moment_kg_m`` (K, 3)
+    Σ m_i r_i over the DSNM's links (link centres of mass r_i in the mount's frame, m), ``mass_kg`` the
+    wing's mass Σ m_i, ``frequency_hz`` the cycle's. Σ m_i r̈_i = d²/dt² of the first moment (spectrally)."""
+
+    tau: np.ndarray
+    first_moment_kg_m: np.ndarray
+    mass_kg: float
+    frequency_hz: float
+
+    @classmethod
+    def of(cls, setup) -> "WingCycle":
+        """From a :class:`~solvers.identify.model.DSNMSetup` after its ``simulate`` (its last cycle's link
+        centres, the links' masses and its driver's frequency)."""
+        r, m = np.asarray(setup.cycle_links, float), np.asarray(setup.link_mass, float)
+        K = r.shape[0] - 1                     # the links' cycle includes its end point
+        return cls(np.arange(K) / K, np.einsum("i,kij->kj", m, r[:-1]), float(np.sum(m)),
+                   float(setup.driver.frequency_hz))
 
 
 @dataclass(frozen=True)
@@ -42,6 +66,11 @@ class Effect:
     its simulations cost far more (3R chain), so it is refitted as a rival only when
     its own signature already predicts a significant gain; dsnm: ``hook(setup, values)``
     putting the effect into a :class:`~solvers.identify.model.DSNMSetup` (None: output-only effect);
+    mount_motion: optional ``(cycle: WingCycle, values) -> u (K, 3)`` [m], the mount's translation over the
+    simulated cycle (the run unchanged; the spar markers and the driver marker move by u, the wing-root marker
+    on the clamped body does not; the driver prior then compares the measured driver angle with the one the
+    moving driver marker shows, ``select.Problem.prior_residual``); with ``needs_simulation=False`` it is
+    screened without new runs;
     applies_to: the rig kinds it is a candidate for — "ccm" (a spar with a CCM) and/or "solid"
     (a solid spar); both baselines have the spar's 3R joints. place / axis: where it acts and
     about which axis, in a mechanic's words ("the CCM hinge", "flapping (about x)"); kind:
@@ -80,6 +109,7 @@ class Effect:
     #: a compound candidate (:func:`compound`): these effects fitted together as one candidate; once
     #: accepted they enter the model as themselves
     parts: tuple[str, ...] = ()
+    mount_motion: Callable[[WingCycle, Mapping[str, float]], np.ndarray] | None = None
 
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
@@ -108,8 +138,9 @@ def register_effect(e: Effect, *, replace: bool = False) -> Effect:
         raise ValueError(f"effect {e.name!r} is already registered; pass replace=True to override")
     if not e.params:
         raise ValueError(f"effect {e.name!r} has no parameters; an effect needs at least one")
-    if e.dsnm is None and e.output is None:
-        raise ValueError(f"effect {e.name!r} has neither a dsnm hook nor an output transform; it would change nothing")
+    if e.dsnm is None and e.output is None and e.mount_motion is None:
+        raise ValueError(f"effect {e.name!r} has neither a dsnm hook, an output transform nor a mount motion; it "
+                         "would change nothing")
     bad = set(e.applies_to) - set(RIG_KINDS)
     if not e.applies_to or bad:
         raise ValueError(f"effect {e.name!r}: applies_to = {e.applies_to!r}; allowed kinds: {RIG_KINDS}")
