@@ -63,7 +63,7 @@ class NonlinearProblem(Problem):
             self.n_evaluations += 1
         grid = np.linspace(0, 1, 9)
         cs = CubicSpline(grid, np.zeros((9, pred.shape[1], 3)), axis=0, bc_type="periodic")
-        return (cs, pred), []
+        return (cs, pred, None), []   # (spline, at the samples, the run's WingCycle: none here)
 
 
 def _case():

@@ -53,7 +53,7 @@ class LinearProblem(Problem):
         self.n_evaluations += 1
         grid = np.linspace(0, 1, 9)
         cs = CubicSpline(grid, np.zeros((9, pred.shape[1], 3)), axis=0, bc_type="periodic")
-        return (cs, pred), []
+        return (cs, pred, None), []   # (spline, at the samples, the run's WingCycle: none here)
 
 
 def test_first_accepted_effect_made_redundant_by_later_ones_is_dropped():
@@ -99,7 +99,7 @@ class _StallingProblem(LinearProblem):
                 self.n_failed += 1
                 self.last_failure = f"{type(exc).__name__}: {exc}"
                 pred = np.full_like(self.base, 10.0)
-                return (None, pred), []
+                return (None, pred, None), []
         return super()._cycle(values, effects)
 
 
