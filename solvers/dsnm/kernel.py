@@ -541,22 +541,21 @@ def _chol_solve(L, b):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _gravity_at(grav, t):
-    """Gravity (3,) [m/s²] at time t: ``grav[:3]``, plus, when ``grav`` is longer, a periodic part:
-    ``grav[3]`` = ω (rad/s), then for each harmonic n = 1..H six coefficients (cos nωt: x, y, z;
+    """Gravity (g_x, g_y, g_z) [m/s²] at time t: ``grav[:3]``, plus, when ``grav`` is longer, a periodic
+    part: ``grav[3]`` = ω (rad/s), then for each harmonic n = 1..H six coefficients (cos nωt: x, y, z;
     sin nωt: x, y, z), H = (len − 4) // 6."""
-    g = np.empty(3)
-    for k in range(3):
-        g[k] = grav[k]
+    g0, g1, g2 = grav[0], grav[1], grav[2]
     H = (grav.size - 4) // 6 if grav.size > 3 else 0
     for n in range(1, H + 1):
         c = np.cos(n * grav[3] * t)
         s = np.sin(n * grav[3] * t)
         b = 4 + 6 * (n - 1)
-        for k in range(3):
-            g[k] += grav[b + k] * c + grav[b + 3 + k] * s
-    return g
+        g0 += grav[b] * c + grav[b + 3] * s
+        g1 += grav[b + 1] * c + grav[b + 4] * s
+        g2 += grav[b + 2] * c + grav[b + 5] * s
+    return g0, g1, g2
 
 
 @njit(cache=True)
