@@ -149,12 +149,13 @@ def test_the_mount_acceleration_in_the_compiled_run_equals_the_python_load():
 
     layout = layout_from_rig(benchtop_rig().to_dict())
     drv = default_driver(4.3)
-    e = REGISTRY["pivot_bearing"]
     v = {"pivot_compliance_m_per_n": 5e-4, "pivot_hub_mass_kg": 0.01}
     tau = np.arange(100) / 100
     labels = ("S330", "S500")
     sim = {**TRUTH_SIM, "rtol": 1e-7, "atol": 1e-10, "steady_tol_m": 1e-7}
-    st = setup_for(layout, drv, v, [e], spar_flex=False)
+    st = setup_for(layout, drv, {}, [], spar_flex=False)     # the first pass's field (the rigid wing's ü)
+    st.add_edit(lambda model: setattr(model, "grav", base_gravity(model, drv, v["pivot_compliance_m_per_n"],
+                                                                   v["pivot_hub_mass_kg"])))
     ours = st.simulate(tau, labels, **sim)
 
     class Load:

@@ -87,6 +87,10 @@ class DSNMSetup:
     cycle_links: np.ndarray | None = field(default=None, repr=False)   # set by simulate(): last cycle's link centres
     link_mass: np.ndarray | None = field(default=None, repr=False)     # set by simulate(): the links' masses (kg)
     info: dict = field(default_factory=dict, repr=False)               # set by simulate()
+    #: ``f(setup)`` called after a run, updating what an edit reads from the run's own cycle (the pivot
+    #: bearing's mount acceleration from the wing's momentum); when any is set, the run is repeated once
+    #: from its end state and that second run is the result
+    second_pass: list = field(default_factory=list, repr=False)
 
     def add_term(self, fn: Callable) -> None:
         self.terms.append(_Factory(fn))
@@ -117,12 +121,22 @@ class DSNMSetup:
         if not roots:
             raise ValueError("layout markers: one marker must sit at the wing root (station 0 m)")
         root = roots[0]
-        labs, pos, info = simulate_cycle(self.layout, self.driver, tau, params=self.params,
-                                         spar_flex=self.spar_flex, extra_terms=self.terms,
-                                         model_edits=self.edits, labels=(root, *labels), **kw)
-        self.final_state = info.pop("final_state")
-        self.cycle_links = info.pop("cycle_links_m")
-        self.link_mass = info.pop("link_mass_kg")
+        cycles = 0
+        for k in range(2 if self.second_pass else 1):
+            if k == 1:                    # the edits now read the first run's cycle; go on from its end state
+                for f in self.second_pass:
+                    f(self)
+                kw["initial_state"] = self.final_state
+                kw["min_cycles"] = min(int(kw.get("min_cycles", WARM_CYCLES[0])), WARM_CYCLES[0])
+                kw["max_cycles"] = min(int(kw.get("max_cycles", WARM_CYCLES[1])), WARM_CYCLES[1])
+            labs, pos, info = simulate_cycle(self.layout, self.driver, tau, params=self.params,
+                                             spar_flex=self.spar_flex, extra_terms=self.terms,
+                                             model_edits=self.edits, labels=(root, *labels), **kw)
+            cycles += int(info.get("cycles_run", 0))
+            self.final_state = info.pop("final_state")
+            self.cycle_links = info.pop("cycle_links_m")
+            self.link_mass = info.pop("link_mass_kg")
+        info["cycles_run"] = cycles
         self.info = info
         return pos[:, 1:] - pos[:, :1]
 

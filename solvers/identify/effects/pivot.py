@@ -14,10 +14,12 @@ translating wing adds its mass to the hub's). The steady cycle is periodic, so p
 
 computed from the run's own cycle (:class:`~.base.WingCycle`). The bearing's acceleration also loads
 every link by −m_i ü: the run is made in the mount's frame with gravity g − ü ẑ (``base_gravity``; the
-kernel's periodic gravity), ü from the rigid wing's first moment — without it the tip's bounce on the CSA
-benchtop at k = 1800 N/m misses the independent engine's by 1.3 mm (the CCM's mode near the 3rd harmonic
-answers the mount's acceleration), with it by 0.4 mm (the flexing part of G left out of ü), against 0.1 mm
-without a bearing (docs/decisions.md, session 12, pivot22).
+kernel's periodic gravity), ü in a first run from the rigid wing's first moment, then, in a second run from
+the first's end state (``DSNMSetup.second_pass``), from the first run's own. On the CSA benchtop at
+k = 1800 N/m against the independent engine with a vertical slider (truth values, clean markers) the tip's
+bounce misses by 1.26 mm without the base load (the CCM's mode near the 3rd harmonic answers the mount's
+acceleration), 0.43 mm with the first run's, 0.14 mm with the second's — the model-form floor without a
+bearing is 0.10 mm (docs/decisions.md, session 12, pivot22). A run of this candidate costs ≈ 2 plain runs.
 Every spar marker moves by u ẑ; the wing-root marker WR sits on the clamped body and does not; the
 driver marker (S020, on the hub) does, so the measured driver angle is that of WR → S020 + u ẑ, not
 φD (a 1 mm bounce at 20 mm is 3° — the driver prior accounts for it, ``select.Problem.prior_residual``).
@@ -75,19 +77,20 @@ BASE_HARMONICS = 12
 
 
 def base_gravity(model, driver, compliance_m_per_n: float, hub_mass_kg: float = 0.0,
-                 harmonics: int = BASE_HARMONICS, samples: int = 256) -> np.ndarray:
+                 harmonics: int = BASE_HARMONICS, samples: int = 256, cycle: WingCycle | None = None) -> np.ndarray:
     """The model's gravity with the mount's acceleration in it, ``model.grav`` of the form of
-    ``solvers.dsnm.kernel._gravity_at``: g − ü ẑ, ü from :func:`bearing_motion` of the *rigid* wing's first
-    moment G = S1 (0, cos φD, sin φD) (S1 = Σ m_i s_i, the links' CM stations; the run's own G, with the
-    spar's flexing, sets the markers' bounce afterwards — the two differ by the flexing's part of G)."""
+    ``solvers.dsnm.kernel._gravity_at``: g − ü ẑ, ü from :func:`bearing_motion` of ``cycle``'s first moment
+    (a run's own, with the spar's flexing) or, without one, of the *rigid* wing's G = S1 (0, cos φD, sin φD)
+    (S1 = Σ m_i s_i, the links' CM stations)."""
     f = float(driver.frequency_hz)
-    tau = np.arange(samples) / samples
-    phi = np.asarray(driver(tau / f), float)
     m = np.asarray(model.mass, float)
-    S1 = float(np.sum(m * np.array([L.cm_station_m for L in model.links])))
-    G = S1 * np.c_[np.zeros(samples), np.cos(phi), np.sin(phi)]
-    u = bearing_motion(WingCycle(tau, G, float(np.sum(m)), f), compliance_m_per_n, hub_mass_kg)
-    U = np.fft.rfft(u)[1:harmonics + 1] / samples
+    if cycle is None:
+        tau = np.arange(samples) / samples
+        phi = np.asarray(driver(tau / f), float)
+        S1 = float(np.sum(m * np.array([L.cm_station_m for L in model.links])))
+        cycle = WingCycle(tau, S1 * np.c_[np.zeros(samples), np.cos(phi), np.sin(phi)], float(np.sum(m)), f)
+    u = bearing_motion(cycle, compliance_m_per_n, hub_mass_kg)
+    U = np.fft.rfft(u)[1:harmonics + 1] / u.size
     w = 2 * math.pi * f * np.arange(1, U.size + 1)
     a, b = 2 * U.real, -2 * U.imag                    # u = u0 + Σ a_n cos nωt + b_n sin nωt
     g0 = np.asarray(model.grav, float)[:3]
@@ -97,15 +100,21 @@ def base_gravity(model, driver, compliance_m_per_n: float, hub_mass_kg: float = 
 
 
 def hook(st, v: Mapping[str, float]) -> None:
-    """Put the mount's acceleration into the run: every link feels −m_i ü (``base_gravity``)."""
+    """Put the mount's acceleration into the run: every link feels −m_i ü (``base_gravity``) — in a first
+    run ü from the rigid wing's momentum, in the second (``DSNMSetup.second_pass``) from the first run's own."""
     c = float(v.get("pivot_compliance_m_per_n", 0.0))
     if c > 0:
         mh = float(v.get("pivot_hub_mass_kg", 0.0))
         drv = st.driver
+        ran = {"cycle": None}
 
         def edit(model, _c=c, _mh=mh, _d=drv):
-            model.grav = base_gravity(model, _d, _c, _mh)
+            model.grav = base_gravity(model, _d, _c, _mh, cycle=ran["cycle"])
+
+        def after(setup):
+            ran["cycle"] = WingCycle.of(setup)
         st.add_edit(edit)
+        st.second_pass.append(after)
 
 
 def mount_motion(cycle: WingCycle, v: Mapping[str, float]) -> np.ndarray:
