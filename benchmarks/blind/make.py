@@ -497,8 +497,15 @@ def build(case: Case, truth: dict, drv, gravity: bool = True, tip_force=None) ->
         return [0, 0, 0, float(drv(t)), 0, 0]
 
     if "pivot_z" in eff:
-        # the pivot gives in z: free z translation of the hub, a spring-damper to ground carries it
-        mbs.CreateGenericJoint(bodyNumbers=[ground, hub], position=[0, 0, 0], constrainedAxes=[1, 1, 0, 1, 1, 1],
+        # the pivot gives in z: a light slider on a vertical (global z) prismatic joint carries the hub, which turns
+        # on it with the driver; a spring-damper to ground carries it. (Until session 12 the hub's own joint freed z
+        # in the joint frame that turns with the driver offset — a slide along the hub's turned z axis, sprung
+        # vertically, which no rig has and which moved the hub along y as well; docs/decisions.md, session 12.)
+        slider = mbs.CreateRigidBody(referencePosition=[0, 0, 0], inertia=RigidBodyInertia(
+            mass=1e-4, inertiaTensor=np.diag([1e-9, 1e-9, 1e-9])), gravity=grav)
+        mbs.CreateGenericJoint(bodyNumbers=[ground, slider], position=[0, 0, 0], constrainedAxes=[1, 1, 0, 1, 1, 1],
+                               useGlobalFrame=True)
+        mbs.CreateGenericJoint(bodyNumbers=[slider, hub], position=[0, 0, 0], constrainedAxes=[1, 1, 1, 1, 1, 1],
                                useGlobalFrame=True, offsetUserFunction=offset)
         mg = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground, localPosition=[0, 0, 0]))
         mh = mbs.AddMarker(MarkerBodyPosition(bodyNumber=hub, localPosition=[0, -0.01, 0]))
