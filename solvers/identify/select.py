@@ -1009,9 +1009,15 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
 
 #: a structural candidate challenges a named winner when its screened Δχ² exceeds CHALLENGE × the winner's
 #: refitted χ² gain, and replaces it when its BIC is lower by more than CHALLENGE_MARGIN (0: no challenge;
-#: docs/decisions.md, "structural challengers", issue 16, session 11)
-CHALLENGE = 1.2
+#: docs/decisions.md, "structural challengers", issue 16, session 11). 1.05 (was 1.2): the screens of the
+#: smooth structural candidates measured on the blind suite predict their refit gain within 8 % (0.99–1.08),
+#: so one screening 5 % above the winner's gain can win (session 12, sel22)
+CHALLENGE = 1.05
 CHALLENGE_MARGIN = 20.0
+#: … and a candidate whose linearised screen is a poor predictor (``Effect.linear_screen`` False: a dead band)
+#: challenges from this fraction of the winner's gain (the best-screened such one, one a round): the mount's
+#: play screened 0.6× its refit gain (session 12, sel22)
+CHALLENGE_NONLINEAR = 0.5
 
 
 def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects, ambiguity_margin,
@@ -1142,13 +1148,18 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                     scr2 = screen(problem, base, rest)
                     scr_all += scr2
                     chall = [c for c in scr2[:n_refit] if c.predicted_dchi2 > CHALLENGE * gain]
+                    nl = next((c for c in scr2 if not problem.effects[c.effect].linear_screen and c not in chall
+                               and c.predicted_dchi2 > CHALLENGE_NONLINEAR * gain), None)
+                    chall += [nl] if nl is not None else []
                     for c in chall:
                         rep(frac + 0.18, f"refitting with {c.effect} (challenging {best})")
-                        fr = refit_one(c.effect, c.start, 20)
+                        # it matters only below the round's best BIC + the ambiguity margin (early stop)
+                        fr = refit_one(c.effect, c.start, 20,
+                                       beat=refits[best].bic + ambiguity_margin if early_stop else None)
                         if c.effect in problem.failed:
                             continue
                         refits[c.effect] = fr
-                        if acceptable(fr, c.effect):
+                        if fr.stopped_early is None and acceptable(fr, c.effect):
                             passing[c.effect] = fr
                             if fr.bic < refits[best].bic - CHALLENGE_MARGIN:
                                 best = c.effect

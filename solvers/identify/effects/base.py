@@ -80,6 +80,11 @@ class Effect:
     #: a compound candidate (:func:`compound`): these effects fitted together as one candidate; once
     #: accepted they enter the model as themselves
     parts: tuple[str, ...] = ()
+    #: False when the linearised screen is known to be a poor predictor of its refit — a response that is
+    #: not differentiable at the no-effect value (a dead band: its play's column at a probe of the size of
+    #: the joint's own angle predicted Δχ² 3097 for a refit gain of 5212 on the blind mount backlash); such a
+    #: structural candidate challenges a named winner from :data:`select.CHALLENGE_NONLINEAR` × its gain
+    linear_screen: bool = True
 
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)

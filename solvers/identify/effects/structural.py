@@ -287,7 +287,9 @@ def _mount_skew_joint_effect(b: int = 2) -> Effect:
     """A compliant mount joint of its own (a candidate from round 1) whose compliant axis is tilted from
     flapping toward joint axis b (2: sweep) by α: stiffness 1/c about that axis, the other two 10×
     stiffer (``add_mount_joint``), the matrix turned by α (:func:`skew_matrix`). With c absent there is
-    no joint, so α's screening column is 0 and the screen sees the mount compliance; the refit turns α."""
+    no joint, so α is probed on a mount of the probe compliance (``probe_with``; probed from c = 0, α's
+    column was 0 and the mount compliance alone, absorbed by Es, screened Δχ² 0 on the blind mount-skew
+    case: 28256 with it, first of the round; docs/decisions.md, issue 16, session 12, sel22)."""
     from .clamp import add_mount_joint
 
     name = f"mount:skew_{_AX[b]}"
@@ -317,7 +319,7 @@ def _mount_skew_joint_effect(b: int = 2) -> Effect:
                    Parameter(pa, -0.8, 0.8, 0.0, probe=0.1, label=f"α (mount φ→{_AX[b]})", unit="rad",
                              report_scale=DEG, report_unit="°")),
                   "all markers in proportion to span, x and z, where the root moment is large", dsnm=hook,
-                  place=where, axis=axis, kind="structural", expensive=True)
+                  place=where, axis=axis, kind="structural", expensive=True, probe_with=((pc, 0.01),))
 
 
 #: the dead-band mount's stiffness outside its play when its own compliance is 0: as stiff as the
@@ -366,7 +368,8 @@ def _mount_backlash_effect() -> Effect:
                    Parameter(pb, 0.0, math.radians(3.0), 0.0, probe=1e-3, label="b (play)", unit="rad",
                              report_scale=DEG, report_unit="°")),
                   "all markers in proportion to span, z, at the stroke transitions (the root moment reverses)",
-                  dsnm=hook, place=where, axis=AXIS_WORDS[0], kind="structural", expensive=True)
+                  dsnm=hook, place=where, axis=AXIS_WORDS[0], kind="structural", expensive=True,
+                  linear_screen=False)
 
 
 #: joint-law forms at the CCM hinge, about flapping (name → (n params, probe, words, unit))
