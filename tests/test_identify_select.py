@@ -395,3 +395,94 @@ def test_a_structural_candidate_that_explains_clearly_more_wins_over_a_named_one
     monkeypatch.setattr(sel, "CHALLENGE", 0.0)
     res0 = search(problem())
     assert next(st.accepted for st in res0.steps if st.accepted) == "eff_N"
+
+
+def _twins_apart(s, sh, size_chi2: float):
+    """Two candidates B + D and B − D around the truth B: D (fore-aft, along x, 3 cycles a stroke) scaled to
+    ``size_chi2`` in χ² over the training cycles, so both fit B equally (their residual is D either way)."""
+    d = s.distance_m[None, :] / 0.5
+    D = np.zeros_like(s.mean_m)
+    D[:, :, 0] = d * np.sin(6 * np.pi * s.tau[:, None])
+    p0 = LinearProblem(s, {"es": sh["es"]}, s.mean_m)
+    D *= math.sqrt(size_chi2 / float(np.sum(p0.weighted(s.mean_m + D, p0.train) ** 2)))
+    return D
+
+
+def test_two_candidates_whose_refits_the_held_out_noise_cannot_rank_are_a_or_b(monkeypatch):
+    """B + D and B − D fit the truth B equally: what separates their χ² is the noise alone, 2‖2D/σ‖ on the
+    held-out cycles (``heldout_z``), though their training BIC differ by more than the 6 of the BIC rule
+    (this seed: the BIC rule alone reports one). A clear winner (B against B + 3D) is reported alone."""
+    import solvers.identify.select as sel
+    from solvers.identify import build_diagnosis
+
+    s = _samples()
+    sh = _shapes(s)
+    D = _twins_apart(s, sh, 400.0)
+    sig = {"es": sh["es"], "eff_plus": sh["B"] + D, "eff_minus": sh["B"] - D}
+    p = LinearProblem(s, sig, s.mean_m - sh["B"])
+    res = search(p, structural=False)
+    step = next(st for st in res.steps if st.accepted)
+    other = ({"eff_plus", "eff_minus"} - {step.accepted}).pop()
+    a, b = step.refits[step.accepted], step.refits[other]
+    assert b.bic - a.bic > 6.0                                   # the BIC rule alone would pick one …
+    assert sel.heldout_z(p, a, b) < sel.AMBIGUITY_Z and b.stopped_early is None
+    assert step.ambiguous == (other,)                            # … the held-out noise cannot rank them
+    f = build_diagnosis(p, res, 0.0).findings[0]
+    assert f.title == f"effect {step.accepted[4:]} or effect {other[4:]}" and f.ambiguous_with == [other]
+    assert "would separate them" in f.separation and "rig frame" not in f.separation   # both act on the dynamics
+    monkeypatch.setattr(sel, "AMBIGUITY_Z", 0.0)
+    res0 = search(LinearProblem(s, sig, s.mean_m - sh["B"]), structural=False)
+    assert next(st for st in res0.steps if st.accepted).ambiguous == ()
+    monkeypatch.undo()
+    # a clear winner: B against B + 3D (3D leaves 9 × 400 in χ², far beyond the noise of the difference)
+    sig2 = {"es": sh["es"], "eff_B": sh["B"], "eff_off": sh["B"] + 3.0 * D}
+    res2 = search(LinearProblem(s, sig2, s.mean_m - sh["B"]), structural=False)
+    step2 = next(st for st in res2.steps if st.accepted)
+    assert step2.accepted == "eff_B" and step2.ambiguous == ()
+    assert sel.heldout_z(LinearProblem(s, sig2, s.mean_m - sh["B"]), step2.refits["eff_B"],
+                         step2.refits["eff_off"]) > 5.0
+
+
+def test_a_dead_band_whose_screen_underestimates_it_challenges_from_half_the_winners_gain(monkeypatch):
+    """A structural candidate whose markers are nonlinear in its parameter — p·B + (p² − p)·C + (2p − p²)·F,
+    so its shape at the probe (B + F) is not its shape at the truth p = 2 (2B + 2C) — screens at 2/3 of the
+    named winner's gain (B alone) though its refit gains more; declared ``linear_screen=False`` it is refitted
+    as a challenger from CHALLENGE_NONLINEAR × that gain and wins; declared linear (the default) it is never
+    refitted in that round and the named one wins."""
+    import solvers.identify.select as sel
+
+    s = _samples()
+    sh = _shapes(s)
+    B, C = sh["B"], sh["C"]
+    F = np.zeros_like(s.mean_m)
+    F[:, :, 0] = s.distance_m[None, :] * np.sin(6 * np.pi * s.tau[:, None])
+    p0 = LinearProblem(s, {"es": sh["es"]}, s.mean_m)
+    size = {n: float(np.sum(sel._wcol(p0, a, p0.train) ** 2)) for n, a in (("B", B), ("C", C), ("F", F))}
+    C = C * math.sqrt(0.05 * size["B"] / size["C"])       # the truth's part the named B lacks: 5 % of B's χ²
+    F = F * math.sqrt(0.5 * size["B"] / size["F"])        # the probe's part the truth lacks
+
+    class NonlinearProblem(LinearProblem):
+        def _cycle(self, values, effects):
+            (cs, pred), out = super()._cycle(values, [e for e in effects if e != "str_NL"])
+            if "str_NL" in effects:
+                p = values.get("str_NL.p", 0.0)
+                pred = pred + p * B + (p * p - p) * C + (2 * p - p * p) * F
+            return (cs, pred), out
+
+    def run(linear: bool):
+        p = NonlinearProblem(s, {"es": sh["es"], "eff_N": B}, s.mean_m - 2.0 * B - 2.0 * C)
+        p.effects["str_NL"] = Effect("str_NL", "a structural test candidate", "a test mechanism " * 4,
+                                     "a test term " * 3, (Parameter("str_NL.p", 0.0, 5.0, 0.0, probe=1.0),),
+                                     "a test signature " * 2, output=lambda m, v: m, place="there", axis="x",
+                                     kind="structural", linear_screen=linear)
+        res = search(p, max_effects=1)
+        return next(st for st in res.steps if st.accepted)
+
+    st = run(False)
+    named_gain = st.base.chi2_train - st.refits["eff_N"].chi2_train
+    screened = next(c.predicted_dchi2 for c in st.screening if c.effect == "str_NL")
+    assert sel.CHALLENGE_NONLINEAR * named_gain < screened < sel.CHALLENGE * named_gain   # only the dead-band rule
+    assert st.accepted == "str_NL"
+    assert st.refits["str_NL"].values["str_NL.p"] == pytest.approx(2.0, abs=0.05)
+    assert st.refits["str_NL"].bic < st.refits["eff_N"].bic - sel.CHALLENGE_MARGIN
+    assert run(True).accepted == "eff_N"

@@ -357,7 +357,7 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
         amb = list(st.ambiguous)
         sep = ""
         if amb:
-            sep = _separation(problem, fr, st.refits[amb[0]])
+            sep = _separation(problem, fr, st.refits[amb[0]], st.accepted, amb[0])
             evidence += (" The data cannot tell it from " + " or ".join(problem.effects[a].title for a in amb)
                          + f" (ΔBIC within {st.refits[amb[0]].bic - fr.bic:.1f}). {sep}")
         try:
@@ -456,17 +456,30 @@ def _with_refinements(problem: Problem, res: SearchResult, findings: list, refin
     return findings
 
 
-def _separation(problem: Problem, a: FitResult, b: FitResult) -> str:
-    """What would separate two models the data cannot tell apart: where their predictions differ most
-    (marker, axis, phase), and whether that difference stands above the noise of one more cycle."""
+def _separation(problem: Problem, a: FitResult, b: FitResult, na: str = "", nb: str = "") -> str:
+    """What would separate two models the data cannot tell apart (effects ``na``, ``nb``): where their
+    predictions differ most (marker, axis, phase), and the measurement that would tell them apart — a marker
+    fixed to the rig when one of them acts on the measurement only (a camera rotation moves such a marker, a
+    change of the dynamics does not), a marker at each one's place when they act at different places, more
+    cycles, another flapping frequency."""
     s = problem.samples
     d = a.pred_m - b.pred_m
     d[~np.isfinite(s.y_m)] = np.nan
     loc = localise(d, s.tau, s.sigma_m, s.phase_tau, s.labels, s.distance_m, mean_params=2 * s.mean_harmonics + 1)
     mk = loc.markers[-1] if loc.markers else s.labels[-1]
+    ea, eb = problem.effects.get(na), problem.effects.get(nb)
+    extra = ""
+    if ea is not None and eb is not None:
+        meas = [e for e in (ea, eb) if e.dsnm is None]
+        if len(meas) == 1:
+            extra = (f"a marker fixed to the rig frame (on the clamp or the driver's arm, which {meas[0].title} moves "
+                     "and a change of the wing's dynamics does not), ")
+        elif ea.place and eb.place and ea.place != eb.place:
+            extra = f"a marker at {ea.place} and one at {eb.place}, "
     return (f"They differ most at {', '.join(loc.markers)} in {loc.axis}, {loc.phases and 'at ' + '/'.join(loc.phases)} "
-            f"(peak {loc.peak_ratio:.2f}× the single-sample scatter): a marker beyond {mk}, more cycles, or a recording at "
-            f"another flapping frequency (the two laws scale differently with speed and amplitude) would separate them.")
+            f"(peak {loc.peak_ratio:.2f}× the single-sample scatter): {extra}a marker beyond {mk}, more cycles, or a "
+            f"recording at another flapping frequency (the two laws scale differently with speed and amplitude) would "
+            f"separate them.")
 
 
 def diagnose(recording, rig, *, candidates=None, structural: bool = True, progress: Progress | None = None,

@@ -21,7 +21,8 @@
    (never fitted) must drop by more than ``heldout_margin``.
 5. After each acceptance re-test every earlier accepted effect in the current model and drop
    what no longer pays (backward step); widen a bound an effect parameter sits at and refit; report
-   a passing rival within ``ambiguity_margin`` of the winner's BIC as "A or B".
+   a passing rival within ``ambiguity_margin`` of the winner's BIC, or whose held-out χ² differs from the
+   winner's by less than :data:`AMBIGUITY_Z` noise deviations (:func:`heldout_z`), as "A or B".
 6. Repeat until no candidate passes; if a significant residual remains, try the unnamed,
    regularised joint torque where the localisation points (:mod:`.effects.nonparametric`); then say
    what remains and whether it stands above the noise floor. A candidate whose simulation fails
@@ -51,7 +52,7 @@ from .recording import CycleSamples
 
 __all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
            "at_noise_floor", "at_absent_bound", "indistinct", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES",
-           "origin_specs", "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL"]
+           "origin_specs", "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL", "heldout_z", "AMBIGUITY_Z"]
 
 
 class BudgetExhausted(RuntimeError):
@@ -826,7 +827,8 @@ class Step:
     """One round of the search: the base fit, the screening, the refits, the accepted one (or None);
     dropped: effects the backward step removed after this acceptance, each with the refit without it
     ({name: FitResult of the model without it}); ambiguous: rivals the data cannot tell apart from the
-    accepted one (ΔBIC within ``ambiguity_margin``, both passing); widened: parameters whose bound
+    accepted one (ΔBIC within ``ambiguity_margin`` or held-out χ² within :data:`AMBIGUITY_Z` noise deviations,
+    both passing); widened: parameters whose bound
     was widened (name → (old, new) bounds)."""
 
     base: FitResult
@@ -883,6 +885,28 @@ def pays(fr: FitResult, base: FitResult, bic_margin: float, heldout_margin: floa
     """An effect pays when adding it (``base`` → ``fr``) lowers the training BIC by more than
     ``bic_margin`` AND the held-out χ² by more than ``heldout_margin``."""
     return fr.bic - base.bic < -bic_margin and fr.chi2_held - base.chi2_held < -heldout_margin
+
+
+#: two passing refits are also "A or B" when their held-out χ² differ by less than this many standard
+#: deviations of what the recording's noise alone gives that difference (:func:`heldout_z`)
+AMBIGUITY_Z = 2.0
+
+
+def heldout_z(problem: Problem, a: FitResult, b: FitResult) -> float:
+    """How many noise standard deviations the held-out χ² of fits ``a`` and ``b`` differ by (data part).
+
+    With residuals r = e + m (e the noise, independent N(0, σ²) samples; m the model's systematic error) the
+    difference Σ(r_b² − r_a²) over the held-out samples has noise variance 4 Σ((pred_a − pred_b)/σ)² (a
+    paired, Vuong-type test with known σ): two models whose predictions differ much but whose held-out fit
+    differs within ≈ 2 such deviations are not told apart by these cycles, however large the training
+    ΔBIC. inf when the predictions are identical and the χ² differ, 0 when both are identical."""
+    ra = problem.weighted(a.pred_m, problem.held)
+    rb = problem.weighted(b.pred_m, problem.held)
+    diff = float(rb @ rb - ra @ ra)
+    sd = 2.0 * float(np.sqrt(np.sum((ra - rb) ** 2)))
+    if sd == 0.0:
+        return 0.0 if diff == 0.0 else math.inf
+    return abs(diff) / sd
 
 
 def at_bounds(problem: Problem, fr: FitResult) -> dict:
@@ -1151,11 +1175,17 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                     nl = next((c for c in scr2 if not problem.effects[c.effect].linear_screen and c not in chall
                                and c.predicted_dchi2 > CHALLENGE_NONLINEAR * gain), None)
                     chall += [nl] if nl is not None else []
+                    # in the order of what each may gain: its screen, a dead band's up to 1/CHALLENGE_NONLINEAR × it
+                    chall.sort(key=lambda c: -c.predicted_dchi2 / (1.0 if problem.effects[c.effect].linear_screen
+                                                                   else CHALLENGE_NONLINEAR))
                     for c in chall:
                         rep(frac + 0.18, f"refitting with {c.effect} (challenging {best})")
-                        # it matters only below the round's best BIC + the ambiguity margin (early stop)
+                        # it matters only below the round's best BIC + the ambiguity margin (early stop; not for a
+                        # dead band, whose gain per evaluation grows as its play opens: stopped at −4184 on the blind
+                        # mount backlash, it ends at −5201)
+                        lin = problem.effects[c.effect].linear_screen
                         fr = refit_one(c.effect, c.start, 20,
-                                       beat=refits[best].bic + ambiguity_margin if early_stop else None)
+                                       beat=refits[best].bic + ambiguity_margin if early_stop and lin else None)
                         if c.effect in problem.failed:
                             continue
                         refits[c.effect] = fr
@@ -1191,7 +1221,19 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             if at_bounds(problem, refits[best]):
                 fr, widened, _still = _widen(problem, refits[best], max_widen, 20)
                 refits[best] = fr
-            ambiguous = tuple(n for n, fr in passing.items() if n != best and fr.bic - refits[best].bic < ambiguity_margin)
+            for n, fr in list(passing.items()):
+                # a rival stopped early that the held-out noise cannot rank below the winner even at its last
+                # iterate (an upper bound of its χ²) is fitted to its end: it may be "A or B"
+                if n != best and fr.stopped_early is not None and heldout_z(problem, refits[best], fr) < AMBIGUITY_Z:
+                    rep(frac + 0.19, f"refitting {n} to its end (the held-out cycles may not tell it from {best})")
+                    fr = refits[n] = refit_one(n, fr.values, 20)
+                    if n in problem.failed or not acceptable(fr, n):
+                        del passing[n]
+                    else:
+                        passing[n] = fr
+            ambiguous = tuple(n for n, fr in passing.items() if n != best and (
+                fr.bic - refits[best].bic < ambiguity_margin
+                or (fr.stopped_early is None and heldout_z(problem, refits[best], fr) < AMBIGUITY_Z)))
             new_effects = problem.effects[best].parts or (best,)
             accepted.extend(new_effects)
             new_base = refits[best]
