@@ -448,8 +448,11 @@ def test_a_dead_band_whose_screen_underestimates_it_challenges_from_half_the_win
     so its shape at the probe (B + F) is not its shape at the truth p = 2 (2B + 2C) — screens at 2/3 of the
     named winner's gain (B alone) though its refit gains more; declared ``linear_screen=False`` it is refitted
     as a challenger from CHALLENGE_NONLINEAR × that gain and wins; declared linear (the default) it is never
-    refitted in that round and the named one wins."""
+    refitted in that round and the named one wins. (The rule is off by default, CHALLENGE_NONLINEAR = 0: on the
+    blind suite it cost without gain; tested here at 0.5.)"""
     import solvers.identify.select as sel
+
+    monkeypatch.setattr(sel, "CHALLENGE_NONLINEAR", 0.5)
 
     s = _samples()
     sh = _shapes(s)
@@ -486,3 +489,5 @@ def test_a_dead_band_whose_screen_underestimates_it_challenges_from_half_the_win
     assert st.refits["str_NL"].values["str_NL.p"] == pytest.approx(2.0, abs=0.05)
     assert st.refits["str_NL"].bic < st.refits["eff_N"].bic - sel.CHALLENGE_MARGIN
     assert run(True).accepted == "eff_N"
+    monkeypatch.setattr(sel, "CHALLENGE_NONLINEAR", 0.0)          # off: the named one wins
+    assert run(False).accepted == "eff_N"

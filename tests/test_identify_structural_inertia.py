@@ -179,6 +179,16 @@ def test_mount_skew_needs_the_mount_and_turns_its_axis():
         f(model)
     assert model.sK[model.spring_index("clamp")] == pytest.approx(skew_matrix(np.diag([50.0, 500.0, 500.0]), 0, 2, 0.3))
     assert not setup_for(lay, None, {own.params[1].name: 0.3}, [own]).edits      # no mount, no skew
+    # … so its axis is screened on a mount of the probe compliance (select._screen_one holds probe_with while
+    # α is probed): the α column's model has the skewed joint (from c = 0 it had none: Δχ² 0 on the blind case)
+    held = dict(own.probe_with)
+    assert held == {own.params[0].name: own.params[0].probe}
+    st = setup_for(lay, None, {**held, own.params[1].name: own.params[1].probe}, [own])
+    model = build_model(st.layout, spar_flex=True)
+    for f in st.edits:
+        f(model)
+    K = model.sK[model.spring_index("clamp")]
+    assert K[0, 2] == pytest.approx((100.0 - 1000.0) * math.sin(0.1) * math.cos(0.1))   # K_φψ = (K_φ − K_ψ) s c
 
 
 def test_added_compliance_divides_one_axis_stiffness_only():

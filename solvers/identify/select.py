@@ -1039,9 +1039,12 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
 CHALLENGE = 1.05
 CHALLENGE_MARGIN = 20.0
 #: … and a candidate whose linearised screen is a poor predictor (``Effect.linear_screen`` False: a dead band)
-#: challenges from this fraction of the winner's gain (the best-screened such one, one a round): the mount's
-#: play screened 0.6× its refit gain (session 12, sel22)
-CHALLENGE_NONLINEAR = 0.5
+#: challenges from this fraction of the winner's gain (the best-screened such one, one a round); 0: off. Off:
+#: measured at 0.5 on the blind suite (session 12, sel22), the mount's play (screened 0.76× the drag's gain on
+#: backlash-mount-ccm) refitted to ΔBIC −4185…−4403 in 20 evaluations (path-dependent, not converged; 35 s
+#: CPU) against a link force's −4302, so the case stayed wrong, and on softening it took round 2 from a
+#: spurious friction (−377) as a spurious play (−455): cost without gain
+CHALLENGE_NONLINEAR = 0.0
 
 
 def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max_effects, ambiguity_margin,
@@ -1173,7 +1176,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                     scr_all += scr2
                     chall = [c for c in scr2[:n_refit] if c.predicted_dchi2 > CHALLENGE * gain]
                     nl = next((c for c in scr2 if not problem.effects[c.effect].linear_screen and c not in chall
-                               and c.predicted_dchi2 > CHALLENGE_NONLINEAR * gain), None)
+                               and c.predicted_dchi2 > CHALLENGE_NONLINEAR * gain), None) if CHALLENGE_NONLINEAR else None
                     chall += [nl] if nl is not None else []
                     # in the order of what each may gain: its screen, a dead band's up to 1/CHALLENGE_NONLINEAR × it
                     chall.sort(key=lambda c: -c.predicted_dchi2 / (1.0 if problem.effects[c.effect].linear_screen
