@@ -491,3 +491,5 @@ def test_a_dead_band_whose_screen_underestimates_it_challenges_from_half_the_win
     assert run(True).accepted == "eff_N"
     monkeypatch.setattr(sel, "CHALLENGE_NONLINEAR", 0.0)          # off: the named one wins
     assert run(False).accepted == "eff_N"
+    monkeypatch.setattr(sel, "CHALLENGE", 0.5)                    # … unless it screens above CHALLENGE × the gain
+    assert run(False).accepted == "str_NL"

@@ -1034,8 +1034,8 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
 #: a structural candidate challenges a named winner when its screened Δχ² exceeds CHALLENGE × the winner's
 #: refitted χ² gain, and replaces it when its BIC is lower by more than CHALLENGE_MARGIN (0: no challenge;
 #: docs/decisions.md, "structural challengers", issue 16, session 11). 1.05 (was 1.2): the screens of the
-#: smooth structural candidates measured on the blind suite predict their refit gain within 8 % (0.99–1.08),
-#: so one screening 5 % above the winner's gain can win (session 12, sel22)
+#: smooth candidates measured on the blind suite are 0.93–1.01 of their refit gains (within 8 %), so one
+#: screening 5 % above the winner's gain can win (session 12, sel22)
 CHALLENGE = 1.05
 CHALLENGE_MARGIN = 20.0
 #: … and a candidate whose linearised screen is a poor predictor (``Effect.linear_screen`` False: a dead band)
@@ -1179,8 +1179,9 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                                and c.predicted_dchi2 > CHALLENGE_NONLINEAR * gain), None) if CHALLENGE_NONLINEAR else None
                     chall += [nl] if nl is not None else []
                     # in the order of what each may gain: its screen, a dead band's up to 1/CHALLENGE_NONLINEAR × it
-                    chall.sort(key=lambda c: -c.predicted_dchi2 / (1.0 if problem.effects[c.effect].linear_screen
-                                                                   else CHALLENGE_NONLINEAR))
+                    chall.sort(key=lambda c: -c.predicted_dchi2 / (
+                        CHALLENGE_NONLINEAR if CHALLENGE_NONLINEAR and not problem.effects[c.effect].linear_screen
+                        else 1.0))
                     for c in chall:
                         rep(frac + 0.18, f"refitting with {c.effect} (challenging {best})")
                         # it matters only below the round's best BIC + the ambiguity margin (early stop; not for a
