@@ -21,7 +21,8 @@
    (never fitted) must drop by more than ``heldout_margin``.
 5. After each acceptance re-test every earlier accepted effect in the current model and drop
    what no longer pays (backward step); widen a bound an effect parameter sits at and refit; report
-   a passing rival within ``ambiguity_margin`` of the winner's BIC as "A or B".
+   a passing rival within ``ambiguity_margin`` of the winner's BIC, or whose held-out χ² differs from the
+   winner's by less than :data:`AMBIGUITY_Z` noise deviations (:func:`heldout_z`), as "A or B".
 6. Repeat until no candidate passes; if a significant residual remains, try the unnamed,
    regularised joint torque where the localisation points (:mod:`.effects.nonparametric`); then say
    what remains and whether it stands above the noise floor. A candidate whose simulation fails
@@ -52,7 +53,7 @@ from .synthetic import periodic_interpolator as _periodic
 
 __all__ = ["FitResult", "Problem", "refit", "screen", "Candidate", "search", "SearchResult", "driver_specs",
            "at_noise_floor", "at_absent_bound", "indistinct", "BudgetExhausted", "SmallestEffect", "effect_size", "ORIGIN_NAMES",
-           "origin_specs", "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL"]
+           "origin_specs", "Jacobian", "REFIT_JACOBIAN", "COLUMN_CYCLES", "COLUMN_STEADY_REL", "heldout_z", "AMBIGUITY_Z"]
 
 
 class BudgetExhausted(RuntimeError):
@@ -873,7 +874,8 @@ class Step:
     """One round of the search: the base fit, the screening, the refits, the accepted one (or None);
     dropped: effects the backward step removed after this acceptance, each with the refit without it
     ({name: FitResult of the model without it}); ambiguous: rivals the data cannot tell apart from the
-    accepted one (ΔBIC within ``ambiguity_margin``, both passing); widened: parameters whose bound
+    accepted one (ΔBIC within ``ambiguity_margin`` or held-out χ² within :data:`AMBIGUITY_Z` noise deviations,
+    both passing); widened: parameters whose bound
     was widened (name → (old, new) bounds)."""
 
     base: FitResult
@@ -930,6 +932,28 @@ def pays(fr: FitResult, base: FitResult, bic_margin: float, heldout_margin: floa
     """An effect pays when adding it (``base`` → ``fr``) lowers the training BIC by more than
     ``bic_margin`` AND the held-out χ² by more than ``heldout_margin``."""
     return fr.bic - base.bic < -bic_margin and fr.chi2_held - base.chi2_held < -heldout_margin
+
+
+#: two passing refits are also "A or B" when their held-out χ² differ by less than this many standard
+#: deviations of what the recording's noise alone gives that difference (:func:`heldout_z`)
+AMBIGUITY_Z = 2.0
+
+
+def heldout_z(problem: Problem, a: FitResult, b: FitResult) -> float:
+    """How many noise standard deviations the held-out χ² of fits ``a`` and ``b`` differ by (data part).
+
+    With residuals r = e + m (e the noise, independent N(0, σ²) samples; m the model's systematic error) the
+    difference Σ(r_b² − r_a²) over the held-out samples has noise variance 4 Σ((pred_a − pred_b)/σ)² (a
+    paired, Vuong-type test with known σ): two models whose predictions differ much but whose held-out fit
+    differs within ≈ 2 such deviations are not told apart by these cycles, however large the training
+    ΔBIC. inf when the predictions are identical and the χ² differ, 0 when both are identical."""
+    ra = problem.weighted(a.pred_m, problem.held)
+    rb = problem.weighted(b.pred_m, problem.held)
+    diff = float(rb @ rb - ra @ ra)
+    sd = 2.0 * float(np.sqrt(np.sum((ra - rb) ** 2)))
+    if sd == 0.0:
+        return 0.0 if diff == 0.0 else math.inf
+    return abs(diff) / sd
 
 
 def at_bounds(problem: Problem, fr: FitResult) -> dict:
@@ -1056,9 +1080,18 @@ def search(problem: Problem, *, candidates: Sequence[str] | None = None, n_refit
 
 #: a structural candidate challenges a named winner when its screened Δχ² exceeds CHALLENGE × the winner's
 #: refitted χ² gain, and replaces it when its BIC is lower by more than CHALLENGE_MARGIN (0: no challenge;
-#: docs/decisions.md, "structural challengers", issue 16, session 11)
-CHALLENGE = 1.2
+#: docs/decisions.md, "structural challengers", issue 16, session 11). 1.05 (was 1.2): the screens of the
+#: smooth candidates measured on the blind suite are 0.93–1.01 of their refit gains (within 8 %), so one
+#: screening 5 % above the winner's gain can win (session 12, sel22)
+CHALLENGE = 1.05
 CHALLENGE_MARGIN = 20.0
+#: … and a candidate whose linearised screen is a poor predictor (``Effect.linear_screen`` False: a dead band)
+#: challenges from this fraction of the winner's gain (the best-screened such one, one a round); 0: off. Off:
+#: measured at 0.5 on the blind suite (session 12, sel22), the mount's play (screened 0.76× the drag's gain on
+#: backlash-mount-ccm) refitted to ΔBIC −4185…−4403 in 20 evaluations (path-dependent, not converged; 35 s
+#: CPU) against a link force's −4302, so the case stayed wrong, and on softening it took round 2 from a
+#: spurious friction (−377) as a spurious play (−455): cost without gain
+CHALLENGE_NONLINEAR = 0.0
 
 #: a model whose simulated cycle costs at most this much CPU (s; measured over the re-tune of the nominal
 #: parameters) is cheap: beside the ``n_refit`` best-screened candidates above the threshold, every one among the
@@ -1207,13 +1240,25 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                     scr2 = screen(problem, base, rest)
                     scr_all += scr2
                     chall = [c for c in scr2[:n_refit] if c.predicted_dchi2 > CHALLENGE * gain]
+                    nl = next((c for c in scr2 if not problem.effects[c.effect].linear_screen and c not in chall
+                               and c.predicted_dchi2 > CHALLENGE_NONLINEAR * gain), None) if CHALLENGE_NONLINEAR else None
+                    chall += [nl] if nl is not None else []
+                    # in the order of what each may gain: its screen, a dead band's up to 1/CHALLENGE_NONLINEAR × it
+                    chall.sort(key=lambda c: -c.predicted_dchi2 / (
+                        CHALLENGE_NONLINEAR if CHALLENGE_NONLINEAR and not problem.effects[c.effect].linear_screen
+                        else 1.0))
                     for c in chall:
                         rep(frac + 0.18, f"refitting with {c.effect} (challenging {best})")
-                        fr = refit_one(c.effect, c.start, 20)
+                        # it matters only below the round's best BIC + the ambiguity margin (early stop; not for a
+                        # dead band, whose gain per evaluation grows as its play opens: stopped at −4184 on the blind
+                        # mount backlash, it ends at −5201)
+                        lin = problem.effects[c.effect].linear_screen
+                        fr = refit_one(c.effect, c.start, 20,
+                                       beat=refits[best].bic + ambiguity_margin if early_stop and lin else None)
                         if c.effect in problem.failed:
                             continue
                         refits[c.effect] = fr
-                        if acceptable(fr, c.effect):
+                        if fr.stopped_early is None and acceptable(fr, c.effect):
                             passing[c.effect] = fr
                             if fr.bic < refits[best].bic - CHALLENGE_MARGIN:
                                 best = c.effect
@@ -1245,7 +1290,19 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             if at_bounds(problem, refits[best]):
                 fr, widened, _still = _widen(problem, refits[best], max_widen, 20)
                 refits[best] = fr
-            ambiguous = tuple(n for n, fr in passing.items() if n != best and fr.bic - refits[best].bic < ambiguity_margin)
+            for n, fr in list(passing.items()):
+                # a rival stopped early that the held-out noise cannot rank below the winner even at its last
+                # iterate (an upper bound of its χ²) is fitted to its end: it may be "A or B"
+                if n != best and fr.stopped_early is not None and heldout_z(problem, refits[best], fr) < AMBIGUITY_Z:
+                    rep(frac + 0.19, f"refitting {n} to its end (the held-out cycles may not tell it from {best})")
+                    fr = refits[n] = refit_one(n, fr.values, 20)
+                    if n in problem.failed or not acceptable(fr, n):
+                        del passing[n]
+                    else:
+                        passing[n] = fr
+            ambiguous = tuple(n for n, fr in passing.items() if n != best and (
+                fr.bic - refits[best].bic < ambiguity_margin
+                or (fr.stopped_early is None and heldout_z(problem, refits[best], fr) < AMBIGUITY_Z)))
             new_effects = problem.effects[best].parts or (best,)
             accepted.extend(new_effects)
             new_base = refits[best]
