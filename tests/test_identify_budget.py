@@ -51,3 +51,33 @@ def test_the_first_model_run_is_outside_the_search_budget(monkeypatch):
     assert d.rmse_pct_retuned is not None and "eff_B" in d.note(), d.note()
     assert d.stopped is None or "ran out while refitting with eff_B" in d.stopped, d.stopped
     assert spent < p.first_s + 1.0 + 0.5                 # ... and the search kept to its own budget
+
+
+def test_a_winner_that_paid_is_kept_when_the_budget_runs_out_later_in_its_round(monkeypatch):
+    """Truth B + C. Round 1 accepts B; in round 2 C's refit pays, then the budget runs out while B is
+    re-tested with C in the model (the backward step). C is kept — it paid on BIC and held-out χ² — and the
+    note says which checks were not made; B stays. Before (session 11) the whole round was thrown away and
+    the search ended with B alone (hardening-onesided of the blind suite lost its one-sided form that way)."""
+    import solvers.identify.select as sel
+    from test_identify_select import LinearProblem
+
+    s = _samples()
+    sh = _shapes(s)
+    real_refit = sel.refit
+
+    def refit(problem, effects=(), *a, **k):
+        # the re-test of B: a refit without B once C is in
+        if "eff_B" not in effects and problem.__dict__.get("_c_paid"):
+            raise BudgetExhausted("the CPU budget of the diagnosis is spent")
+        fr = real_refit(problem, effects, *a, **k)
+        if "eff_C" in effects:
+            problem._c_paid = True
+        return fr
+
+    monkeypatch.setattr(sel, "refit", refit)
+    p = LinearProblem(s, {"es": sh["es"], "eff_B": sh["B"], "eff_C": sh["C"]}, s.mean_m - sh["B"] - 0.6 * sh["C"])
+    res = search(p, structural=False, cpu_budget_s=60.0)
+    assert set(res.accepted) == {"eff_B", "eff_C"}, res.accepted
+    assert res.final.values["eff_C.p"] == pytest.approx(0.6, abs=0.1)
+    assert "eff_C had already paid in that round and is kept" in res.stopped, res.stopped
+    assert [st.accepted for st in res.steps][:2] == ["eff_B", "eff_C"]

@@ -1173,8 +1173,12 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
         return pays(fr, base, bic_margin, heldout_margin) and indistinct(problem, fr, n) is None \
             and _of_interest(problem, fr, n, rule) is None
 
+    # the round's winner once its refit has paid: (name, screening, refits, localisation). Should the
+    # budget run out later in its round (the challengers, the re-tests), it is kept, and the note says so
+    pending = None
     try:
         while len(accepted) < max_effects:
+            pending = None
             loc = _localise(problem, base)
             refits: dict[str, FitResult] = {}
             scr_all: list = []
@@ -1229,6 +1233,8 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                 best = min(passing, key=lambda n: passing[n].bic) if passing else None
                 if best is not None:
                     break
+            if best is not None:
+                pending = (best, list(scr_all), refits, loc)
             tiers_now = tiers_for(base.effects)
             if best is not None and CHALLENGE and structural and len(tiers_now) > 1 and best in tiers_now[0]:
                 # a structural candidate that screens clearly better than the named winner's refit gain
@@ -1262,6 +1268,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                             passing[c.effect] = fr
                             if fr.bic < refits[best].bic - CHALLENGE_MARGIN:
                                 best = c.effect
+                                pending = (best, list(scr_all), refits, loc)
             scr_all.sort(key=lambda c: -c.predicted_dchi2)
             scr = scr_all
             if best is None and nonparametric and candidates is None and loc.significant and not at_noise_floor(base):
@@ -1281,6 +1288,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                         why = _of_interest(problem, fr, npc.name, rule)
                         if why is None:
                             best = npc.name
+                            pending = (best, list(scr_all), refits, loc)
                         else:
                             below[npc.name] = _below_text(problem, fr, base, npc.name, why)
             if best is None:
@@ -1344,14 +1352,37 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                               refining.get(new_effects[-1]) if new_effects[-1] in accepted else None))
             frac = min(frac + 0.25, 0.9)
             base = new_base
+            pending = None
             if problem.effects[best].kind == "nonparametric":
                 break                      # the unnamed term is the last word
     except BudgetExhausted:
-        # keep the model as accepted so far (the interrupted step changes nothing)
+        # keep the model as accepted so far; a winner whose refit had already paid in the interrupted round
+        # is kept too, without the challenge or re-tests the budget did not leave room for
+        kept = ""
+        if pending is not None:
+            n, scr_p, refits_p, loc_p = pending
+            fr = refits_p[n]                 # its latest refit (bounds widened, if that was done)
+            effs = problem.effects[n].parts or (n,)
+            nb = replace(fr, effects=tuple(base.effects) + effs) if problem.effects[n].parts else fr
+            for r in list(refining):
+                if r in effs:
+                    refining.pop(r)
+            if problem.effects[n].parts:
+                refining[effs[1]] = effs[0]
+            elif refinements:
+                par = next((r for r in problem.effects[n].refines if r in base.effects), None)
+                if par is not None:
+                    refining[n] = par
+            steps.append(Step(base, sorted(scr_p, key=lambda c: -c.predicted_dchi2), refits_p, n, loc_p, {}, (), {},
+                              refining.get(effs[-1])))
+            base = nb
+            kept = (f"; {n} had already paid in that round and is kept, without the checks of that round the "
+                    f"budget did not leave room for (structural challengers, an ambiguous rival's refit, the re-test "
+                    f"of the effects accepted before it)")
         accepted = list(base.effects)
         dropped_all = [d for d in dropped_all if d not in accepted]
         stopped = (f"the CPU budget of {cpu_budget_s:g} s ran out while {stage[0]}; the search stopped "
-                   f"there with the effects accepted so far ({', '.join(accepted) or 'none'})")
+                   f"there with the effects accepted so far ({', '.join(accepted) or 'none'}){kept}")
     loc_final = _localise(problem, base)
     if not steps or steps[-1].accepted is not None:
         steps.append(Step(base, [], {}, None, loc_final))
