@@ -55,8 +55,9 @@ def test_the_first_model_run_is_outside_the_search_budget(monkeypatch):
 
 def test_a_winner_that_paid_is_kept_when_the_budget_runs_out_later_in_its_round(monkeypatch):
     """Truth B + C. Round 1 accepts B; in round 2 C's refit pays, then the budget runs out while B is
-    re-tested with C in the model (the backward step). C is kept — it paid on BIC and held-out χ² — and the
-    note says which checks were not made; B stays. Before (session 11) the whole round was thrown away and
+    re-tested with C in the model (the backward step). C is kept in the model — it paid on BIC and held-out
+    χ² — but reported apart from the findings as unconfirmed, and the note says which checks were not made;
+    B stays. Before (session 11) the whole round was thrown away and
     the search ended with B alone (hardening-onesided of the blind suite lost its one-sided form that way)."""
     import solvers.identify.select as sel
     from test_identify_select import LinearProblem
@@ -81,3 +82,12 @@ def test_a_winner_that_paid_is_kept_when_the_budget_runs_out_later_in_its_round(
     assert res.final.values["eff_C.p"] == pytest.approx(0.6, abs=0.1)
     assert "eff_C had already paid in that round and is kept" in res.stopped, res.stopped
     assert [st.accepted for st in res.steps][:2] == ["eff_B", "eff_C"]
+    assert res.unconfirmed == ("eff_C",)
+    # the diagnosis reports it apart: in the final model, not a finding
+    from solvers.identify import build_diagnosis
+
+    d = build_diagnosis(p, res, 0.0)
+    assert [f.effect for f in d.findings] == ["eff_B"]
+    assert [f.effect for f in d.unconfirmed] == ["eff_C"]
+    j = d.to_dict()
+    assert [f["effect"] for f in j["unconfirmed"]] == ["eff_C"] and "Paid but unconfirmed" in j["note"]

@@ -104,6 +104,9 @@ class Diagnosis:
     below_interest: list = field(default_factory=list)
     #: the smallest effect of interest in force ({noise_fraction, tolerances}) or None
     smallest_effect: dict | None = None
+    #: effects that paid but were kept without their round's checks (the CPU budget ran out; Finding objects):
+    #: in the final model, not findings
+    unconfirmed: list = field(default_factory=list)
 
     def note(self) -> str:
         L = []
@@ -137,6 +140,10 @@ class Diagnosis:
             L.append(f"Not assessed: {t}.")
         for t in self.below_interest:
             L.append(f"Below the smallest effect of interest: {t}.")
+        for f in self.unconfirmed:
+            L.append(f"Paid but unconfirmed (the CPU budget ran out before its round's checks; in the final model, "
+                     f"not a finding — rerun with more CPU to confirm or reject it): {f.title}; "
+                     + "; ".join(v["text"] for v in f.params.values()) + ".")
         if self.stopped:
             L.append(f"Stopped early: {self.stopped}.")
         if self.unexplained:
@@ -171,6 +178,7 @@ class Diagnosis:
             "stopped": self.stopped,
             "below_interest": list(self.below_interest),
             "smallest_effect": self.smallest_effect,
+            "unconfirmed": [f.to_dict() for f in self.unconfirmed],
             "note": self.note(),
         }
 
@@ -380,6 +388,17 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                                      "heldout_delta_chi2": float(dheld), "how": "in place of its registry form"}])
         findings.append(f)
     findings = _with_refinements(problem, res, findings, refined)
+    # kept without their round's checks (the budget): apart from the findings; a refinement stays in its
+    # effect's finding, marked
+    unconfirmed = [f for f in findings if f.effect in res.unconfirmed]
+    findings = [f for f in findings if f.effect not in res.unconfirmed]
+    for i, f in enumerate(findings):
+        late = [r for r in f.refined_by if r["effect"] in res.unconfirmed]
+        if late:
+            for r in late:
+                r["unconfirmed"] = True
+            findings[i] = replace(f, title=f"{f.title} (that correction unconfirmed: the CPU budget ran out before "
+                                           f"its round's checks)")
     final = res.final
     last = res.steps[-1]
     unexplained = None
@@ -421,7 +440,7 @@ def build_diagnosis(problem: Problem, res: SearchResult, seconds: float, *, bic_
                      {"noise_fraction": rule.noise_fraction,
                       "tolerances": dict(sorted({p.name: rule.tolerance(p) for e in problem.effects.values()
                                                  for p in e.params if p.tolerance > 0 or p.name in rule.tolerances
-                                                 }.items()))})
+                                                 }.items()))}, unconfirmed=unconfirmed)
 
 
 def _shape_words(e) -> str:

@@ -913,6 +913,10 @@ class SearchResult:
     #: accepted refinements whose effect's registry form the backward step dropped: {refinement: that effect}
     #: — the effect is reported in the refinement's form
     forms: dict = field(default_factory=dict)
+    #: effects kept without the checks of their round (the CPU budget ran out after their refit had paid:
+    #: structural challengers, an ambiguous rival's refit, the re-test of earlier effects) — in the final model,
+    #: reported apart from the findings as paid but unconfirmed
+    unconfirmed: tuple = ()
 
 
 def _localise(problem: Problem, fr: FitResult) -> Localisation:
@@ -1176,6 +1180,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
     # the round's winner once its refit has paid: (name, screening, refits, localisation). Should the
     # budget run out later in its round (the challengers, the re-tests), it is kept, and the note says so
     pending = None
+    unconfirmed: tuple = ()
     try:
         while len(accepted) < max_effects:
             pending = None
@@ -1359,6 +1364,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
         # keep the model as accepted so far; a winner whose refit had already paid in the interrupted round
         # is kept too, without the challenge or re-tests the budget did not leave room for
         kept = ""
+        unconfirmed = ()
         if pending is not None:
             n, scr_p, refits_p, loc_p = pending
             fr = refits_p[n]                 # its latest refit (bounds widened, if that was done)
@@ -1376,6 +1382,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             steps.append(Step(base, sorted(scr_p, key=lambda c: -c.predicted_dchi2), refits_p, n, loc_p, {}, (), {},
                               refining.get(effs[-1])))
             base = nb
+            unconfirmed = effs
             kept = (f"; {n} had already paid in that round and is kept, without the checks of that round the "
                     f"budget did not leave room for (structural challengers, an ambiguous rival's refit, the re-test "
                     f"of the effects accepted before it)")
@@ -1390,7 +1397,8 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
     return SearchResult(untuned, retuned, steps, base, tuple(accepted), at_noise_floor(base), loc_final,
                         dict(problem.failed), tuple(dropped_all), stopped, below, rule,
                         {r: par for r, par in refining.items() if r in accepted and par in accepted},
-                        {r: par for r, par in forms.items() if r in accepted and par not in accepted})
+                        {r: par for r, par in forms.items() if r in accepted and par not in accepted},
+                        tuple(e for e in unconfirmed if e in accepted))
 
 
 def _available(e: Effect, in_model: Sequence[str]) -> bool:
