@@ -62,9 +62,7 @@ def test_first_accepted_effect_made_redundant_by_later_ones_is_dropped():
     tau = s.tau[:, None]
 
     def shape(axis, f):
-        out = np.zeros_like(s.mean_m)
-        out[:, :, axis] = f
-        return out
+        return _on_axis(s, axis, f)
 
     amp = 1.5e-3
     B = shape(2, amp * d * np.sin(2 * np.pi * tau))
@@ -114,6 +112,13 @@ def test_a_candidate_whose_simulation_fails_is_named_and_the_search_goes_on():
     res = search(p, structural=False)
     assert "eff_stall" in res.failed and "stalled" in res.failed["eff_stall"]
     assert res.accepted == ("eff_B",)
+
+
+def _on_axis(s, axis: int, f) -> np.ndarray:
+    """A marker field shaped like the samples' mean cycle (K, M, 3) [m]: ``f`` on ``axis``, zero elsewhere."""
+    out = np.zeros_like(s.mean_m)
+    out[:, :, axis] = f
+    return out
 
 
 def _shapes(s):
@@ -408,9 +413,7 @@ def test_a_cheap_model_refits_every_candidate_screening_near_the_best(monkeypatc
     tau = s.tau[:, None]
 
     def shape(axis, f):
-        out = np.zeros_like(s.mean_m)
-        out[:, :, axis] = f
-        return out
+        return _on_axis(s, axis, f)
 
     amp = 1.5e-3
     shapes = [shape(2, amp * d * np.sin(2 * np.pi * tau)), shape(2, amp * d * np.cos(4 * np.pi * tau)),

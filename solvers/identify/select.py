@@ -1172,14 +1172,26 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             problem.failed.setdefault(n, problem.last_failure)
         return fr
 
+    def admit(n: str, fr: FitResult, before: FitResult) -> tuple[tuple[str, ...], FitResult]:
+        """Candidate ``n``, refitted as ``fr`` on the model ``before``, into the model: a compound as its parts, a
+        refinement noted with the effect whose law it corrects. Returns (its effects, the new base fit)."""
+        e = problem.effects[n]
+        if e.parts:
+            refining[e.parts[1]] = e.parts[0]
+            return e.parts, replace(fr, effects=tuple(before.effects) + e.parts)
+        par = next((r for r in e.refines if r in before.effects), None) if refinements else None
+        if par is not None:
+            refining[n] = par
+        return (n,), fr
+
     def acceptable(fr: FitResult, n: str) -> bool:
         """Candidate ``n``'s refit pays (BIC and held-out χ²), is distinct from its absence and of interest."""
         return pays(fr, base, bic_margin, heldout_margin) and indistinct(problem, fr, n) is None \
             and _of_interest(problem, fr, n, rule) is None
 
-    # the round's winner once its refit has paid: (name, screening, refits, localisation). Should the
-    # budget run out later in its round (the challengers, the re-tests), it is kept, and the note says so
-    pending = None
+    # the round's winner once its refit has paid. Should the budget run out later in its round (the
+    # challengers, the re-tests), it is kept, and the note says so
+    pending: str | None = None
     unconfirmed: tuple = ()
     try:
         while len(accepted) < max_effects:
@@ -1239,7 +1251,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                 if best is not None:
                     break
             if best is not None:
-                pending = (best, list(scr_all), refits, loc)
+                pending = best
             tiers_now = tiers_for(base.effects)
             if best is not None and CHALLENGE and structural and len(tiers_now) > 1 and best in tiers_now[0]:
                 # a structural candidate that screens clearly better than the named winner's refit gain
@@ -1273,7 +1285,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                             passing[c.effect] = fr
                             if fr.bic < refits[best].bic - CHALLENGE_MARGIN:
                                 best = c.effect
-                                pending = (best, list(scr_all), refits, loc)
+                                pending = best
             scr_all.sort(key=lambda c: -c.predicted_dchi2)
             scr = scr_all
             if best is None and nonparametric and candidates is None and loc.significant and not at_noise_floor(base):
@@ -1293,7 +1305,7 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
                         why = _of_interest(problem, fr, npc.name, rule)
                         if why is None:
                             best = npc.name
-                            pending = (best, list(scr_all), refits, loc)
+                            pending = best
                         else:
                             below[npc.name] = _below_text(problem, fr, base, npc.name, why)
             if best is None:
@@ -1316,17 +1328,8 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
             ambiguous = tuple(n for n, fr in passing.items() if n != best and (
                 fr.bic - refits[best].bic < ambiguity_margin
                 or (fr.stopped_early is None and heldout_z(problem, refits[best], fr) < AMBIGUITY_Z)))
-            new_effects = problem.effects[best].parts or (best,)
+            new_effects, new_base = admit(best, refits[best], base)
             accepted.extend(new_effects)
-            new_base = refits[best]
-            if problem.effects[best].parts:     # a compound enters the model as its parts
-                new_base = replace(new_base, effects=tuple(base.effects) + new_effects)
-                refining[new_effects[1]] = new_effects[0]
-            else:
-                par = next((r for r in problem.effects[best].refines if r in base.effects), None) \
-                    if refinements else None
-                if par is not None:
-                    refining[best] = par
             # backward step: re-test every earlier accepted effect in the current model
             dropped: dict[str, FitResult] = {}
             if backward and len(accepted) > 1:
@@ -1366,20 +1369,9 @@ def _search(problem, names, candidates, n_refit, bic_margin, heldout_margin, max
         kept = ""
         unconfirmed = ()
         if pending is not None:
-            n, scr_p, refits_p, loc_p = pending
-            fr = refits_p[n]                 # its latest refit (bounds widened, if that was done)
-            effs = problem.effects[n].parts or (n,)
-            nb = replace(fr, effects=tuple(base.effects) + effs) if problem.effects[n].parts else fr
-            for r in list(refining):
-                if r in effs:
-                    refining.pop(r)
-            if problem.effects[n].parts:
-                refining[effs[1]] = effs[0]
-            elif refinements:
-                par = next((r for r in problem.effects[n].refines if r in base.effects), None)
-                if par is not None:
-                    refining[n] = par
-            steps.append(Step(base, sorted(scr_p, key=lambda c: -c.predicted_dchi2), refits_p, n, loc_p, {}, (), {},
+            n = pending
+            effs, nb = admit(n, refits[n], base)      # its latest refit (bounds widened, if that was done)
+            steps.append(Step(base, sorted(scr_all, key=lambda c: -c.predicted_dchi2), refits, n, loc, {}, (), {},
                               refining.get(effs[-1])))
             base = nb
             unconfirmed = effs
